@@ -1,0 +1,91 @@
+"""``exo-verify``: the command line.
+
+``exo-verify --controller dic --gains gains.yaml`` verifies a gains file (the default
+action).  Other jobs are subcommands: ``model``, ``codegen``, ``simulate``, ``check``
+and the ones registered in :data:`SUBCOMMANDS`.
+
+Exit status: 0 success (every joint certified, for verification), 1 a negative
+verdict, 2 unusable input (one line on stderr naming the problem, no traceback).
+
+Each subcommand lives in its own module of this package and exposes
+``add_arguments(parser)`` and ``run(args) -> int``.  This layer holds no CasADi
+symbols: it parses options and calls the library.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from ..errors import InputError
+
+#: subcommand name -> (module in exo_verify.cli, one-line help)
+SUBCOMMANDS = {
+    "verify": ("verify", "verify a gains file (the default action)"),
+    "model": ("model", "print the symbolic model summary or its LaTeX"),
+    "codegen": ("codegen", "write C code of the model functions"),
+    "simulate": ("simulate", "closed-loop simulation of the exoskeleton"),
+    "check": ("check", "re-verify a certificate file independently"),
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors become InputError (one line, exit 2)."""
+
+    def error(self, message):
+        raise InputError(f"{self.prog}: {message}")
+
+
+def _module(name: str):
+    return importlib.import_module(f"exo_verify.cli.{SUBCOMMANDS[name][0]}")
+
+
+def build_parser(name: str) -> argparse.ArgumentParser:
+    """The parser of subcommand ``name``."""
+    prog = "exo-verify" if name == "verify" else f"exo-verify {name}"
+    parser = _Parser(prog=prog, description=SUBCOMMANDS[name][1])
+    _module(name).add_arguments(parser)
+    return parser
+
+
+def _top_help() -> str:
+    lines = ["usage: exo-verify [--controller C --gains FILE ...] | exo-verify SUBCOMMAND ...", "",
+             "subcommands:"]
+    lines += [f"  {k:10s} {h}" for k, (_, h) in SUBCOMMANDS.items()]
+    lines += ["", "exo-verify --help-verify (or exo-verify verify --help) lists the verification options;",
+              "exo-verify SUBCOMMAND --help lists a subcommand's options."]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``exo-verify`` console script; returns the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        if argv and argv[0] in ("-h", "--help") and len(argv) == 1:
+            print(_top_help())
+            return 0
+        if argv and argv[0] == "--help-verify":
+            argv = ["--help"]
+        name = argv[0] if argv and argv[0] in SUBCOMMANDS else "verify"
+        rest = argv[1:] if argv and argv[0] == name else argv
+        if name not in SUBCOMMANDS:
+            raise InputError(f"unknown subcommand '{name}'")
+        parser = build_parser(name)
+        try:
+            args = parser.parse_args(rest)
+        except SystemExit as exc:  # --help
+            return int(exc.code or 0)
+        status = _module(name).run(args)
+        sys.stdout.flush()
+        return int(status)
+    except InputError as exc:
+        print(f"exo-verify: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("exo-verify: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

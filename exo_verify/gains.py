@@ -1,0 +1,195 @@
+"""Gains files: loading and validation.
+
+A gains file is YAML::
+
+    controller: dic            # dic | 3sta | ntsmc
+    delta: 1.0                 # one number, one per joint, or "auto" (optional)
+    gains:                     # one list entry per joint, any number of joints
+      k1: [25.5, 23.2, 28.5, 37.3, 23.6]
+      k2: [3.2, 3.2, 20.2, 16.2, 3.2]
+      k3: [2.02, 24.8, 25.3, 28.2, 14.7]
+
+Gains of 3-STA and DIC: ``k1, k2, k3``; of NTSMC: ``rho, k1, k2, omega1, omega2``.
+A gain given as a single number applies to every joint.  ``delta`` is the bound on
+|d f_j/dt| of the lumped perturbation (rad/s^3).  Every problem is reported as an
+:class:`~exo_verify.errors.InputError` naming the file and the field.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import yaml
+
+from .controllers import LAWS
+from .errors import InputError
+
+ALLOWED_TOP = ("controller", "delta", "gains")
+
+
+@dataclass
+class GainSet:
+    """Validated gains.
+
+    Attributes
+    ----------
+    controller : str
+        ``3sta``, ``dic`` or ``ntsmc``.
+    gains : dict of str -> ndarray, shape (n_joints,)
+        Per-joint gains, in the order of :attr:`Law.gain_names`.
+    delta : ndarray of shape (n_joints,), the string "auto", or None
+        Bound on |d f/dt| per joint (rad/s^3), when the file gives one.
+    source : str
+        Where the gains came from (file path), for messages.
+    """
+
+    controller: str
+    gains: dict
+    delta: object = None
+    source: str = "<memory>"
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def n_joints(self) -> int:
+        return len(next(iter(self.gains.values())))
+
+    def joint(self, j: int) -> dict:
+        """Scalar gains of joint ``j`` (0-based)."""
+        return {k: float(v[j]) for k, v in self.gains.items()}
+
+    def to_yaml_dict(self) -> dict:
+        out = {"controller": self.controller}
+        if self.delta is not None:
+            out["delta"] = self.delta if isinstance(self.delta, str) else [float(x) for x in self.delta]
+        out["gains"] = {k: [float(x) for x in v] for k, v in self.gains.items()}
+        return out
+
+
+def _number(value, where: str, positive: bool = True) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"{where}: expected a number, got {value!r}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise InputError(f"{where}: must be finite, got {value!r}")
+    if positive and x <= 0:
+        raise InputError(f"{where}: must be positive, got {value!r}")
+    return x
+
+
+def _vector(value, where: str) -> list:
+    if isinstance(value, (list, tuple)):
+        if len(value) == 0:
+            raise InputError(f"{where}: empty list")
+        return [_number(v, f"{where}[{i}]") for i, v in enumerate(value)]
+    return [_number(value, where)]
+
+
+def _broadcast(values: dict, where: str) -> int:
+    lengths = {k: len(v) for k, v in values.items() if len(v) != 1}
+    if len(set(lengths.values())) > 1:
+        desc = ", ".join(f"{k} has {n}" for k, n in lengths.items())
+        raise InputError(f"{where}: lists of different lengths ({desc})")
+    return next(iter(lengths.values()), 1)
+
+
+def parse_delta(value, where: str, n: Optional[int] = None):
+    """Validate a delta value: a positive number, a list of them, or ``"auto"``."""
+    if isinstance(value, str):
+        if value.strip().lower() == "auto":
+            return "auto"
+        try:
+            value = float(value)
+        except ValueError:
+            raise InputError(f"{where}: expected a number, a list of numbers or 'auto', got {value!r}") from None
+    vec = _vector(value, where)
+    if n is not None and len(vec) not in (1, n):
+        raise InputError(f"{where}: {len(vec)} values for {n} joints")
+    return np.array(vec if n is None or len(vec) == n else vec * n, dtype=float)
+
+
+def gains_from_dict(data, source: str = "<memory>", controller: Optional[str] = None) -> GainSet:
+    """Validate a parsed gains mapping; ``controller`` (from the command line) must agree."""
+    if not isinstance(data, dict):
+        raise InputError(f"{source}: expected a mapping with keys controller, gains (and optionally delta)")
+    extra = sorted(set(data) - set(ALLOWED_TOP))
+    if extra:
+        raise InputError(f"{source}: unknown key(s) {', '.join(map(str, extra))}; allowed: {', '.join(ALLOWED_TOP)}")
+    for key in ("controller", "gains"):
+        if key not in data:
+            raise InputError(f"{source}: missing key '{key}'")
+    name = data["controller"]
+    if not isinstance(name, str) or name.lower() not in LAWS:
+        raise InputError(f"{source}: controller: unknown controller {name!r}; choose one of {', '.join(LAWS)}")
+    name = name.lower()
+    if controller is not None and controller.lower() != name:
+        raise InputError(f"{source}: the file is for controller '{name}' but --controller {controller} was given")
+    law = LAWS[name]
+    raw = data["gains"]
+    if not isinstance(raw, dict):
+        raise InputError(f"{source}: gains: expected a mapping of gain name to list, got {type(raw).__name__}")
+    missing = [g for g in law.gain_names if g not in raw]
+    if missing:
+        raise InputError(f"{source}: gains: missing {', '.join(missing)} for controller '{name}'")
+    unknown = [str(g) for g in raw if g not in law.gain_names]
+    if unknown:
+        raise InputError(f"{source}: gains: unknown gain(s) {', '.join(unknown)} for controller '{name}' "
+                         f"(expected {', '.join(law.gain_names)})")
+    values = {g: _vector(raw[g], f"{source}: gains.{g}") for g in law.gain_names}
+    n = _broadcast(values, f"{source}: gains")
+    gains = {g: np.array(v * n if len(v) == 1 else v, dtype=float) for g, v in values.items()}
+    delta = None
+    if "delta" in data and data["delta"] is not None:
+        delta = parse_delta(data["delta"], f"{source}: delta", n)
+    gs = GainSet(name, gains, delta, source)
+    if name == "ntsmc":
+        _check_ntsmc(gs)
+    return gs
+
+
+def _check_ntsmc(gs: GainSet) -> None:
+    o1, o2 = gs.gains["omega1"], gs.gains["omega2"]
+    if np.any(o2 <= 1) or np.any(o2 >= 2):
+        raise InputError(f"{gs.source}: gains.omega2: NTSMC needs 1 < omega2 < 2, got {o2.tolist()}")
+    if np.any(o1 >= 1):
+        raise InputError(f"{gs.source}: gains.omega1: NTSMC needs 0 < omega1 < 1, got {o1.tolist()}")
+
+
+def load_gains(path, controller: Optional[str] = None) -> GainSet:
+    """Load and validate a gains file.
+
+    Parameters
+    ----------
+    path : str or Path
+        YAML file in the format of this module's docstring.
+    controller : str, optional
+        Controller named on the command line; it must agree with the file.
+
+    Raises
+    ------
+    InputError
+        With one line naming the file and the problem.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{path}: gains file not found")
+    try:
+        data = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise InputError(f"{path}: YAML syntax error{where}: {getattr(exc, 'problem', exc)}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot read the file ({exc})") from None
+    return gains_from_dict(data, str(path), controller)
+
+
+def save_gains(gs: GainSet, path) -> None:
+    """Write a gains file (atomically: a temporary file renamed into place)."""
+    p = Path(path)
+    tmp = p.with_suffix(p.suffix + ".tmp")
+    tmp.write_text(yaml.safe_dump(gs.to_yaml_dict(), sort_keys=False))
+    tmp.replace(p)

@@ -1,0 +1,32 @@
+"""Shared fixtures: models are derived once per test session."""
+
+import os
+import tempfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
+
+# compiled libraries of the tests go to a private cache, never the user's
+os.environ.setdefault("EXO_VERIFY_CACHE", tempfile.mkdtemp(prefix="exo-verify-test-cache-"))
+
+
+@pytest.fixture(scope="session")
+def default_model():
+    from exo_verify.symbolic_model import build_model
+
+    return build_model()
+
+
+@pytest.fixture(scope="session")
+def asymmetric_model():
+    from exo_verify.symbolic_model import build_model
+
+    return build_model(str(EXAMPLES / "robots" / "asymmetric5.yaml"))
+
+
+@pytest.fixture(params=["default", "asymmetric"])
+def any_model(request, default_model, asymmetric_model):
+    return default_model if request.param == "default" else asymmetric_model
