@@ -94,6 +94,11 @@ class RobotDescription:
 
 
 def _num(value, where: str) -> float:
+    if isinstance(value, str):  # YAML 1.1 reads exponent forms such as 1e3 or 1.0e7 as strings
+        try:
+            value = float(value)
+        except ValueError:
+            raise InputError(f"{where}: expected a number, got {value!r}") from None
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InputError(f"{where}: expected a number, got {value!r}")
     x = float(value)

@@ -1,0 +1,160 @@
+"""``exo-verify simulate``: closed-loop simulation of the paper's experiments.
+
+    exo-verify simulate --controller 3sta --gains examples/gains/table1_3sta.yaml --scenario tracking
+    exo-verify simulate --controller all --scenario tracking            # the paper's gains (Tables 1, 2)
+    exo-verify simulate --controller all --gains a.yaml --gains b.yaml  # several files side by side
+
+With ``--controller all`` the ``--gains`` option may be omitted (the paper's own gains of
+Tables 1 and 2 are used: the numbers of examples/gains/table1_3sta.yaml, table1_dic.yaml and
+table2_ntsmc.yaml, held in :mod:`exo_verify.paper`) or given several times (each file names its
+controller; the files are simulated side by side in the order given).  With one controller exactly one
+``--gains`` file is needed and its controller must match.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+
+
+def add_arguments(parser):
+    parser.add_argument("--controller", required=True, choices=["3sta", "dic", "ntsmc", "all"],
+                        help="controller to simulate, or all three side by side")
+    parser.add_argument("--gains", metavar="FILE", action="append",
+                        help="gains file (repeatable with --controller all; default there: the paper's Tables 1 and 2)")
+    parser.add_argument("--scenario", default="tracking", choices=["tracking", "shoulder-rotation", "reaching"],
+                        help="experiment (default tracking: section 4.1, eq. 30)")
+    parser.add_argument("--duration", type=float, default=None, metavar="S",
+                        help="simulated time in s (default 10: more than twice the paper's slowest settling time)")
+    parser.add_argument("--robot", metavar="FILE", help="robot YAML file (default: the shipped 5-DOF exoskeleton)")
+    parser.add_argument("--plot", metavar="DIR", help="write PNG figures like the paper's Figs. 2-6 into DIR")
+    parser.add_argument("--csv", metavar="FILE", help="write the full time series as CSV")
+    parser.add_argument("--json", action="store_true", help="print the metrics as JSON instead of tables")
+    parser.add_argument("--plant", default="sampled", choices=["sampled", "nominal"],
+                        help="true plant: one drawn from the uncertainty set (default) or the exact model")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the sampled plant(s) and noise (default 0)")
+    parser.add_argument("--integrator", default="rk4", choices=["rk4", "cvodes", "idas"],
+                        help="plant integrator between samples (default rk4, compiled; cvodes/idas: reference)")
+    parser.add_argument("--substeps", type=int, default=1, help="RK4 steps per 1 ms sample (default 1)")
+    parser.add_argument("--compensation", action="store_true",
+                        help="3-STA/DIC: add the nominal C dq + G to tau = M_nom u (default off, eq. 7)")
+    parser.add_argument("--no-disturbance", action="store_true", help="switch off the disturbance of eq. 31")
+    parser.add_argument("--torque-limit", type=float, metavar="NM", help="actuator saturation |tau| <= NM (default none)")
+    parser.add_argument("--quantisation", type=float, default=0.0, metavar="RAD",
+                        help="encoder step in rad (default 0: exact positions)")
+    parser.add_argument("--noise", type=float, nargs=2, default=(0.0, 0.0), metavar=("SQ", "SDQ"),
+                        help="measurement noise std of q (rad) and dq (rad/s) (default 0 0)")
+    parser.add_argument("--band", type=float, default=None, metavar="RAD",
+                        help="settling band: settling time = last time |e| > RAD (default 0.01 rad)")
+    parser.add_argument("--delta", action="store_true",
+                        help="also estimate the Delta the robot produces along the scenario (rad/s^3 per joint)")
+    parser.add_argument("--monte-carlo", type=int, metavar="N",
+                        help="also run N plants sampled from the uncertainty set (RMSE and max torque distributions)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+
+
+def _gainsets(args):
+    from ..errors import InputError
+    from ..gains import load_gains
+
+    files = args.gains or []
+    if args.controller != "all":
+        if len(files) != 1:
+            raise InputError(f"--controller {args.controller} needs exactly one --gains FILE (got {len(files)})")
+        return [load_gains(files[0], args.controller)]
+    if not files:  # the paper's own gains (Tables 1 and 2), the numbers of the shipped example files
+        from ..paper import paper_gainset
+
+        return [paper_gainset(c) for c in ("3sta", "dic", "ntsmc")]
+    return [load_gains(f) for f in files]
+
+
+def _options(args):
+    from ..errors import InputError
+    from ..simulate.loop import LoopOptions
+
+    for name in ("duration", "band", "torque_limit"):
+        v = getattr(args, name)
+        if v is not None and not (v > 0 and math.isfinite(v)):
+            raise InputError(f"--{name.replace('_', '-')} must be a positive number, got {v}")
+    if args.monte_carlo is not None and args.monte_carlo < 1:
+        raise InputError(f"--monte-carlo must be a positive number of plants, got {args.monte_carlo}")
+    opts = LoopOptions(integrator=args.integrator, substeps=args.substeps, compensation=args.compensation,
+                       disturbance=not args.no_disturbance, torque_limit=args.torque_limit,
+                       quantisation=args.quantisation, noise_std=tuple(args.noise), seed=args.seed)
+    opts.check()
+    return opts
+
+
+def _check_outputs(args):
+    from ..errors import InputError
+
+    if args.plot and Path(args.plot).exists() and not Path(args.plot).is_dir():
+        raise InputError(f"--plot {args.plot}: exists and is not a directory")
+    if args.csv:
+        p = Path(args.csv)
+        if p.is_dir():
+            raise InputError(f"--csv {args.csv}: is a directory")
+        if not p.resolve().parent.is_dir():
+            raise InputError(f"--csv {args.csv}: directory {p.resolve().parent} does not exist")
+
+
+def run(args) -> int:
+    from ..errors import InputError
+    from ..simulate.experiments import (check_joint_count, format_comparison, monte_carlo, results_json,
+                                        simulate_gains, write_csv)
+    from ..simulate.metrics import DEFAULT_BAND
+    from ..simulate.scenarios import DEFAULT_DURATION
+    from ..symbolic_model import build_model
+
+    opts = _options(args)
+    _check_outputs(args)
+    gainsets = _gainsets(args)
+    model = build_model(args.robot)
+    for gs in gainsets:
+        check_joint_count(gs, model)
+    duration = args.duration or DEFAULT_DURATION
+    band = args.band or DEFAULT_BAND
+    results = [simulate_gains(gs, args.scenario, model, duration, opts, args.plant, args.seed, band)
+               for gs in gainsets]
+    extra = {}
+    text = [format_comparison(results)]
+    if args.delta:
+        from ..simulate.delta import estimate_delta
+
+        deltas, basis = estimate_delta(model, args.scenario, duration=duration, seed=args.seed,
+                                       compensation=args.compensation, disturbance=not args.no_disturbance)
+        extra["delta"] = {"values": deltas.tolist(), "basis": basis}
+        k3 = {gs.controller: gs.gains.get("k3") for gs in gainsets if "k3" in gs.gains}
+        lines = ["", f"Estimated Delta (rad/s^3): {basis}",
+                 f"{'joint':>5} {'Delta':>10}" + "".join(f" {'k3 ' + c:>10}" for c in k3)]
+        for j, d in enumerate(deltas):
+            lines.append(f"{j + 1:>5} {d:>10.3f}" + "".join(f" {v[j]:>10.3f}" for v in k3.values()))
+        if k3:
+            lines.append("(the paper's design rule is k3 > Delta; a verdict needs `exo-verify ... --delta auto`)")
+        text.append("\n".join(lines))
+    if args.monte_carlo:
+        mcs = [monte_carlo(gs, args.monte_carlo, args.scenario, model, duration, opts, args.seed, band,
+                           progress=not args.no_progress and not args.json) for gs in gainsets]
+        extra["monte_carlo"] = [m.to_json() for m in mcs]
+        text += ["", *[m.format_table() for m in mcs]]
+    if args.plot:
+        from ..simulate.plots import write_plots
+
+        try:
+            paths = write_plots(results, args.plot)
+        except OSError as exc:
+            raise InputError(f"--plot {args.plot}: cannot write the figures ({exc.strerror or exc})") from None
+        text.append("\nfigures: " + ", ".join(str(p) for p in paths))
+    if args.csv:
+        try:
+            write_csv(results, args.csv)
+        except OSError as exc:
+            raise InputError(f"--csv {args.csv}: cannot write ({exc.strerror or exc})") from None
+        text.append(f"time series: {args.csv}")
+    if args.json:
+        print(results_json(results, extra))
+    else:
+        print("\n".join(text))
+    return 0
