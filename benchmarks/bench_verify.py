@@ -1,0 +1,103 @@
+"""Benchmark of the Lyapunov verification (issue 3).
+
+Prints
+1. per-joint wall times of the default action (``--family auto``, Delta from the file, with
+   the interval proof and the largest-Delta bisection) for the paper's Table 1 gains;
+2. the baseline a user would otherwise run - one LP on a dense grid of the unit cube (no
+   exchange, no re-check) - timed in the same run, with the ratio;
+3. the verdict of every Table 1 joint for each family at Delta in {0.5, 1, 2, 5}, and the
+   largest certifiable Delta per family (bisection, numerical level).
+
+Usage: python benchmarks/bench_verify.py [--quick]   (--quick: only parts 1 and 2)
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from exo_verify.gains import load_gains  # noqa: E402
+from exo_verify.lyapunov import direct, scaling  # noqa: E402
+from exo_verify.lyapunov.verify import verify_joint  # noqa: E402
+
+SHORT = {"proven": "PROVEN", "numerically verified": "numeric", "not certified": "not-cert", "refuted": "REFUTED"}
+
+
+def table1(controller):
+    return load_gains(ROOT / "examples" / "gains" / f"table1_{controller}.yaml")
+
+
+def part_default():
+    print("== 1. default action per joint (family auto, Delta = 1, proof + largest-Delta bisection) ==")
+    total = {}
+    for c in ("dic", "3sta"):
+        gs = table1(c)
+        t0 = time.perf_counter()
+        for j in range(gs.n_joints):
+            r = verify_joint(c, gs.joint(j), 1.0, j + 1, "auto")
+            ld = "-" if r.largest_delta is None else f"{r.largest_delta:.3g}"
+            print(f"{c:5s} joint {j + 1}: {r.seconds:6.2f} s  {r.verdict:21s} family={r.family or '-':5s} "
+                  f"largest Delta={ld}")
+        total[c] = time.perf_counter() - t0
+        print(f"{c:5s} all {gs.n_joints} joints: {total[c]:.1f} s (target <= 60 s, <= 10 s per joint)")
+    return total
+
+
+def part_baseline():
+    print("\n== 2. exchange loop vs one dense-grid LP (what a user would otherwise run) ==")
+    for c, g in (("dic", {"k1": 37.3, "k2": 16.2, "k3": 28.2}), ("3sta", {"k1": 20.1, "k2": 5.5, "k3": 5.2})):
+        kn = scaling.normalise(c, g, 1.0)
+        k = [kn["k1"], kn["k2"], kn["k3"]]
+        fam = direct.prepare_family(c, "gf5", kn)
+        t0 = time.perf_counter()
+        res = direct.search(fam, k)
+        t_ex = time.perf_counter() - t0
+        fam2 = direct.prepare_family(c, "gf5", kn)
+        fam2.scale = fam.scale.copy()      # same balanced section, to compare like with like
+        X = direct.cube_grid(c, 60)
+        t0 = time.perf_counter()
+        rows = direct.evaluate_rates(fam2, X, k)
+        t_b, w_b, _ = direct.solve_lp(fam2, rows, 1.0)
+        t_dense = time.perf_counter() - t0
+        dc_e = direct.dense_check(fam, k, 1.0, res.w, seed=99) if res.feasible else None
+        dc_b = direct.dense_check(fam2, k, 1.0, w_b, seed=99) if t_b > 0 else None
+        print(f"{c:5s} gf5: exchange {t_ex:.2f} s ({res.n_working} points, re-check "
+              f"{'pass' if dc_e and dc_e.passed else 'fail'}) | dense LP {t_dense:.2f} s ({X.shape[0]} points, "
+              f"re-check {'pass' if dc_b and dc_b.passed else 'fail'}) | ratio dense/exchange {t_dense / t_ex:.1f}x")
+
+
+def part_sweep():
+    print("\n== 3. Table 1 verdicts per family and Delta (proof on, no bisection) ==")
+    for c in ("dic", "3sta"):
+        gs = table1(c)
+        for fam in ("paper", "gf4", "gf5", "gf6"):
+            for delta in (0.5, 1.0, 2.0, 5.0):
+                cells, times = [], []
+                for j in range(gs.n_joints):
+                    r = verify_joint(c, gs.joint(j), delta, j + 1, fam, bisect=False, paper=False)
+                    cells.append(SHORT[r.verdict])
+                    times.append(r.seconds)
+                print(f"{c:5s} {fam:5s} Delta={delta:<4g}: " + " ".join(f"{x:9s}" for x in cells)
+                      + f"  (max {max(times):.1f} s/joint)")
+        for fam in ("paper", "gf4", "gf5", "gf6"):
+            from exo_verify.lyapunov.verify import largest_delta
+            vals = []
+            for j in range(gs.n_joints):
+                d, _ = largest_delta(c, fam, gs.joint(j))
+                vals.append("-" if d is None else f"{d:.3g}")
+            print(f"{c:5s} {fam:5s} largest certifiable Delta (numerical): " + " ".join(f"{v:>7s}" for v in vals))
+
+
+if __name__ == "__main__":
+    t0 = time.perf_counter()
+    part_default()
+    part_baseline()
+    if "--quick" not in sys.argv:
+        part_sweep()
+    print(f"\ntotal {time.perf_counter() - t0:.1f} s")

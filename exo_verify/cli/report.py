@@ -1,0 +1,69 @@
+"""``exo-verify report``: one Markdown report comparing synthesised and paper gains.
+
+    exo-verify report --controller dic --delta auto --out report_dir
+"""
+
+from __future__ import annotations
+
+import sys
+
+
+def add_arguments(parser):
+    parser.add_argument("--controller", required=True, help="dic or 3sta")
+    parser.add_argument("--delta", default="auto", help="a number, a comma list, or auto (default)")
+    parser.add_argument("--out", required=True, metavar="DIR", help="directory for report.md, figures, gains")
+    parser.add_argument("--objective", default="torque", help="torque | rmse | margin (default torque)")
+    parser.add_argument("--family", default="auto", help="paper | gf4 | gf5 | gf6 | auto (default auto)")
+    parser.add_argument("--require", default="proof", help="proof (default) or numeric")
+    parser.add_argument("--duration", type=float, default=10.0, help="tracking-scenario length, s (default 10)")
+    parser.add_argument("--robot", metavar="FILE", help="robot YAML file (default: the shipped 5-DOF exoskeleton)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress display on stderr")
+
+
+def run(args) -> int:
+    import math
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    from ..errors import InputError
+    from ..simulate.experiments import ProgressBar
+    from ..symbolic_model import build_model
+    from ..synthesis.gain_search import OBJECTIVES, SynthesisFailed
+    from ..synthesis.report import build_report, write_markdown
+    from .search import check_common, parse_deltas
+
+    check_common(args)
+    if args.objective not in OBJECTIVES:
+        raise InputError(f"--objective {args.objective}: choose torque, rmse or margin")
+    if not (args.duration > 0 and math.isfinite(args.duration)):
+        raise InputError(f"--duration {args.duration}: must be a positive number of seconds")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {args.out}: exists and is not a directory")
+    model = build_model(args.robot)
+    quiet = args.no_progress
+
+    def say(msg):
+        if not quiet:
+            print(f"exo-verify report: {msg}", file=sys.stderr, flush=True)
+
+    deltas, basis = parse_deltas(args.delta, model.n, model=model, say=say)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=f".{out.name}.", dir=out.parent) as tmp:
+        try:
+            rep = build_report(args.controller, deltas, basis, tmp, args.objective, args.family, args.require,
+                               model, args.duration, say=say,
+                               progress_factory=lambda label, total: ProgressBar(total, label, not quiet))
+        except SynthesisFailed as exc:
+            print(f"exo-verify report: no certified gains: {exc}", file=sys.stderr)
+            return 1
+        write_markdown(rep, tmp)
+        out.mkdir(exist_ok=True)
+        for item in Path(tmp).iterdir():  # everything was built: move it into place
+            target = out / item.name
+            if target.is_dir():
+                shutil.rmtree(target)
+            shutil.move(str(item), str(target))
+    print(f"wrote {out / 'report.md'}")
+    return 0

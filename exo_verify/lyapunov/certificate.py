@@ -1,0 +1,265 @@
+"""Certificate files: the exact Lyapunov coefficients of every certified joint, as JSON.
+
+Layout (format ``exo-verify-certificate/1``)::
+
+    {"format": "exo-verify-certificate/1",
+     "joints": [{"joint": 1, "controller": "dic", "gains": {"k1": 30.0, "k2": 15.0, "k3": 10.0},
+                 "delta": 1.0, "family": "gf5", "coordinates": ["e1", "e2", "e3"],
+                 "terms": [{"e1": ["4/3", "abs"], "e2": ["0", "abs"], "e3": ["0", "abs"]}, ...],
+                 "coefficients": ["12345/67108864", ...],
+                 "proof": {"proven": true, "margin": 1.2e-06, "v_min": ..., "vdot_max": ...,
+                           "n_boxes": 1234, "seconds": 1.5, "reason": "..."} or null,
+                 "evidence": {...free-form...}}]}
+
+Gains and delta are JSON numbers written with Python's shortest round-trip repr, so the exact
+binary floats that were proven are read back bit for bit.  Coefficients are exact rationals
+"p/q" (or "p").  The ``proof`` block records what the writer proved; ``exo-verify check``
+does not trust it and re-runs the proof (``exo_verify.lyapunov.interval_proof.prove``).
+
+:func:`read_certificate` validates strictly and raises :class:`InputError` naming the field.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import tempfile
+from fractions import Fraction
+
+from ..errors import InputError
+from .interval_proof import ProofResult
+from .terms import COORDINATES, Term
+
+FORMAT = "exo-verify-certificate/1"
+_TOP_KEYS = {"format", "joints"}
+_REQUIRED = {"joint", "controller", "gains", "delta", "family", "terms", "coefficients"}
+_OPTIONAL = {"coordinates", "proof", "evidence"}
+_GAIN_NAMES = ("k1", "k2", "k3")
+_RATIONAL = re.compile(r"^[+-]?\d+(/\d+)?$")
+_PROOF_NUMBERS = ("margin", "v_min", "vdot_max", "seconds")
+
+
+def _finite_or_none(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _proof_json(proof: ProofResult | None):
+    if proof is None:
+        return None
+    return {"proven": bool(proof.proven), "margin": _finite_or_none(proof.margin),
+            "v_min": _finite_or_none(proof.v_min), "vdot_max": _finite_or_none(proof.vdot_max),
+            "n_boxes": int(proof.n_boxes), "seconds": _finite_or_none(proof.seconds),
+            "reason": str(proof.reason)}
+
+
+def _jsonable(obj):
+    """Evidence made JSON-safe: numpy scalars/arrays to Python, non-finite floats to None,
+    Fractions to "p/q", anything else unknown to its str()."""
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, Fraction):
+        return _fraction_str(obj)
+    if hasattr(obj, "tolist") and not isinstance(obj, (str, bytes)):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, bool) or obj is None or isinstance(obj, (int, str)):
+        return obj
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    return str(obj)
+
+
+def _fraction_str(c) -> str:
+    c = Fraction(c)
+    return str(c.numerator) if c.denominator == 1 else f"{c.numerator}/{c.denominator}"
+
+
+def certificate_json(entries) -> dict:
+    """The JSON object of a certificate for ``entries`` (see :func:`write_certificate`)."""
+    joints = []
+    for i, ent in enumerate(entries):
+        controller = ent["controller"]
+        if controller not in COORDINATES:
+            raise InputError(f"certificate entry {i + 1}: controller '{controller}' has no Lyapunov certificate")
+        coords = COORDINATES[controller]
+        missing = [k for k in _GAIN_NAMES if k not in ent["gains"]]
+        if missing:
+            raise InputError(f"certificate entry {i + 1}: gains lack {', '.join(missing)}")
+        if len(ent["terms"]) != len(ent["coefficients"]):
+            raise InputError(f"certificate entry {i + 1}: {len(ent['terms'])} terms but "
+                             f"{len(ent['coefficients'])} coefficients")
+        joints.append({
+            "joint": int(ent["joint"]),
+            "controller": controller,
+            "gains": {k: float(ent["gains"][k]) for k in _GAIN_NAMES},
+            "delta": float(ent["delta"]),
+            "family": str(ent["family"]),
+            "coordinates": list(coords),
+            "terms": [t.to_json(coords) for t in ent["terms"]],
+            "coefficients": [_fraction_str(c) for c in ent["coefficients"]],
+            "proof": _proof_json(ent.get("proof")),
+            "evidence": _jsonable(dict(ent.get("evidence") or {})),
+        })
+    return {"format": FORMAT, "joints": joints}
+
+
+def write_certificate(path, entries) -> None:
+    """Write ``entries`` (list of dicts: joint, controller, gains, delta, family, terms,
+    coefficients, proof, evidence) to ``path`` as JSON, atomically (temp file, then rename)."""
+    text = json.dumps(certificate_json(entries), indent=1, allow_nan=False) + "\n"
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".cert-", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+# ------------------------------------------------------------------------------------------
+# Reading (strict).
+# ------------------------------------------------------------------------------------------
+
+def _number(x, where: str, positive: bool = True) -> float:
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        raise InputError(f"{where}: expected a number, got {x!r}")
+    x = float(x)
+    if not math.isfinite(x) or (positive and x <= 0):
+        raise InputError(f"{where}: expected a finite {'positive ' if positive else ''}number, got {x!r}")
+    return x
+
+
+def _rational(x, where: str) -> Fraction:
+    if not isinstance(x, str) or not _RATIONAL.match(x.strip()):
+        raise InputError(f"{where}: expected an exact rational string \"p/q\", got {x!r}")
+    try:
+        return Fraction(x.strip())
+    except ZeroDivisionError:
+        raise InputError(f"{where}: zero denominator in {x!r}") from None
+
+
+def _read_proof(obj, where: str):
+    if obj is None:
+        return None
+    if not isinstance(obj, dict):
+        raise InputError(f"{where}: expected an object or null")
+    missing = {"proven", "n_boxes", *_PROOF_NUMBERS} - set(obj)
+    extra = set(obj) - {"proven", "n_boxes", "reason", *_PROOF_NUMBERS}
+    if missing:
+        raise InputError(f"{where}: missing field(s) {', '.join(sorted(missing))}")
+    if extra:
+        raise InputError(f"{where}: unknown field(s) {', '.join(sorted(extra))}")
+    if not isinstance(obj["proven"], bool):
+        raise InputError(f"{where}.proven: expected true or false")
+    n = obj["n_boxes"]
+    if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+        raise InputError(f"{where}.n_boxes: expected a non-negative integer")
+    vals = {}
+    for k in _PROOF_NUMBERS:
+        v = obj[k]
+        if v is None:
+            vals[k] = float("nan")
+        elif isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise InputError(f"{where}.{k}: expected a number or null")
+        else:
+            vals[k] = float(v)
+    reason = obj.get("reason", "recorded in the certificate")
+    if not isinstance(reason, str):
+        raise InputError(f"{where}.reason: expected a string")
+    return ProofResult(obj["proven"], vals["v_min"], vals["vdot_max"], vals["margin"], n,
+                       vals["seconds"], reason, None)
+
+
+def _read_joint(obj, i: int) -> dict:
+    where = f"joints[{i}]"
+    if not isinstance(obj, dict):
+        raise InputError(f"{where}: expected an object")
+    missing = _REQUIRED - set(obj)
+    extra = set(obj) - _REQUIRED - _OPTIONAL
+    if missing:
+        raise InputError(f"{where}: missing field(s) {', '.join(sorted(missing))}")
+    if extra:
+        raise InputError(f"{where}: unknown field(s) {', '.join(sorted(extra))}")
+    joint = obj["joint"]
+    if isinstance(joint, bool) or not isinstance(joint, int) or joint < 1:
+        raise InputError(f"{where}.joint: expected a positive integer (1-based), got {joint!r}")
+    controller = obj["controller"]
+    if controller not in COORDINATES:
+        raise InputError(f"{where}.controller: expected one of {', '.join(COORDINATES)}, got {controller!r}")
+    coords = COORDINATES[controller]
+    if "coordinates" in obj and obj["coordinates"] != list(coords):
+        raise InputError(f"{where}.coordinates: expected {list(coords)} for {controller}")
+    gains = obj["gains"]
+    if not isinstance(gains, dict) or set(gains) != set(_GAIN_NAMES):
+        raise InputError(f"{where}.gains: expected exactly the keys {', '.join(_GAIN_NAMES)}")
+    gains = {k: _number(gains[k], f"{where}.gains.{k}") for k in _GAIN_NAMES}
+    delta = _number(obj["delta"], f"{where}.delta")
+    family = obj["family"]
+    if not isinstance(family, str) or not family:
+        raise InputError(f"{where}.family: expected a non-empty string")
+    terms, coeffs = obj["terms"], obj["coefficients"]
+    if not isinstance(terms, list) or not terms:
+        raise InputError(f"{where}.terms: expected a non-empty list")
+    if not isinstance(coeffs, list):
+        raise InputError(f"{where}.coefficients: expected a list")
+    if len(coeffs) != len(terms):
+        raise InputError(f"{where}.coefficients: {len(coeffs)} coefficients for {len(terms)} terms")
+    terms = [Term.from_json(t, coords, where=f"{where}.terms[{k}]") for k, t in enumerate(terms)]
+    if len(set(terms)) != len(terms):
+        raise InputError(f"{where}.terms: a term is listed twice")
+    coeffs = [_rational(c, f"{where}.coefficients[{k}]") for k, c in enumerate(coeffs)]
+    evidence = obj.get("evidence", {})
+    if evidence is None:
+        evidence = {}
+    if not isinstance(evidence, dict):
+        raise InputError(f"{where}.evidence: expected an object")
+    return {"joint": joint, "controller": controller, "gains": gains, "delta": delta, "family": family,
+            "terms": terms, "coefficients": coeffs,
+            "proof": _read_proof(obj.get("proof"), f"{where}.proof"), "evidence": evidence}
+
+
+def read_certificate(path) -> list:
+    """Entries of the certificate file ``path`` (InputError naming the field when malformed)."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+    except OSError as exc:
+        raise InputError(f"cannot read certificate {path}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise InputError(f"certificate {path}: not UTF-8 text") from None
+
+    def _no_constants(name):
+        raise InputError(f"certificate {path}: non-finite number {name} is not allowed")
+
+    try:
+        obj = json.loads(text, parse_constant=_no_constants)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"certificate {path}: invalid JSON at line {exc.lineno} column {exc.colno}: "
+                         f"{exc.msg}") from None
+    if not isinstance(obj, dict):
+        raise InputError(f"certificate {path}: expected a JSON object at the top level")
+    if obj.get("format") != FORMAT:
+        raise InputError(f"certificate {path}: format: expected \"{FORMAT}\", got {obj.get('format')!r}")
+    extra = set(obj) - _TOP_KEYS
+    if extra:
+        raise InputError(f"certificate {path}: unknown top-level field(s) {', '.join(sorted(extra))}")
+    joints = obj.get("joints")
+    if not isinstance(joints, list) or not joints:
+        raise InputError(f"certificate {path}: joints: expected a non-empty list")
+    try:
+        entries = [_read_joint(j, i) for i, j in enumerate(joints)]
+    except InputError as exc:
+        raise InputError(f"certificate {path}: {exc}") from None
+    seen = set()
+    for ent in entries:
+        if ent["joint"] in seen:
+            raise InputError(f"certificate {path}: joint {ent['joint']} is listed twice")
+        seen.add(ent["joint"])
+    return entries

@@ -1,0 +1,74 @@
+"""Gain synthesis and certified-region maps (the synthesis issue's tests)."""
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from exo_verify.cli.main import main
+from exo_verify.lyapunov.scaling import scale_gains
+from exo_verify.synthesis.gain_search import synthesise, write_outputs
+from exo_verify.synthesis.region_map import region_map
+
+SMALL = {"k1": (4.0, 8.0), "k2": (3.0,), "k3": (1.5,)}
+
+
+@pytest.fixture(scope="module")
+def synthesis_margin():
+    return synthesise("dic", [1.0, 4.0], objective="margin", grid=SMALL)
+
+
+def test_synthesised_gains_pass_check(synthesis_margin, tmp_path, capsys):
+    res = synthesis_margin
+    assert all(r.verdict == "proven" for r in res.reports)
+    paths = write_outputs(res, tmp_path / "gains.yaml")
+    data = yaml.safe_load(paths["gains"].read_text())
+    assert data["controller"] == "dic" and len(data["gains"]["k1"]) == 2
+    assert main(["check", str(paths["certificate"])]) == 0
+    assert "proven" in capsys.readouterr().out.lower()
+    # the gains file is a valid gains file that `exo-verify` certifies at its own delta
+    assert main(["--controller", "dic", "--gains", str(paths["gains"]), "--family", "gf6",
+                 "--no-largest-delta", "--json"]) == 0
+
+
+def test_synthesised_gains_follow_the_scaling_law(synthesis_margin):
+    res = synthesis_margin
+    g1 = {k: res.gains[k][0] for k in ("k1", "k2", "k3")}
+    g4 = {k: res.gains[k][1] for k in ("k1", "k2", "k3")}
+    expected = scale_gains("dic", g1, 4.0)  # joint 2 has 4 x the Delta of joint 1
+    for k in ("k1", "k2", "k3"):
+        assert g4[k] == pytest.approx(expected[k], rel=1e-12)
+    assert res.reports[1].delta == 4.0 and res.reports[1].verdict == "proven"
+
+
+def test_map_agrees_with_direct_verification(tmp_path, capsys):
+    rmap = region_map("dic", 2.0, 4.0, (3.0, 20.0), (1.0, 10.0), 3, 2, families=("gf6",))
+    assert len(rmap.verdicts) == 2 and len(rmap.verdicts[0]) == 3
+    for i in (0, 1):
+        for j in (0, 2):
+            k1, k2 = float(rmap.k1[j]), float(rmap.k2[i])
+            f = tmp_path / f"g{i}{j}.yaml"
+            f.write_text(yaml.safe_dump({"controller": "dic", "delta": 2.0,
+                                         "gains": {"k1": [k1], "k2": [k2], "k3": [4.0]}}))
+            code = main(["--controller", "dic", "--gains", str(f), "--family", "gf6", "--no-largest-delta", "--json"])
+            report = json.loads(capsys.readouterr().out)
+            verdict = report["joints"][0]["verdict"]
+            if rmap.verdicts[i][j] == "proven":
+                assert verdict == "proven" and code == 0
+            else:
+                assert verdict != "proven" and code == 1
+
+
+def test_bad_search_options_exit_2(tmp_path, capsys):
+    for argv in (["search", "--controller", "ntsmc", "--delta", "1"],
+                 ["search", "--controller", "dic", "--delta", "-1"],
+                 ["search", "--controller", "dic", "--delta", "1", "--objective", "speed"],
+                 ["search", "--controller", "dic", "--delta", "1", "--joints", "7"],
+                 ["map", "--controller", "dic", "--k3", "0.5", "--delta", "1"],
+                 ["map", "--controller", "dic", "--k3", "2", "--family", "gf9"],
+                 ["report", "--controller", "dic", "--out", str(tmp_path / "r"), "--family", "x"]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not (tmp_path / "r").exists()
