@@ -17,7 +17,6 @@ A gain given as a single number applies to every joint.  ``delta`` is the bound 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
@@ -27,6 +26,7 @@ import yaml
 
 from .controllers import LAWS
 from .errors import InputError
+from .validation import number, read_yaml
 
 ALLOWED_TOP = ("controller", "delta", "gains")
 
@@ -70,16 +70,7 @@ class GainSet:
 
 
 def _number(value, where: str, positive: bool = True) -> float:
-    if isinstance(value, str):  # YAML 1.1 reads exponent forms such as 1e3 or 1.0e7 as strings
-        try:
-            value = float(value)
-        except ValueError:
-            raise InputError(f"{where}: expected a number, got {value!r}") from None
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(f"{where}: expected a number, got {value!r}")
-    x = float(value)
-    if not math.isfinite(x):
-        raise InputError(f"{where}: must be finite, got {value!r}")
+    x = number(value, where)
     if positive and x <= 0:
         raise InputError(f"{where}: must be positive, got {value!r}")
     return x
@@ -178,18 +169,7 @@ def load_gains(path, controller: Optional[str] = None) -> GainSet:
     InputError
         With one line naming the file and the problem.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(f"{path}: gains file not found")
-    try:
-        data = yaml.safe_load(p.read_text())
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise InputError(f"{path}: YAML syntax error{where}: {getattr(exc, 'problem', exc)}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read the file ({exc})") from None
-    return gains_from_dict(data, str(path), controller)
+    return gains_from_dict(read_yaml(path, "gains file"), str(path), controller)
 
 
 def save_gains(gs: GainSet, path) -> None:

@@ -8,7 +8,6 @@ Readings (the text extraction confuses |x|^p and sign(x)|x|^p, written [x]^p her
   derivation gives 2 w2.  The l6bar term prints |e3|^3; it is [e3]^3 = e3^3.
 """
 
-import casadi as ca
 import numpy as np
 import pytest
 

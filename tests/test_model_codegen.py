@@ -5,7 +5,6 @@ import subprocess
 
 import casadi as ca
 import numpy as np
-import pytest
 
 from exo_verify.cli.main import main
 from exo_verify.symbolic_model.codegen import STRICT_FLAGS, compile_functions, write_model_c

@@ -73,3 +73,12 @@ def test_default_robot_is_the_documented_exoskeleton():
     expected = [(-45, 90), (0, 90), (-90, 90), (0, 125), (-75, 75)]  # the paper's Table 5
     for (lo, hi), (elo, ehi) in zip(deg, expected):
         assert abs(lo - elo) < 1e-6 and abs(hi - ehi) < 1e-6
+
+
+def test_limits_in_degrees_are_refused(tmp_path):
+    data = copy.deepcopy(BASE)
+    data["links"][0]["limits"] = [-45, 90]
+    path = tmp_path / "deg.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(InputError, match="radians"):
+        load_robot(str(path))

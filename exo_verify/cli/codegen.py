@@ -16,6 +16,9 @@ def run(args) -> int:
 
     if not args.name.isidentifier():
         raise InputError(f"--name {args.name!r}: must be a C identifier")
+    from ..validation import check_output_dir
+
+    check_output_dir(args.out, "--out")
     model = build_model(args.robot)
     result = write_model_c(model, args.out, args.name)
     for path in result["files"].values():

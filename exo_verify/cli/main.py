@@ -70,10 +70,11 @@ def main(argv=None) -> int:
             return 0
         if argv and argv[0] == "--help-verify":
             argv = ["--help"]
+        if argv and not argv[0].startswith("-") and argv[0] not in SUBCOMMANDS:
+            raise InputError(f"unknown subcommand '{argv[0]}' (subcommands: {', '.join(SUBCOMMANDS)}; "
+                             f"verification is the default: exo-verify --controller C --gains FILE)")
         name = argv[0] if argv and argv[0] in SUBCOMMANDS else "verify"
         rest = argv[1:] if argv and argv[0] == name else argv
-        if name not in SUBCOMMANDS:
-            raise InputError(f"unknown subcommand '{name}'")
         parser = build_parser(name)
         try:
             args = parser.parse_args(rest)
@@ -84,6 +85,15 @@ def main(argv=None) -> int:
         return int(status)
     except InputError as exc:
         print(f"exo-verify: error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # output piped into e.g. `head`: stop quietly
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except OSError as exc:  # a file could not be read or written: unusable input, one line
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        print(f"exo-verify: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("exo-verify: interrupted", file=sys.stderr)

@@ -63,20 +63,31 @@ def run(args) -> int:
         raise InputError(f"--family {args.family!r}: use a comma list of {', '.join(AUTO_ORDER)}")
     if not 2 <= args.n <= 200:
         raise InputError(f"--n {args.n}: must be between 2 and 200")
+    from ..validation import check_output_file
+
     out = Path(args.out)
-    if out.suffix.lower() != ".png" or not out.parent.exists():
-        raise InputError(f"--out {args.out}: expected a .png path in an existing directory")
+    if out.suffix.lower() != ".png":
+        raise InputError(f"--out {args.out}: expected a .png file name")
+    check_output_file(out, "--out")
+    if args.json:
+        check_output_file(args.json, "--json")
     a1, a2, _ = EXPONENTS[args.controller]
     k1r = _range(args.k1_range, (0.5 * args.delta ** a1, 40 * args.delta ** a1), "k1")
     k2r = _range(args.k2_range, (0.3 * args.delta ** a2, 15 * args.delta ** a2), "k2")
     bar = ProgressBar(args.n * args.n, "map", not args.no_progress)
     rmap = region_map(args.controller, args.delta, args.k3, k1r, k2r, args.n, args.n, families,
                       use_proof=not args.no_proof, refute=args.refute, progress=bar)
-    plot_map(rmap, out)
-    if args.json:
-        tmp = Path(args.json + ".tmp")
-        tmp.write_text(json.dumps(rmap.to_json(), indent=1))
-        tmp.replace(args.json)
+    tmp_json = Path(args.json + ".tmp") if args.json else None
+    if tmp_json is not None:
+        tmp_json.write_text(json.dumps(rmap.to_json(), indent=1))
+    try:
+        plot_map(rmap, out)
+    except BaseException:
+        if tmp_json is not None:
+            tmp_json.unlink(missing_ok=True)
+        raise
+    if tmp_json is not None:
+        tmp_json.replace(args.json)
     counts = ", ".join(f"{k}: {v}" for k, v in sorted(rmap.counts().items()))
     print(f"{args.n}x{args.n} map of {args.controller} at k3 = {args.k3:g}, Delta = {args.delta:g} "
           f"({rmap.seconds:.1f} s): {counts}")

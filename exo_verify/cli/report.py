@@ -12,16 +12,12 @@ def add_arguments(parser):
     parser.add_argument("--controller", required=True, help="dic or 3sta")
     parser.add_argument("--delta", default="auto", help="a number, a comma list, or auto (default)")
     parser.add_argument("--out", required=True, metavar="DIR", help="directory for report.md, figures, gains")
-    parser.add_argument("--objective", default="torque", help="torque | rmse | margin (default torque)")
-    parser.add_argument("--family", default="auto", help="paper | gf4 | gf5 | gf6 | auto (default auto)")
-    parser.add_argument("--require", default="proof", help="proof (default) or numeric")
-    parser.add_argument("--duration", type=float, default=10.0, help="tracking-scenario length, s (default 10)")
-    parser.add_argument("--robot", metavar="FILE", help="robot YAML file (default: the shipped 5-DOF exoskeleton)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress display on stderr")
+    from .search import add_synthesis_options
+
+    add_synthesis_options(parser)
 
 
 def run(args) -> int:
-    import math
     import shutil
     import tempfile
     from pathlib import Path
@@ -36,11 +32,13 @@ def run(args) -> int:
     check_common(args)
     if args.objective not in OBJECTIVES:
         raise InputError(f"--objective {args.objective}: choose torque, rmse or margin")
-    if not (args.duration > 0 and math.isfinite(args.duration)):
-        raise InputError(f"--duration {args.duration}: must be a positive number of seconds")
+    from ..simulate.loop import n_steps_for
+
+    n_steps_for(args.duration, 1e-3)  # the same limits as `exo-verify simulate`
+    from ..validation import check_output_dir
+
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {args.out}: exists and is not a directory")
+    check_output_dir(out, "--out")
     model = build_model(args.robot)
     quiet = args.no_progress
 

@@ -19,13 +19,18 @@ def add_arguments(parser):
                         help="bound on |d f/dt| (rad/s^3): a number, a comma list (one per joint), or auto "
                              "(estimated along the tracking scenario over sampled plants)")
     parser.add_argument("--joints", help="comma list of 1-based joints to synthesise (default all)")
+    parser.add_argument("--out", metavar="FILE", help="write the gains file here (certificate beside it)")
+    parser.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
+    add_synthesis_options(parser)
+
+
+def add_synthesis_options(parser):
+    """Options shared by ``search`` and ``report``."""
     parser.add_argument("--family", default="auto", help="paper | gf4 | gf5 | gf6 | auto (default auto)")
     parser.add_argument("--objective", default="torque", help="torque | rmse | margin (default torque)")
     parser.add_argument("--require", default="proof", help="proof (default) or numeric")
-    parser.add_argument("--duration", type=float, default=10.0, help="tracking-scenario length for the objective, s")
+    parser.add_argument("--duration", type=float, default=10.0, help="tracking-scenario length, s (default 10)")
     parser.add_argument("--robot", metavar="FILE", help="robot YAML file (default: the shipped 5-DOF exoskeleton)")
-    parser.add_argument("--out", metavar="FILE", help="write the gains file here (certificate beside it)")
-    parser.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
     parser.add_argument("--no-progress", action="store_true", help="no progress display on stderr")
 
 
@@ -78,7 +83,6 @@ def check_common(args):
 
 
 def run(args) -> int:
-    import math
     from pathlib import Path
 
     from ..errors import InputError
@@ -90,12 +94,15 @@ def run(args) -> int:
     check_common(args)
     if args.objective not in OBJECTIVES:
         raise InputError(f"--objective {args.objective}: choose torque, rmse or margin")
-    if not (args.duration > 0 and math.isfinite(args.duration)):
-        raise InputError(f"--duration {args.duration}: must be a positive number of seconds")
+    from ..simulate.loop import n_steps_for
+
+    n_steps_for(args.duration, 1e-3)  # the same limits as `exo-verify simulate`
     if args.out is not None:
+        from ..validation import check_output_file
+
+        check_output_file(args.out, "--out")
         out = Path(args.out)
-        if out.is_dir() or not out.parent.exists():
-            raise InputError(f"--out {args.out}: not a writable file path")
+        check_output_file(out.with_name(out.stem + ".certificate.json"), "--out (certificate beside it)")
     model = build_model(args.robot)
     joints = parse_joints(args.joints, model.n)
     quiet = args.no_progress

@@ -10,7 +10,6 @@ analysis (the paper gives none): that request is unusable input (exit 2, use
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 
@@ -90,9 +89,9 @@ def _check_options(args):
     if not (args.proof_time > 0 and np.isfinite(args.proof_time)):
         raise InputError(f"--proof-time: must be positive, got {args.proof_time}")
     if args.certificate:
-        parent = os.path.dirname(os.path.abspath(args.certificate))
-        if not os.path.isdir(parent):
-            raise InputError(f"--certificate: directory {parent} does not exist")
+        from ..validation import check_output_file
+
+        check_output_file(args.certificate, "--certificate")
 
 
 def proof_available() -> tuple:
@@ -125,7 +124,15 @@ def run(args) -> int:
         raise InputError(f"{gs.source}: no Lyapunov analysis for NTSMC (the paper gives none); "
                          f"use 'exo-verify simulate' for these gains")
     deltas, delta_basis = _deltas(args, gs)
-    from ..lyapunov.verify import format_table, verify_gainset
+    from ..lyapunov.verify import check_range, format_table, verify_gainset
+
+    for j in range(gs.n_joints):
+        check_range(gs.controller, gs.joint(j), float(deltas[j]), j + 1)
+    if args.simulate:
+        from ..simulate.experiments import check_joint_count
+        from ..symbolic_model import build_model
+
+        check_joint_count(gs, build_model())
 
     say = _progress(False)
     available, note = proof_available()

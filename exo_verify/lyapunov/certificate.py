@@ -116,6 +116,7 @@ def write_certificate(path, entries) -> None:
     try:
         with os.fdopen(fd, "w") as fh:
             fh.write(text)
+        os.chmod(tmp, 0o644)  # certificates are meant to be checked by anyone
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -139,10 +140,14 @@ def _number(x, where: str, positive: bool = True) -> float:
 def _rational(x, where: str) -> Fraction:
     if not isinstance(x, str) or not _RATIONAL.match(x.strip()):
         raise InputError(f"{where}: expected an exact rational string \"p/q\", got {x!r}")
+    if len(x) > 4000:  # Python refuses to parse longer integers (int max str digits)
+        raise InputError(f"{where}: rational with {len(x)} characters is too long (at most 4000)")
     try:
         return Fraction(x.strip())
     except ZeroDivisionError:
         raise InputError(f"{where}: zero denominator in {x!r}") from None
+    except ValueError as exc:
+        raise InputError(f"{where}: not a rational number ({exc})") from None
 
 
 def _read_proof(obj, where: str):

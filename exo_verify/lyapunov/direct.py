@@ -30,7 +30,7 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass, field
 from fractions import Fraction as Fr
-from typing import List, Optional
+from typing import Optional
 
 import casadi as ca
 import numpy as np

@@ -19,7 +19,7 @@ policy and the initial state.  This is simulation evidence, not a proof of insta
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import List, Optional
+from typing import Optional
 
 import casadi as ca
 import numpy as np

@@ -98,6 +98,23 @@ def necessary_condition(gains: dict, delta: float):
     return ok, f"k3 > Delta: {gains['k3']:g} {'>' if ok else '<='} {delta:g} (necessary, not sufficient)"
 
 
+#: normalised gains (Delta = 1) outside this range are beyond the LP's and the simulation's numerics
+SUPPORTED_RANGE = (1e-6, 1e6)
+
+
+def check_range(controller: str, gains: dict, delta: float, joint: int = 1) -> None:
+    """InputError when the gains normalised to Delta = 1 are outside :data:`SUPPORTED_RANGE`."""
+    from ..errors import InputError
+
+    kn = scaling.normalise(controller, gains, delta)
+    lo, hi = SUPPORTED_RANGE
+    bad = {k: v for k, v in kn.items() if not lo <= v <= hi}
+    if bad:
+        desc = ", ".join(f"{k} {v:.3g}" for k, v in bad.items())
+        raise InputError(f"joint {joint}: gains normalised to Delta = 1 ({desc}) are outside the supported range "
+                         f"[{lo:g}, {hi:g}]; check the units of the gains and of delta")
+
+
 def families_for(option: str) -> List[str]:
     if option == "auto":
         return list(AUTO_ORDER)
@@ -124,7 +141,7 @@ def exact_coefficients(controller, family, terms, gains, delta, fam_norm, w_norm
     w = w / np.max(np.abs(w))
     fam = direct.prepare_family(controller, family, gains, terms)
     y, *_ = np.linalg.lstsq(fam.basis, w, rcond=None)
-    y_exact = [Fr(float(v)).limit_denominator(10 ** 12) for v in y]
+    y_exact = [Fr(float(v)) for v in y]  # exact binary values: no coefficient is rounded away at any scale
     coeffs = [sum((b[i] * yv for b, yv in zip(fam.basis_exact, y_exact)), Fr(0)) for i in range(len(terms))]
     sign_ok = all(sum((r[i] * coeffs[i] for i in range(len(terms))), Fr(0)) <= 0 for r in fam.le_exact)
     fam.scale = fam_norm.scale * np.array([delta ** (1 / 3), delta ** 0.5, delta])
@@ -177,19 +194,26 @@ def largest_delta(controller: str, family: str, gains: dict, known_ok: Optional[
                 f"(family {family}, {evals} searches; numerical level, not proven)")
 
 
-def _certify_family(rep, controller, fname, gains, delta, say, attempts: int = 3) -> bool:
+def _certify_family(rep, controller, fname, gains, delta, say, attempts: int = 3,
+                    search_delta: Optional[float] = None) -> bool:
     """Search, round, re-check; dense-check violators go back into the working set and the
-    final re-check always uses a grid and random points (new seed) the search never saw."""
+    final re-check always uses a grid and random points (new seed) the search never saw.
+
+    ``search_delta`` (>= delta) runs the search at a larger bound: worst-case V-dot grows with
+    Delta, so coefficients that work at search_delta work at delta; the re-check (and the
+    proof that follows) use the real delta.
+    """
     working = None
     k = [gains["k1"], gains["k2"], gains["k3"]]
+    sd = delta if search_delta is None else search_delta
     for attempt in range(attempts):
-        fam_n, res = _search_at(controller, fname, gains, delta, working)
+        fam_n, res = _search_at(controller, fname, gains, sd, working)
         rep.search = {"family": fname, "feasible": res.feasible, "lp_margin": _finite(res.t),
                       "rounds": res.rounds, "working_points": res.n_working, "reason": res.reason,
                       "attempt": attempt + 1}
         if not res.feasible:
             return False
-        coeffs, fam_o, sign_ok = exact_coefficients(controller, fname, fam_n.terms, gains, delta, fam_n, res.w)
+        coeffs, fam_o, sign_ok = exact_coefficients(controller, fname, fam_n.terms, gains, sd, fam_n, res.w)
         wf = np.array([float(c) for c in coeffs])
         say(f"joint {rep.joint}: independent dense re-check ({fname}, attempt {attempt + 1})")
         dc = direct.dense_check(fam_o, k, delta, wf, n=57 + 4 * attempt, seed=1000 + attempt)
@@ -216,6 +240,7 @@ def verify_joint(controller: str, gains: dict, delta: float, joint: int = 1, fam
     t0 = time.perf_counter()
     say = progress or (lambda msg: None)
     gains = {k: float(gains[k]) for k in ("k1", "k2", "k3")}
+    check_range(controller, gains, delta, joint)
     ok, nec = necessary_condition(gains, delta)
     rep = JointReport(joint, controller, gains, float(delta), "not certified", "", necessary=nec, necessary_ok=ok)
     if paper:
@@ -229,6 +254,17 @@ def verify_joint(controller: str, gains: dict, delta: float, joint: int = 1, fam
             rep.families_tried.append(fname)
             if _certify_family(rep, controller, fname, gains, delta, say):
                 break
+        else:
+            # far below the necessary bound the normalised gains are extreme and the LP is badly
+            # scaled; by monotonicity in Delta a certificate searched at a larger Delta also holds here
+            for sd in (gains["k3"] / 64, gains["k3"] / 16, gains["k3"] / 4):
+                if sd <= 2 * delta or rep.certified:
+                    continue
+                for fname in fams:
+                    say(f"joint {joint}: LP + exchange at Delta {sd:.3g} (monotone in Delta), family {fname}")
+                    if _certify_family(rep, controller, fname, gains, delta, say, search_delta=sd):
+                        rep.rests_on += f"; coefficients searched at Delta = {sd:.4g} >= {delta:g}"
+                        break
     if rep.certified and use_proof:
         say(f"joint {joint}: interval proof")
         rep.proof, rep.proof_note = _try_prove(controller, gains, delta, rep.terms, rep.coefficients, proof_time)
@@ -252,11 +288,12 @@ def verify_joint(controller: str, gains: dict, delta: float, joint: int = 1, fam
             if refute_sim:
                 from .refute import refute
                 say(f"joint {joint}: adversarial simulation")
-                kn = scaling.normalise(controller, gains, delta)
-                rr = refute(controller, kn, 1.0)
+                # simulate at k3 = 1 (gains of moderate size whatever Delta is): e = k3 z, Delta -> Delta / k3
+                kn = scaling.normalise(controller, gains, gains["k3"])
+                rr = refute(controller, kn, delta / gains["k3"])
                 if rr.refuted:
                     rep.verdict = "refuted"
-                    rep.refutation = rr.summary(state_factor=delta)   # simulated at Delta = 1: e = Delta z
+                    rep.refutation = rr.summary(state_factor=gains["k3"])
                     rep.rests_on = rep.refutation + " (simulation evidence, not a proof)"
                 else:
                     rep.rests_on += f"; adversarial simulation: {rr.summary()}"

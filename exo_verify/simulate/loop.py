@@ -328,10 +328,16 @@ def _noise(options: LoopOptions, n: int, n_steps: int) -> np.ndarray:
     return np.vstack([sq * rng.standard_normal((n, n_steps)), sdq * rng.standard_normal((n, n_steps))])
 
 
+MAX_DURATION = 600.0  # s: 600,000 samples at 1 kHz, about 100 MB of time series
+
+
 def n_steps_for(duration: float, h: float) -> int:
-    """Number of samples of a run of ``duration`` s (InputError unless positive)."""
+    """Number of samples of a run of ``duration`` s (InputError unless 0 < duration <= MAX_DURATION)."""
     if not (duration > 0 and math.isfinite(duration)):
         raise InputError(f"--duration must be a positive number of seconds, got {duration}")
+    if duration > MAX_DURATION:
+        raise InputError(f"--duration {duration:g} s: at most {MAX_DURATION:g} s per run "
+                         f"({MAX_DURATION / h:.0f} samples); split longer studies into several runs")
     return max(1, int(round(duration / h)))
 
 

@@ -88,7 +88,6 @@ def sympy_model(robot):
     g = sp.Matrix(robot.gravity)
     R, o, w = sp.eye(3), sp.zeros(3, 1), sp.zeros(3, 1)
     T, P = 0, 0
-    jac = []  # d o / d q_j as matrices, built with the chain rule
     for i, link in enumerate(robot.links):
         axis = R[:, 2]
         Ri, pi = _dh(ring, i, link)

@@ -28,16 +28,15 @@ positive definite and physically consistent).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Optional
 
 import numpy as np
-import yaml
 
 from ..errors import InputError
+from ..validation import number, read_yaml
 
 CONVENTIONS = ("dh",)
 TOP_KEYS = {"name", "gravity", "convention", "links", "description", "sources", "assumptions"}
@@ -93,18 +92,7 @@ class RobotDescription:
         return {key: arr[:, i] for i, key in enumerate(UNCERTAINTY_KEYS)}
 
 
-def _num(value, where: str) -> float:
-    if isinstance(value, str):  # YAML 1.1 reads exponent forms such as 1e3 or 1.0e7 as strings
-        try:
-            value = float(value)
-        except ValueError:
-            raise InputError(f"{where}: expected a number, got {value!r}") from None
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(f"{where}: expected a number, got {value!r}")
-    x = float(value)
-    if not math.isfinite(x):
-        raise InputError(f"{where}: must be finite, got {value!r}")
-    return x
+_num = number
 
 
 def _vec(value, n: int, where: str) -> tuple:
@@ -162,6 +150,8 @@ def _parse_link(raw, i: int, where: str) -> Link:
     limits = _vec(_require(raw, "limits", w), 2, f"{w}.limits")
     if limits[0] >= limits[1]:
         raise InputError(f"{w}.limits: lower {limits[0]} must be below upper {limits[1]} (reversed?)")
+    if max(abs(limits[0]), abs(limits[1])) > 2 * 3.141592653589793:
+        raise InputError(f"{w}.limits: {list(limits)} exceeds one turn; angles are in radians (degrees given?)")
     unc = _require(raw, "uncertainty", w)
     if not isinstance(unc, dict):
         raise InputError(f"{w}.uncertainty: expected a mapping with mass, com, inertia")
@@ -213,14 +203,4 @@ def load_robot(path: Optional[str] = None) -> RobotDescription:
         One line naming the file, the field and what is wrong.
     """
     p = default_robot_path() if path is None else Path(path)
-    if not p.is_file():
-        raise InputError(f"{path}: robot file not found")
-    try:
-        data = yaml.safe_load(p.read_text())
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise InputError(f"{p}: YAML syntax error{where}: {getattr(exc, 'problem', exc)}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: cannot read the file ({exc})") from None
-    return robot_from_dict(data, str(p))
+    return robot_from_dict(read_yaml(p, "robot file"), str(p))

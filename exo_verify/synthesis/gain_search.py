@@ -201,6 +201,10 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
     say("verifying the chosen gains at each joint's Delta")
     reports = final_reports(controller, gains, deltas[np.array(joints) - 1], joints,
                             [c["family"] for c in chosen], require, executor)
+    bad = [f"{r.joint} ({r.verdict})" for r in reports if not level_ok(r.verdict, require)]
+    if bad:
+        raise SynthesisFailed(f"the chosen gains of joint(s) {', '.join(bad)} did not reach '{require}' when "
+                              f"verified at their own Delta; nothing is reported as certified")
     return SynthesisResult(controller, deltas[np.array(joints) - 1], joints, normalised, gains, reports,
                            results, objective, values, time.perf_counter() - t0, notes)
 
@@ -233,13 +237,23 @@ def write_outputs(result: SynthesisResult, out_path) -> dict:
     from ..gains import save_gains
     from ..lyapunov.certificate import write_certificate
 
+    import os
+
     out = Path(out_path)
     cert = out.with_name(out.stem + ".certificate.json")
     entries = [{"joint": r.joint, "controller": r.controller, "gains": r.gains, "delta": r.delta,
                 "family": r.family, "terms": r.terms, "coefficients": r.coefficients, "proof": r.proof,
                 "evidence": {"verdict": r.verdict, "rests_on": r.rests_on}} for r in result.reports]
-    write_certificate(cert, entries)
-    save_gains(result.gainset(), out)
+    tmp_cert, tmp_gains = cert.with_name(f".{cert.name}.tmp"), out.with_name(f".{out.name}.tmp")
+    try:
+        write_certificate(tmp_cert, entries)
+        save_gains(result.gainset(), tmp_gains)
+    except BaseException:
+        for t in (tmp_cert, tmp_gains):
+            t.unlink(missing_ok=True)
+        raise
+    os.replace(tmp_cert, cert)   # both complete: move the pair into place
+    os.replace(tmp_gains, out)
     return {"gains": out, "certificate": cert}
 
 

@@ -28,14 +28,43 @@ from .parallel import run_jobs
 LEVEL_ORDER = ("proven", "numerically verified", "not certified", "refuted")
 
 
+def _fast_proof(controller: str, gains: dict, delta: float, family: str) -> str:
+    """First LP of the search, rounded to exact coefficients, then straight to the interval proof.
+
+    When the proof succeeds the dense re-check that :func:`verify_joint` runs first is
+    redundant (the proof covers the whole cube), so a map skips it; anything not proven this
+    way goes through the full :func:`verify_joint` path, so verdicts agree with ``exo-verify``.
+    Returns "proven", "infeasible" (the LP that verify_joint would solve first has no positive
+    margin: the family cannot certify this point) or "open".
+    """
+    from ..lyapunov import verify as vf
+
+    if not vf.necessary_condition(gains, delta)[0]:
+        return "open"
+    fam_n, res = vf._search_at(controller, family, gains, delta)
+    if not res.feasible:
+        return "infeasible"
+    coeffs, _, sign_ok = vf.exact_coefficients(controller, family, fam_n.terms, gains, delta, fam_n, res.w)
+    if not sign_ok:
+        return "open"
+    proof, _ = vf._try_prove(controller, gains, delta, fam_n.terms, coeffs, 30.0)
+    return "proven" if proof is not None and proof.proven else "open"
+
+
 def map_job(controller: str, k1: float, k2: float, k3: float, delta: float, families: tuple,
             use_proof: bool, refute: bool) -> dict:
     """Verdict of one grid point (a picklable job)."""
     from ..lyapunov.verify import verify_joint
 
+    gains = {"k1": k1, "k2": k2, "k3": k3}
     best = {"verdict": "not certified", "family": None}
     for fam in families:
-        rep = verify_joint(controller, {"k1": k1, "k2": k2, "k3": k3}, delta, 1, fam, use_proof=use_proof,
+        fast = _fast_proof(controller, gains, delta, fam) if use_proof else "open"
+        if fast == "proven":
+            return {"verdict": "proven", "family": fam}
+        if fast == "infeasible" and k3 / 8 <= 2 * delta:  # verify_joint has no fallback to try either
+            continue
+        rep = verify_joint(controller, gains, delta, 1, fam, use_proof=use_proof,
                            bisect=False, paper=False, refute_sim=False)
         if rep.verdict == "refuted":  # necessary condition
             return {"verdict": "refuted", "family": None}
@@ -46,7 +75,7 @@ def map_job(controller: str, k1: float, k2: float, k3: float, delta: float, fami
     if best["family"] is None and refute:
         from ..lyapunov.refute import refute as adversarial
 
-        if adversarial(controller, scaling.normalise(controller, {"k1": k1, "k2": k2, "k3": k3}, delta), 1.0).refuted:
+        if adversarial(controller, scaling.normalise(controller, gains, k3), delta / k3).refuted:
             return {"verdict": "refuted", "family": None}
     return best
 

@@ -1,0 +1,81 @@
+"""Reading and validating user files: the helpers every loader shares.
+
+Each helper raises :class:`~exo_verify.errors.InputError` with one line naming the file or
+field and the problem.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import yaml
+
+from .errors import InputError
+
+
+def number(value, where: str) -> float:
+    """A finite real number from a parsed YAML/JSON value.
+
+    YAML 1.1 (PyYAML) reads exponent forms such as ``1e3`` or ``1.0e7`` as strings; numeric
+    strings are therefore accepted, anything else that is not an int or float is refused.
+    """
+    if isinstance(value, str):
+        try:
+            value = float(value)
+        except ValueError:
+            raise InputError(f"{where}: expected a number, got {value!r}") from None
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"{where}: expected a number, got {value!r}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise InputError(f"{where}: must be finite, got {value!r}")
+    return x
+
+
+def read_yaml(path, kind: str):
+    """Parsed content of a YAML file; ``kind`` names the file in messages ("gains file", ...)."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{path}: {kind} not found")
+    try:
+        return yaml.safe_load(p.read_text())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise InputError(f"{path}: YAML syntax error{where}: {getattr(exc, 'problem', exc)}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot read the file ({exc})") from None
+
+
+def _can_create_in(directory: Path) -> bool:
+    """True when a file can really be created in ``directory`` (a probe file, removed again)."""
+    import tempfile
+
+    try:
+        with tempfile.NamedTemporaryFile(dir=directory, prefix=".exo-verify-probe-"):
+            return True
+    except OSError:
+        return False
+
+
+def check_output_file(path, option: str) -> None:
+    """InputError unless ``path`` can be written as a file (checked before any long computation)."""
+    p = Path(path)
+    if p.is_dir():
+        raise InputError(f"{option} {path}: is a directory, expected a file path")
+    parent = p.resolve().parent
+    if not parent.is_dir():
+        raise InputError(f"{option} {path}: directory {parent} does not exist")
+    if not _can_create_in(parent):
+        raise InputError(f"{option} {path}: cannot write in {parent}")
+
+
+def check_output_dir(path, option: str) -> None:
+    """InputError unless ``path`` is a writable directory or can be created as one."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"{option} {path}: exists and is not a directory")
+    existing = p if p.exists() else next((a for a in p.resolve().parents if a.exists()), None)
+    if existing is None or not existing.is_dir() or not _can_create_in(existing):
+        raise InputError(f"{option} {path}: cannot create or write this directory")

@@ -1,0 +1,76 @@
+"""Regressions found by the acceptance review: each once gave a wrong verdict or a traceback."""
+
+import json
+
+import pytest
+import yaml
+
+from exo_verify.cli.main import main
+from exo_verify.lyapunov.scaling import scale_gains
+from exo_verify.lyapunov.verify import verify_joint
+
+
+def test_small_delta_does_not_fake_a_refutation():
+    """Paper DIC joint 2 at Delta = 0.01: the adversarial simulation must not blow up numerically."""
+    rep = verify_joint("dic", {"k1": 23.2, "k2": 3.2, "k3": 24.8}, 0.01, family="gf4", bisect=False, paper=False)
+    assert rep.verdict != "refuted", rep.rests_on
+
+
+@pytest.mark.parametrize("L", [0.01, 100.0])
+def test_scaling_law_holds_far_from_delta_one(L):
+    """A set proven at Delta = 1, scaled by the exact law, is proven at L * Delta (no coefficient rounds away)."""
+    base = {"k1": 3.2, "k2": 2.4, "k3": 1.5}
+    assert verify_joint("dic", base, 1.0, family="gf6", bisect=False, paper=False).verdict == "proven"
+    rep = verify_joint("dic", scale_gains("dic", base, L), L, family="gf6", bisect=False, paper=False)
+    assert rep.verdict == "proven", rep.rests_on
+    assert all(c != 0 for c in rep.coefficients)
+
+
+def test_certification_is_monotone_in_delta():
+    """Paper 3-STA joint 4 is proven at Delta = 1, so it is at Delta = 0.01 as well."""
+    g = {"k1": 20.1, "k2": 5.5, "k3": 5.2}
+    assert verify_joint("3sta", g, 1.0, family="gf5", bisect=False, paper=False).verdict == "proven"
+    assert verify_joint("3sta", g, 0.01, family="gf5", bisect=False, paper=False).verdict == "proven"
+
+
+def _gains_file(path, k1, delta=1.0, controller="dic"):
+    path.write_text(yaml.safe_dump({"controller": controller, "delta": delta,
+                                    "gains": {"k1": [k1], "k2": [1.0], "k3": [3.0]}}))
+    return str(path)
+
+
+def test_extreme_gains_are_unusable_input(tmp_path, capsys):
+    assert main(["--gains", _gains_file(tmp_path / "big.yaml", 1e300)]) == 2
+    err = capsys.readouterr().err
+    assert "supported range" in err and "Traceback" not in err
+    assert len([l for l in err.splitlines() if "error" in l]) == 1
+
+
+def test_unwritable_outputs_fail_before_the_work(tmp_path, capsys):
+    g = _gains_file(tmp_path / "g.yaml", 5.0)
+    for argv in (["--gains", g, "--certificate", str(tmp_path)],
+                 ["--gains", g, "--certificate", str(tmp_path / "missing" / "c.json")],
+                 ["search", "--controller", "dic", "--delta", "1", "--out", str(tmp_path / "nodir" / "g.yaml")],
+                 ["map", "--controller", "dic", "--k3", "2", "--n", "2", "--json", str(tmp_path / "no" / "m.json")],
+                 ["report", "--controller", "dic", "--out", g + "/sub"],
+                 ["codegen", "--out", g]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert "Traceback" not in err and err.strip().splitlines()[-1].startswith("exo-verify: error:"), argv
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.yaml"]
+
+
+def test_unknown_subcommand(capsys):
+    assert main(["bogus"]) == 2
+    assert "unknown subcommand 'bogus'" in capsys.readouterr().err
+
+
+def test_certificate_files_are_world_readable(tmp_path):
+    import stat
+
+    from exo_verify.lyapunov.certificate import write_certificate
+
+    path = tmp_path / "c.json"
+    write_certificate(path, [])
+    assert stat.S_IMODE(path.stat().st_mode) & 0o044 == 0o044
+    assert json.loads(path.read_text())["joints"] == []
