@@ -25,18 +25,21 @@ def _gains(controller):
     return load_gains(root / EXAMPLES[controller]).gains
 
 
-@pytest.mark.parametrize("controller", ["3sta", "ntsmc"])
+@pytest.mark.parametrize("controller", ["3sta", "dic", "ntsmc"])
 def test_fixed_step_and_adaptive_integration_agree(model, controller):
-    """RK4 (compiled) vs CVODES and IDAS (tol 1e-10) on a perturbed plant with the disturbance, 0.25 s."""
+    """RK4 (compiled) vs CVODES and IDAS (tol 1e-10) on a perturbed plant with the disturbance, 2 s
+    (the transient, where the states move fastest; the full 10 s agree to about 2e-7 as well)."""
     sc = get_scenario("tracking")
     p = model.sample_parameters(np.random.default_rng(1), 1)[0]
     g = _gains(controller)
-    a = simulate(model, sc, controller, g, p, duration=0.25)
+    a = simulate(model, sc, controller, g, p, duration=2.0)
     for integ in ("cvodes", "idas"):
-        b = simulate(model, sc, controller, g, p, duration=0.25, options=LoopOptions(integrator=integ))
+        b = simulate(model, sc, controller, g, p, duration=2.0, options=LoopOptions(integrator=integ))
         assert np.max(np.abs(a.q - b.q)) < 1e-6
         assert np.max(np.abs(a.dq - b.dq)) < 1e-6
-        assert np.max(np.abs(a.tau - b.tau)) < 1e-6 * np.max(np.abs(a.tau))  # N m, relative
+        # torque relative 1e-5: a sign() of the controller can flip one sample apart when the states
+        # differ by ~1e-8 near a switching instant (the integral state then differs by k3 h for a sample)
+        assert np.max(np.abs(a.tau - b.tau)) < 1e-5 * np.max(np.abs(a.tau))
 
 
 # NTSMC: the Table 2 gains (k1 = 1, k2 = 0.01) leave errors of ~0.01-0.08 rad on our model at 1 kHz
