@@ -71,3 +71,17 @@ def test_bad_search_options_exit_2(tmp_path, capsys):
         err = capsys.readouterr().err
         assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
     assert not (tmp_path / "r").exists()
+
+
+def test_map_verifies_the_paper_points_themselves():
+    """Each paper marker carries the verdict of those gains at the equivalent Delta (exact scaling)."""
+    from exo_verify.lyapunov.verify import verify_joint
+    from exo_verify.paper import TABLE1
+
+    rmap = region_map("dic", 1.0, 2.0, (1.0, 30.0), (1.0, 10.0), 2, 2, families=("gf6",))
+    assert [p["joint"] for p in rmap.paper_points] == [1, 2, 3, 4, 5]
+    p = rmap.paper_points[3]  # joint 4, proven up to Delta ~ 27 with gf6
+    gains = {k: TABLE1["dic"][k][3] for k in ("k1", "k2", "k3")}
+    assert p["delta_equivalent"] == pytest.approx(gains["k3"] / 2.0)
+    direct = verify_joint("dic", gains, p["delta_equivalent"], family="gf6", bisect=False, paper=False)
+    assert (p["verdict"] == "proven") == (direct.verdict == "proven")

@@ -74,7 +74,9 @@ def run(args) -> int:
     a1, a2, _ = EXPONENTS[args.controller]
     k1r = _range(args.k1_range, (0.5 * args.delta ** a1, 40 * args.delta ** a1), "k1")
     k2r = _range(args.k2_range, (0.3 * args.delta ** a2, 15 * args.delta ** a2), "k2")
-    bar = ProgressBar(args.n * args.n, "map", not args.no_progress)
+    from ..paper import TABLE1
+
+    bar = ProgressBar(args.n * args.n + len(TABLE1[args.controller]["k1"]), "map", not args.no_progress)
     rmap = region_map(args.controller, args.delta, args.k3, k1r, k2r, args.n, args.n, families,
                       use_proof=not args.no_proof, refute=args.refute, progress=bar)
     tmp_json = Path(args.json + ".tmp") if args.json else None
@@ -92,9 +94,10 @@ def run(args) -> int:
     print(f"{args.n}x{args.n} map of {args.controller} at k3 = {args.k3:g}, Delta = {args.delta:g} "
           f"({rmap.seconds:.1f} s): {counts}")
     for p in rmap.paper_points:
-        verdict, fam, at = rmap.verdict_at(p["k1"], p["k2"])
         inside = k1r[0] <= p["k1"] <= k1r[1] and k2r[0] <= p["k2"] <= k2r[1]
-        where = f"nearest grid point {verdict}{f' ({fam})' if fam else ''}" if inside else "outside the map"
-        print(f"  paper joint {p['joint']}: equivalent to Delta = {p['delta_equivalent']:.4g} at this k3/Delta; {where}")
+        fam = f" ({p['family']})" if p.get("family") else ""
+        print(f"  paper joint {p['joint']} {tuple(round(v, 4) for v in p['paper_gains'].values())} at Delta = "
+              f"{p['delta_equivalent']:.4g} (same k3/Delta, marked at k1 = {p['k1']:.4g}, k2 = {p['k2']:.4g}"
+              f"{'' if inside else ', outside the map'}): {p['verdict']}{fam}")
     print(f"wrote {out}" + (f" and {args.json}" if args.json else ""), file=sys.stderr)
     return 0

@@ -323,9 +323,21 @@ def verify_gainset(gainset, deltas, family: str = "auto", use_proof: bool = True
                          bisect=bisect, progress=progress, **kw) for j in range(gainset.n_joints)]
 
 
+def basis_short(r: JointReport) -> str:
+    """What a verdict rests on, in a few words (the full sentence is ``r.rests_on``)."""
+    if r.verdict == "proven":
+        return "interval proof"
+    if r.verdict == "numerically verified":
+        return "samples, NOT a proof"
+    if r.verdict == "refuted":
+        return "k3 <= Delta (exact)" if not r.necessary_ok else "adversarial simulation"
+    return "no certificate found"
+
+
 def format_table(reports: List[JointReport]) -> str:
     """Human-readable table, one row per joint, then what each verdict rests on."""
-    head = f"{'joint':>5}  {'k1':>7} {'k2':>7} {'k3':>7}  {'Delta':>7}  {'paper conditions':<34} {'verdict':<21} {'family':<6} {'max Delta (family)':>18}"
+    head = (f"{'joint':>5}  {'k1':>7} {'k2':>7} {'k3':>7}  {'Delta':>7}  {'paper conditions':<34} {'verdict':<21} "
+            f"{'family':<6} {'max Delta (family)':>18}  {'rests on':<22}")
     lines = [head, "-" * len(head)]
     for r in reports:
         pc = "-" if r.paper is None else {"fail": "fail", "pass": "pass", "not evaluable": "not evaluable"}[r.paper.status]
@@ -335,7 +347,7 @@ def format_table(reports: List[JointReport]) -> str:
         md = "-" if r.largest_delta is None else f"{r.largest_delta:.3g}" + (f" ({fams[0]})" if fams else "")
         g = r.gains
         lines.append(f"{r.joint:>5}  {g['k1']:>7.4g} {g['k2']:>7.4g} {g['k3']:>7.4g}  {r.delta:>7.4g}  {pc:<34} "
-                     f"{r.verdict:<21} {r.family or '-':<6} {md:>18}")
+                     f"{r.verdict:<21} {r.family or '-':<6} {md:>18}  {basis_short(r):<22}")
     lines.append("")
     for r in reports:
         lines.append(f"joint {r.joint}: {r.verdict} - {r.rests_on}")

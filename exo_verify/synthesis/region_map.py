@@ -139,13 +139,18 @@ def region_map(controller: str, delta: float, k3: float, k1_range: Sequence[floa
     t0 = time.perf_counter()
     k1 = np.geomspace(k1_range[0], k1_range[1], n1)
     k2 = np.geomspace(k2_range[0], k2_range[1], n2)
+    pts = paper_points(controller, delta, k3)
     jobs = [(controller, float(a), float(b), float(k3), float(delta), tuple(families), use_proof, refute)
             for b in k2 for a in k1]
+    # the paper's points are verified themselves (exactly where they sit), not read off the grid
+    jobs += [(controller, p["k1"], p["k2"], float(k3), float(delta), tuple(families), use_proof, refute) for p in pts]
     res = run_jobs(map_job, jobs, executor, progress)
     verdicts = [[res[i * n1 + j]["verdict"] for j in range(n1)] for i in range(n2)]
     fams = [[res[i * n1 + j]["family"] for j in range(n1)] for i in range(n2)]
+    for p, r in zip(pts, res[n1 * n2:]):
+        p["verdict"], p["family"] = r["verdict"], r["family"]
     return RegionMap(controller, float(delta), float(k3), k1, k2, tuple(families), verdicts, fams, use_proof,
-                     refute, time.perf_counter() - t0, paper_points(controller, delta, k3))
+                     refute, time.perf_counter() - t0, pts)
 
 
 def plot_map(rmap: RegionMap, path) -> None:
@@ -174,7 +179,8 @@ def plot_map(rmap: RegionMap, path) -> None:
     ax.set_yscale("log")
     for p in rmap.paper_points:
         ax.plot(p["k1"], p["k2"], "k*", ms=11)
-        ax.annotate(f"J{p['joint']} (Δ={p['delta_equivalent']:.3g})", (p["k1"], p["k2"]), textcoords="offset points",
+        tag = p.get("verdict", "")
+        ax.annotate(f"J{p['joint']} (Δ={p['delta_equivalent']:.3g}: {tag})", (p["k1"], p["k2"]), textcoords="offset points",
                     xytext=(5, 5), fontsize=8)
     ax.set_xlabel("k1")
     ax.set_ylabel("k2")
@@ -182,7 +188,7 @@ def plot_map(rmap: RegionMap, path) -> None:
     ax.set_ylim(edges2[0], edges2[-1])
     name = {"dic": "DIC", "3sta": "3-STA"}[rmap.controller]
     ax.set_title(f"{name}: certified region, k3 = {rmap.k3:g}, Δ = {rmap.delta:g}\n"
-                 f"(stars: paper Table 1 joints scaled to this k3; label = the Δ they correspond to)", fontsize=9)
+                 f"(stars: paper Table 1 joints scaled to this k3; label = the Δ they correspond to and their own verdict)", fontsize=9)
     present = {(v, f if v in ("proven", "numerically verified") else None)
                for row, frow in zip(rmap.verdicts, rmap.verdict_family) for v, f in zip(row, frow)}
     handles = [Patch(color=colours[index[k]], label=k[0] if k[1] is None else f"{k[0]} ({k[1]})")
