@@ -172,9 +172,10 @@ def load_gains(path, controller: Optional[str] = None) -> GainSet:
     return gains_from_dict(read_yaml(path, "gains file"), str(path), controller)
 
 
-def save_gains(gs: GainSet, path) -> None:
-    """Write a gains file (atomically: a temporary file renamed into place)."""
+def save_gains(gs: GainSet, path, header: Optional[str] = None) -> None:
+    """Write a gains file (atomically: a temporary file renamed into place); ``header`` becomes comments."""
     p = Path(path)
     tmp = p.with_suffix(p.suffix + ".tmp")
-    tmp.write_text(yaml.safe_dump(gs.to_yaml_dict(), sort_keys=False))
+    lines = "".join(f"# {line}\n" for line in (header or "").splitlines())
+    tmp.write_text(lines + yaml.safe_dump(gs.to_yaml_dict(), sort_keys=False))
     tmp.replace(p)

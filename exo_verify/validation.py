@@ -62,8 +62,14 @@ def _can_create_in(directory: Path) -> bool:
 def check_output_file(path, option: str) -> None:
     """InputError unless ``path`` can be written as a file (checked before any long computation)."""
     p = Path(path)
+    if str(path) == "":
+        raise InputError(f"{option}: empty file name")
     if p.is_dir():
         raise InputError(f"{option} {path}: is a directory, expected a file path")
+    if p.is_symlink():
+        raise InputError(f"{option} {path}: is a symbolic link; give the path of the file itself")
+    if p.exists() and not p.is_file():
+        raise InputError(f"{option} {path}: exists and is not a regular file (device, FIFO or socket)")
     parent = p.resolve().parent
     if not parent.is_dir():
         raise InputError(f"{option} {path}: directory {parent} does not exist")

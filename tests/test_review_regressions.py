@@ -74,3 +74,54 @@ def test_certificate_files_are_world_readable(tmp_path):
     write_certificate(path, [])
     assert stat.S_IMODE(path.stat().st_mode) & 0o044 == 0o044
     assert json.loads(path.read_text())["joints"] == []
+
+
+def test_broken_pipe_is_never_success(monkeypatch):
+    import exo_verify.cli.model as model_cmd
+
+    def closed(args):
+        raise BrokenPipeError
+
+    monkeypatch.setattr(model_cmd, "run", closed)
+    import os
+    import sys
+
+    saved = os.dup(sys.stdout.fileno())
+    try:
+        assert main(["model"]) == 141
+    finally:
+        os.dup2(saved, sys.stdout.fileno())
+        os.close(saved)
+
+
+def test_non_regular_output_targets_are_refused(tmp_path, capsys):
+    import os
+
+    g = _gains_file(tmp_path / "g.yaml", 5.0)
+    fifo = tmp_path / "fifo.json"
+    os.mkfifo(fifo)
+    link = tmp_path / "link.json"
+    link.symlink_to(tmp_path / "target.json")
+    for target in (fifo, link, "/dev/null"):
+        assert main(["--gains", g, "--certificate", str(target), "--no-largest-delta"]) == 2, target
+        assert "Traceback" not in capsys.readouterr().err
+    assert fifo.exists() and not fifo.is_file() and link.is_symlink()
+    assert os.path.exists("/dev/null") and not os.path.isfile("/dev/null")
+
+
+@pytest.mark.parametrize("delta", ["1e-100", "1e300"])
+def test_delta_outside_the_supported_scale_is_unusable_input(tmp_path, capsys, delta):
+    g = tmp_path / "g.yaml"
+    g.write_text(yaml.safe_dump({"controller": "dic", "delta": float(delta),
+                                 "gains": {"k1": [3.2], "k2": [2.4], "k3": [1.5 * float(delta)]}}))
+    assert main(["--gains", str(g)]) == 2
+    assert "supported range" in capsys.readouterr().err
+    assert main(["map", "--controller", "dic", "--delta", delta, "--k3", str(2 * float(delta)), "--n", "2"]) == 2
+    assert main(["search", "--controller", "dic", "--delta", delta]) == 2
+
+
+def test_no_certificate_is_written_when_nothing_is_certified(tmp_path):
+    g = _gains_file(tmp_path / "g.yaml", 5.0, delta=3.5)  # k3 = 3 <= Delta: refuted
+    cert = tmp_path / "c.json"
+    assert main(["--gains", g, "--certificate", str(cert), "--no-largest-delta"]) == 1
+    assert not cert.exists()

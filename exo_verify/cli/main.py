@@ -86,11 +86,12 @@ def main(argv=None) -> int:
     except InputError as exc:
         print(f"exo-verify: error: {exc}", file=sys.stderr)
         return 2
-    except BrokenPipeError:  # output piped into e.g. `head`: stop quietly
+    except BrokenPipeError:  # stdout closed early (e.g. `| head`): the report was not delivered
         import os
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
+        print("exo-verify: output pipe closed before the report was complete", file=sys.stderr)
+        return 141  # never 0: a verdict that could not be written is not a success
     except OSError as exc:  # a file could not be read or written: unusable input, one line
         where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
         print(f"exo-verify: error: {where}{exc.strerror or exc}", file=sys.stderr)

@@ -55,6 +55,9 @@ def run(args) -> int:
         v = getattr(args, name)
         if not (v > 0 and math.isfinite(v)):
             raise InputError(f"--{name} {v}: must be a positive number")
+    from ..lyapunov.verify import check_delta
+
+    check_delta(args.delta, "--delta")
     if args.k3 <= args.delta:
         raise InputError(f"--k3 {args.k3} <= --delta {args.delta}: k3 > Delta is necessary; the map would be empty")
     families = [f.strip() for f in args.family.split(",") if f.strip()]

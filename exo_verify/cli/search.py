@@ -52,7 +52,12 @@ def parse_deltas(text: str, n: int, robot=None, model=None, say=None):
         values = [float(v) for v in text.split(",")]
     except ValueError:
         raise InputError(f"--delta {text!r}: expected a number, a comma list of numbers, or auto") from None
-    return parse_delta(values if len(values) > 1 else values[0], "--delta", n), "--delta"
+    from ..lyapunov.verify import check_delta
+
+    deltas = parse_delta(values if len(values) > 1 else values[0], "--delta", n)
+    for d in deltas:
+        check_delta(float(d), "--delta")
+    return deltas, "--delta"
 
 
 def parse_joints(text, n: int):

@@ -93,11 +93,9 @@ def _check_outputs(args):
     if args.plot and Path(args.plot).exists() and not Path(args.plot).is_dir():
         raise InputError(f"--plot {args.plot}: exists and is not a directory")
     if args.csv:
-        p = Path(args.csv)
-        if p.is_dir():
-            raise InputError(f"--csv {args.csv}: is a directory")
-        if not p.resolve().parent.is_dir():
-            raise InputError(f"--csv {args.csv}: directory {p.resolve().parent} does not exist")
+        from ..validation import check_output_file
+
+        check_output_file(args.csv, "--csv")
 
 
 def run(args) -> int:

@@ -153,8 +153,13 @@ def run(args) -> int:
         sim = simulate_gains(gs)
     if args.certificate:
         from ..lyapunov.certificate import write_certificate
-        write_certificate(args.certificate, _certificate_entries(reports))
-        say(f"certificate written to {args.certificate}")
+        entries = _certificate_entries(reports)
+        if entries:
+            write_certificate(args.certificate, entries)
+            say(f"certificate of joint(s) {', '.join(str(e['joint']) for e in entries)} of {len(reports)} "
+                f"written to {args.certificate}")
+        else:
+            say(f"no joint certified: no certificate written to {args.certificate}")
     if args.json:
         out = {"format": "exo-verify-report/1", "controller": gs.controller, "gains_file": gs.source,
                "delta_source": delta_basis, "family": args.family, "require": args.require,

@@ -100,12 +100,25 @@ def necessary_condition(gains: dict, delta: float):
 
 #: normalised gains (Delta = 1) outside this range are beyond the LP's and the simulation's numerics
 SUPPORTED_RANGE = (1e-6, 1e6)
+#: Delta (rad/s^3) outside this range: the exact coefficients of V(e / Delta) leave double precision
+DELTA_RANGE = (1e-4, 1e5)
+
+
+def check_delta(delta: float, where: str = "delta") -> None:
+    """InputError when Delta is outside :data:`DELTA_RANGE` (tested: proofs succeed within it)."""
+    from ..errors import InputError
+
+    lo, hi = DELTA_RANGE
+    if not lo <= delta <= hi:
+        raise InputError(f"{where} {delta:g}: outside the supported range [{lo:g}, {hi:g}] rad/s^3; "
+                         f"rescale time or units (the verdict is scale-invariant by the homogeneity law)")
 
 
 def check_range(controller: str, gains: dict, delta: float, joint: int = 1) -> None:
-    """InputError when the gains normalised to Delta = 1 are outside :data:`SUPPORTED_RANGE`."""
+    """InputError when Delta or the gains normalised to Delta = 1 are outside the supported ranges."""
     from ..errors import InputError
 
+    check_delta(delta, f"joint {joint}: Delta")
     kn = scaling.normalise(controller, gains, delta)
     lo, hi = SUPPORTED_RANGE
     bad = {k: v for k, v in kn.items() if not lo <= v <= hi}

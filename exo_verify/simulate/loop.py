@@ -336,7 +336,7 @@ def n_steps_for(duration: float, h: float) -> int:
     if not (duration > 0 and math.isfinite(duration)):
         raise InputError(f"--duration must be a positive number of seconds, got {duration}")
     if duration > MAX_DURATION:
-        raise InputError(f"--duration {duration:g} s: at most {MAX_DURATION:g} s per run "
+        raise InputError(f"--duration {duration!r} s: at most {MAX_DURATION:g} s per run "
                          f"({MAX_DURATION / h:.0f} samples); split longer studies into several runs")
     return max(1, int(round(duration / h)))
 

@@ -241,13 +241,19 @@ def write_outputs(result: SynthesisResult, out_path) -> dict:
 
     out = Path(out_path)
     cert = out.with_name(out.stem + ".certificate.json")
-    entries = [{"joint": r.joint, "controller": r.controller, "gains": r.gains, "delta": r.delta,
+    # joints are numbered as in the gains file written beside the certificate (1..k); the robot's
+    # joint numbers (they differ with --joints) are kept in the evidence and in the file's header
+    entries = [{"joint": i + 1, "controller": r.controller, "gains": r.gains, "delta": r.delta,
                 "family": r.family, "terms": r.terms, "coefficients": r.coefficients, "proof": r.proof,
-                "evidence": {"verdict": r.verdict, "rests_on": r.rests_on}} for r in result.reports]
+                "evidence": {"robot_joint": r.joint, "verdict": r.verdict, "rests_on": r.rests_on}}
+               for i, r in enumerate(result.reports)]
+    header = (f"synthesised by exo-verify search ({result.controller}, objective {result.objective}); "
+              f"entries are robot joints {', '.join(map(str, result.joints))}\n"
+              f"certificate: {cert.name} (check with: exo-verify check {cert.name})")
     tmp_cert, tmp_gains = cert.with_name(f".{cert.name}.tmp"), out.with_name(f".{out.name}.tmp")
     try:
         write_certificate(tmp_cert, entries)
-        save_gains(result.gainset(), tmp_gains)
+        save_gains(result.gainset(), tmp_gains, header)
     except BaseException:
         for t in (tmp_cert, tmp_gains):
             t.unlink(missing_ok=True)

@@ -62,7 +62,7 @@ def map_job(controller: str, k1: float, k2: float, k3: float, delta: float, fami
         fast = _fast_proof(controller, gains, delta, fam) if use_proof else "open"
         if fast == "proven":
             return {"verdict": "proven", "family": fam}
-        if fast == "infeasible" and k3 / 8 <= 2 * delta:  # verify_joint has no fallback to try either
+        if fast == "infeasible" and k3 / 4 <= 2 * delta:  # verify_joint's fallback (k3/4 at most) cannot run either
             continue
         rep = verify_joint(controller, gains, delta, 1, fam, use_proof=use_proof,
                            bisect=False, paper=False, refute_sim=False)
