@@ -125,3 +125,12 @@ def test_no_certificate_is_written_when_nothing_is_certified(tmp_path):
     cert = tmp_path / "c.json"
     assert main(["--gains", g, "--certificate", str(cert), "--no-largest-delta"]) == 1
     assert not cert.exists()
+
+
+def test_proof_margins_do_not_collapse_with_delta():
+    """The proof runs on the section scaled by Delta, so a scaled set keeps a margin of the same size."""
+    base = {"k1": 3.2, "k2": 2.4, "k3": 1.5}
+    m1 = verify_joint("dic", base, 1.0, family="gf6", bisect=False, paper=False).proof.margin
+    m100 = verify_joint("dic", scale_gains("dic", base, 100.0), 100.0, family="gf6", bisect=False,
+                        paper=False).proof.margin
+    assert m1 > 0 and m100 >= m1  # on the unit cube the second margin had been ~1e-15

@@ -6,11 +6,11 @@ coefficients, that the candidate ``V = sum_i c_i T_i`` (terms of
 
     V >= v_min > 0   and   max_{|df/dt| <= delta} dV/dt <= vdot_max < 0
 
-on the whole homogeneous unit cube max(|e1|^(1/3), |x2|^(1/2), |e3|) = 1 of the closed-loop
-error system (23) (DIC, x2 = e2) or (14) (3-STA, written in (e1, psi, e3), x2 = psi of eq. 11).
-Both systems are homogeneous of degree -1 with weights (3, 2, 1) and V is checked to be
-homogeneous of a degree m > 0, so the bounds on the cube extend to the whole state space by
-dilation: V is positive definite and, by homogeneity, dV/dt <= -kappa V^((m-1)/m) with
+on the whole homogeneous section max(|e1/D|^(1/3), |x2/D|^(1/2), |e3/D|) = 1, D = delta (the
+unit cube when delta = 1; see :func:`section`), of the closed-loop error system (23) (DIC,
+x2 = e2) or (14) (3-STA, written in (e1, psi, e3), x2 = psi of eq. 11).  Both systems are
+homogeneous of degree -1 with weights (3, 2, 1) and V is checked to be homogeneous of a degree
+m > 0, so the bounds on the section extend to the whole state space by dilation: V is positive definite and, by homogeneity, dV/dt <= -kappa V^((m-1)/m) with
 kappa > 0, which gives finite-time stability (the usual homogeneous Lyapunov argument).
 
 Method (independent code path: this module uses only ``terms.py`` and ``intervals.py``;
@@ -439,8 +439,12 @@ class _Evaluator:
 # Branch and bound.
 # --------------------------------------------------------------------------------------------
 
-def _initial_boxes(half: bool = False):
-    """The six faces of the cube, each split into its 4 sign orthants: u boxes and side signs.
+def _initial_boxes(half: bool = False, section=(1.0, 1.0, 1.0)):
+    """The six faces of the section box, each split into its 4 sign orthants: u boxes and side signs.
+
+    ``section = (a, b, c)`` gives the box max(|x1|/a, |x2|/b, |x3|/c) = 1 in x.  In x the dilation of
+    the homogeneous system is x -> t x, so every such box meets every dilation orbit exactly once:
+    any positive (a, b, c) is a valid section and a proof on it covers the whole state space.
 
     Face k (|x_k| = 1) with its two signs and the 4 orthants of the other two coordinates gives
     3 * 8 = 24 boxes.  With ``half`` only the faces x_k = +1 are kept (12 boxes): enough when
@@ -452,8 +456,8 @@ def _initial_boxes(half: bool = False):
             if half and signs[k] < 0:
                 continue
             l = [0.0, 0.0, 0.0]
-            h = [1.0, 1.0, 1.0]
-            l[k] = 1.0
+            h = [float(v) for v in section]
+            l[k] = h[k]
             lo.append(l)
             hi.append(h)
             sg.append(signs)
@@ -498,6 +502,17 @@ def _validate(controller, gains, delta, terms, coeffs):
     return out
 
 
+def section(delta: float) -> tuple:
+    """The section box of the proof for ``delta``: x half-widths (Delta^(1/3), Delta^(1/2), Delta).
+
+    It is the image of the homogeneous unit cube of the problem normalised to Delta = 1 (e = Delta z),
+    where the search balances V, so proven margins do not shrink with Delta.  The floats are whatever
+    they round to: any positive half-widths give a valid section (see :func:`_initial_boxes`).
+    """
+    d = float(delta)
+    return (d ** (1.0 / 3.0), d ** 0.5, d)
+
+
 def prove(controller: str, gains: Mapping, delta: float, terms: Sequence[Term], coeffs: Sequence,
           time_limit: float = 30.0, max_boxes: int = 3_000_000, min_width: float = 1e-9,
           batch: int = 20000) -> ProofResult:
@@ -523,7 +538,9 @@ def prove(controller: str, gains: Mapping, delta: float, terms: Sequence[Term], 
         return result(False, nan, nan, 0, f"not provable: {exc}")
     ev = _Evaluator(d)
     even = _is_even(terms, coeffs)
-    lo, hi, sg = _initial_boxes(half=even)
+    sec = section(delta)
+    min_width = min_width * min(sec)
+    lo, hi, sg = _initial_boxes(half=even, section=sec)
     stack = [(lo, hi, sg)]
     v_min, w_max, n_boxes = math.inf, -math.inf, 0
     while stack:
@@ -577,8 +594,9 @@ def prove(controller: str, gains: Mapping, delta: float, terms: Sequence[Term], 
         stack.append((np.concatenate([lo, lo_b]), np.concatenate([hi_a, hi]), np.concatenate([sg, sg])))
     sing = (f"; {d.n_cancelled} singular monomial(s) |e1|^(-1/3)... cancelled exactly"
             if d.n_cancelled else "")
-    faces = ("the faces x_k = +1 of the homogeneous unit cube (the faces x_k = -1 follow from the "
-             "symmetry V(-e) = V(e), f(-e) = -f(e))" if even else "the six faces of the homogeneous unit cube")
+    box = "the homogeneous section box with x half-widths " + ", ".join(f"{v:.6g}" for v in sec)
+    faces = (f"the faces x_k = +a_k of {box} (the faces x_k = -a_k follow from the "
+             "symmetry V(-e) = V(e), f(-e) = -f(e))" if even else f"the six faces of {box}")
     reason = (f"proven by interval branch and bound (float64, outward rounding) on {n_boxes} boxes "
               f"covering {faces}: V >= {v_min:.6g} and worst-case "
               f"V-dot (|df/dt| <= {float(delta):g}) <= {w_max:.6g}; both sign values on the switching "
