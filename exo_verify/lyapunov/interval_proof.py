@@ -516,7 +516,7 @@ def section(delta: float) -> tuple:
 def prove(controller: str, gains: Mapping, delta: float, terms: Sequence[Term], coeffs: Sequence,
           time_limit: float = 30.0, max_boxes: int = 3_000_000, min_width: float = 1e-9,
           batch: int = 20000) -> ProofResult:
-    """Prove V > 0 and worst-case V-dot < 0 on the homogeneous unit cube (see the module docstring).
+    """Prove V > 0 and worst-case V-dot < 0 on the Delta-scaled homogeneous section (:func:`section`).
 
     controller: "dic" | "3sta"; gains: {"k1","k2","k3"} floats (exact binary values); delta: bound on
     |df/dt| (rad/s^3); terms/coeffs: V = sum coeffs[i] * terms[i], coeffs exact (Fraction or int; floats

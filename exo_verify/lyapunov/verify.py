@@ -3,8 +3,8 @@
 Verdict levels (every report says which one and what it rests on):
 
 * ``proven`` - the interval proof (:mod:`.interval_proof`, ``prove()``) bounded V > 0 and
-  the worst-case V-dot < 0 over the whole homogeneous unit cube for the exact rational
-  coefficients reported.
+  the worst-case V-dot < 0 over a whole homogeneous section (the unit cube scaled by Delta)
+  for the exact rational coefficients reported.
 * ``numerically verified`` - LP + exchange loop found coefficients, and an independent dense
   re-check (a grid and random points the search never saw, plus local maximisation) found
   no violation of the rounded coefficients.  NOT a proof.
@@ -283,7 +283,7 @@ def verify_joint(controller: str, gains: dict, delta: float, joint: int = 1, fam
         rep.proof, rep.proof_note = _try_prove(controller, gains, delta, rep.terms, rep.coefficients, proof_time)
         if rep.proof is not None and getattr(rep.proof, "proven", False):
             rep.verdict = "proven"
-            rep.rests_on = (f"interval proof over {getattr(rep.proof, 'n_boxes', '?')} boxes of the unit cube, "
+            rep.rests_on = (f"interval proof over {getattr(rep.proof, 'n_boxes', '?')} boxes of the homogeneous section, "
                             f"margin {getattr(rep.proof, 'margin', float('nan')):.3g}, exact rational coefficients")
         else:
             rep.rests_on += f"; proof: {rep.proof_note or 'not proven'}"

@@ -106,7 +106,7 @@ def write_markdown(rep: Report, out_dir) -> Path:
         L.append(f"| {j + 1} | paper Table 1 | {p.gains['k1']:.4g} | {p.gains['k2']:.4g} | {p.gains['k3']:.4g} | "
                  f"{p.verdict} ({p.family or '-'}) | {_fmt(p.largest_delta)} | {p.rests_on} |")
     L += ["", "Verdict levels: **proven** (interval branch-and-bound proof of V > 0 and worst-case V-dot < 0 "
-          "on the homogeneous unit cube for the exact coefficients in the certificate), **numerically "
+          "on a homogeneous section (every dilation orbit) for the exact coefficients in the certificate), **numerically "
           "verified** (LP + exchange + dense re-check; sampled evidence, not a proof), **not certified** "
           "(no coefficients found in the families tried; says nothing about stability), **refuted** "
           "(a necessary condition fails or the adversarial simulation diverged).", "",
