@@ -17,7 +17,7 @@ A gain given as a single number applies to every joint.  ``delta`` is the bound 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
@@ -51,7 +51,6 @@ class GainSet:
     gains: dict
     delta: object = None
     source: str = "<memory>"
-    extra: dict = field(default_factory=dict)
 
     @property
     def n_joints(self) -> int:

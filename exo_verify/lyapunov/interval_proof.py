@@ -418,21 +418,26 @@ class _Evaluator:
             wup[idx] = best
         return vlo, wup
 
-    def point_values(self, x, signs):
-        """Rigorous (upper bound of V, lower bound of worst V-dot) at points x in u (N x 3), off the planes."""
-        n = x.shape[0]
+    def side_bounds(self, lo, hi, signs, form: str = "enclose"):
+        """(upper bound of V, lower bound of worst V-dot) on boxes in u with the boxes' own side
+        signs (valid off the coordinate planes); ``form`` is "natural" or "enclose"."""
+        n = lo.shape[0]
         vhi = np.empty(n)
         wlo = np.empty(n)
         code = ((signs > 0).astype(np.int64) * np.array([1, 2, 4])).sum(1)
         for c in np.unique(code):
             idx = np.nonzero(code == c)[0]
             s = tuple(int(v) for v in signs[idx[0]])
-            p = x[idx]
-            vhi[idx] = self._poly("V", s, s, 1).natural(p, p)[1]
+            a, b = lo[idx], hi[idx]
+            bound = lambda poly: getattr(poly, form)(a, b)  # noqa: E731
+            vhi[idx] = bound(self._poly("V", s, s, 1))[1]
             sg = s[self.d.sw]
-            wlo[idx] = np.maximum(self._poly("W", s, s, sg, 1).natural(p, p)[0],
-                                  self._poly("W", s, s, sg, -1).natural(p, p)[0])
+            wlo[idx] = np.maximum(bound(self._poly("W", s, s, sg, 1))[0], bound(self._poly("W", s, s, sg, -1))[0])
         return vhi, wlo
+
+    def point_values(self, x, signs):
+        """Rigorous (upper bound of V, lower bound of worst V-dot) at points x in u (N x 3), off the planes."""
+        return self.side_bounds(x, x, signs, "natural")
 
 
 # --------------------------------------------------------------------------------------------
@@ -628,15 +633,5 @@ def enclose_boxes(controller, gains, delta, terms, coeffs, x_lo, x_hi):
     hi = np.where(signs > 0, x_hi, -x_lo)
     ev = _Evaluator(d)
     vlo, wup = ev.bounds(lo, hi, signs)
-    n = lo.shape[0]
-    vhi = np.empty(n)
-    wlo = np.empty(n)
-    code = ((signs > 0).astype(np.int64) * np.array([1, 2, 4])).sum(1)
-    for c in np.unique(code):
-        idx = np.nonzero(code == c)[0]
-        s = tuple(int(v) for v in signs[idx[0]])
-        vhi[idx] = ev._poly("V", s, s, 1).enclose(lo[idx], hi[idx])[1]
-        sg = s[d.sw]
-        wlo[idx] = np.maximum(ev._poly("W", s, s, sg, 1).enclose(lo[idx], hi[idx])[0],
-                              ev._poly("W", s, s, sg, -1).enclose(lo[idx], hi[idx])[0])
+    vhi, wlo = ev.side_bounds(lo, hi, signs, "enclose")
     return vlo, vhi, wlo, wup

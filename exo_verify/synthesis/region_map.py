@@ -105,11 +105,6 @@ class RegionMap:
             out[key] = out.get(key, 0) + 1
         return out
 
-    def verdict_at(self, k1: float, k2: float) -> tuple:
-        j = int(np.argmin(np.abs(np.log(self.k1 / k1))))
-        i = int(np.argmin(np.abs(np.log(self.k2 / k2))))
-        return self.verdicts[i][j], self.verdict_family[i][j], (float(self.k1[j]), float(self.k2[i]))
-
     def to_json(self) -> dict:
         return {"controller": self.controller, "delta": self.delta, "k3": self.k3, "k1": self.k1.tolist(),
                 "k2": self.k2.tolist(), "families": list(self.families), "verdicts": self.verdicts,
