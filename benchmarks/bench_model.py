@@ -68,7 +68,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     from exo_verify.symbolic_model import build_model
-    from exo_verify.symbolic_model.codegen import compile_functions
+    from exo_verify.compile_cache import compile_functions
 
     with tempfile.TemporaryDirectory() as cache:
         t0 = time.perf_counter()
@@ -97,7 +97,8 @@ def main(argv=None) -> int:
         print(f"package BatchFunction, {N} states (compiled map, NumPy buffers, {fbatch.threads} threads): {t_ours:.3f} us/state")
 
         try:
-            from exo_verify.symbolic_model.pinocchio_reference import PinocchioReference
+            sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+            from pinocchio_reference import PinocchioReference  # the tests' independent oracle
             ref = PinocchioReference(model.robot)
         except ImportError:
             print("pinocchio not installed (pip install pin): no reference timing")

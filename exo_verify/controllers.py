@@ -30,7 +30,7 @@ eq. 8, the torque is tau = M_nom(q) u, eq. 7):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Mapping, Sequence
+from typing import Callable, Mapping
 
 import casadi as ca
 
@@ -116,10 +116,6 @@ LAWS = {
                  _ntsmc_surface, _ntsmc_feedback),
 }
 
-#: Controllers that have a Lyapunov analysis in the paper (3-STA and DIC).
-VERIFIABLE = ("3sta", "dic")
-
-
 def get_law(name: str) -> Law:
     """The :class:`Law` called ``name`` (``3sta``, ``dic`` or ``ntsmc``)."""
     from .errors import InputError
@@ -129,7 +125,3 @@ def get_law(name: str) -> Law:
     except KeyError:
         raise InputError(f"unknown controller '{name}': choose one of {', '.join(LAWS)}") from None
 
-
-def joint_gains(gains: Mapping[str, Sequence[float]], j: int) -> dict:
-    """The scalar gains of joint ``j`` (0-based) from per-joint gain lists."""
-    return {name: float(values[j]) for name, values in gains.items()}

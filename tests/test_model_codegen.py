@@ -7,7 +7,8 @@ import casadi as ca
 import numpy as np
 
 from exo_verify.cli.main import main
-from exo_verify.symbolic_model.codegen import STRICT_FLAGS, compile_functions, write_model_c
+from exo_verify.compile_cache import compile_functions
+from exo_verify.symbolic_model.codegen import STRICT_FLAGS, write_model_c
 
 
 def test_generated_code_compiles_strictly_and_matches(default_model, tmp_path):

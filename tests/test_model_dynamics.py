@@ -77,7 +77,7 @@ def test_fast_path_matches_lagrange_reference(any_model, which):
 
 def test_against_pinocchio_at_1000_states(any_model):
     pytest.importorskip("pinocchio")
-    from exo_verify.symbolic_model.pinocchio_reference import PinocchioReference
+    from pinocchio_reference import PinocchioReference
 
     ref = PinocchioReference(any_model.robot)
     rng = np.random.default_rng(4)

@@ -46,7 +46,7 @@ def run(args) -> int:
     from ..errors import InputError
     from ..lyapunov.scaling import EXPONENTS
     from ..lyapunov.verify import AUTO_ORDER
-    from ..simulate.experiments import ProgressBar
+    from ..progress import ProgressBar
     from ..synthesis.region_map import plot_map, region_map
 
     if args.controller not in ("dic", "3sta"):

@@ -23,7 +23,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from ..errors import InputError
-    from ..simulate.experiments import ProgressBar
+    from ..progress import ProgressBar
     from ..symbolic_model import build_model
     from ..synthesis.gain_search import OBJECTIVES, SynthesisFailed
     from ..synthesis.report import build_report, write_markdown

@@ -91,7 +91,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from ..errors import InputError
-    from ..simulate.experiments import ProgressBar
+    from ..progress import ProgressBar
     from ..symbolic_model import build_model
     from ..synthesis.gain_search import (OBJECTIVES, SynthesisFailed, all_certified, describe, synthesise,
                                          write_outputs)

@@ -31,8 +31,6 @@ from typing import Dict, List
 import casadi as ca
 import numpy as np
 
-UNDEFINED = "not evaluable: undefined in the source"
-
 VARS = {"dic": ["w1", "w2", "w3", "w13", "w23", "alpha"],
         "3sta": ["w1", "w12", "w2", "w13", "w23", "w3", "alpha1", "alpha2"]}
 

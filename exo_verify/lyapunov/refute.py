@@ -85,7 +85,7 @@ def _compiled(controller: str, chunk: int, batch: int):
     f = ca.Function(f"refute_{controller}_{chunk}_{batch}", ins, f.call(ins),
                     ["e", "k", "c", "delta", "h"], ["e_next"])
     try:
-        from ..symbolic_model.codegen import compile_functions
+        from ..compile_cache import compile_functions
         return compile_functions([f], name=f"refute_{controller}")[f.name()]
     except Exception:  # no compiler: the CasADi virtual machine is slower but exact
         return f

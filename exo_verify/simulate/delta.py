@@ -89,7 +89,7 @@ def estimate_delta(model=None, scenario="tracking", n_plants: int = 100, duratio
     basis : str      one line: what the estimate rests on
     """
     from ..symbolic_model import build_model
-    from ..symbolic_model.codegen import compile_functions
+    from ..compile_cache import compile_functions
 
     model = build_model() if model is None else model
     sc = get_scenario(scenario, model.n) if isinstance(scenario, str) else scenario

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from typing import Optional
@@ -26,6 +25,7 @@ from typing import Optional
 import numpy as np
 
 from ..errors import InputError
+from ..progress import ProgressBar
 from . import metrics as mt
 from .loop import LoopOptions, Rollout, compiled_rollout, n_steps_for, rollout_args, simulate
 from .scenarios import DEFAULT_DURATION, get_scenario
@@ -189,26 +189,6 @@ def format_comparison(results: list) -> str:
         out.append(f"{'Joint ' + str(j + 1):8}" + "".join(f"{r.metrics[j]['chattering']:>12.3g}" for r in results)
                    + "".join(f"{r.metrics[j]['energy']:>14.4g}" for r in results))
     return "\n".join(out)
-
-
-class ProgressBar:
-    """A one-line text progress bar on stderr (``enabled=False``: silent)."""
-
-    def __init__(self, total: int, label: str = "", enabled: bool = True, stream=None):
-        self.total, self.label, self.enabled = total, label, enabled
-        self.stream = stream or sys.stderr
-        self.t0 = time.perf_counter()
-
-    def __call__(self, done: int, total: Optional[int] = None) -> None:
-        if not self.enabled:
-            return
-        total = total or self.total
-        frac = done / total if total else 1.0
-        bar = "#" * int(30 * frac) + "." * (30 - int(30 * frac))
-        self.stream.write(f"\r{self.label} [{bar}] {done}/{total} {time.perf_counter() - self.t0:5.1f} s")
-        if done >= total:
-            self.stream.write("\n")
-        self.stream.flush()
 
 
 @dataclass

@@ -22,7 +22,7 @@ At every sample instant t_k = k h (h = 1 ms by default, the paper's delta of eq.
 
 The whole rollout of N samples is ONE casadi.Function (``mapaccum`` over the step
 Function); for ``rk4`` it is generated to C, compiled once by
-:func:`exo_verify.symbolic_model.codegen.compile_functions` and cached on disk.  Its
+:func:`exo_verify.compile_cache.compile_functions` and cached on disk.  Its
 inputs: x0 (3n: q, dq, L), t (1 x N sample times), p (true parameters), gains
 (stacked per gain name, n each), cfg (compensation flag, disturbance flag, encoder
 step, torque limits (n)), noise (2n x N); outputs: x (3n x N, the state at t_1..t_N)
@@ -314,7 +314,7 @@ def compiled_rollout(model, scenario: Scenario, controller: str, n_steps: int,
     make = rollout_function if kind == "series" else metrics_rollout_function
     f = make(model, scenario, controller, n_steps, options)
     if options.integrator == "rk4":
-        from ..symbolic_model.codegen import compile_functions
+        from ..compile_cache import compile_functions
         f = compile_functions([f], name=f.name())[f.name()]
     _MEMO[key] = (model, f)
     return f, time.perf_counter() - t0

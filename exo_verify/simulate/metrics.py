@@ -28,8 +28,6 @@ import numpy as np
 DEFAULT_BAND = 0.01
 
 METRIC_NAMES = ("rmse", "max_tau", "settling_time", "chattering", "energy")
-METRIC_UNITS = {"rmse": "rad", "max_tau": "N m", "settling_time": "s", "chattering": "N m",
-                "energy": "N^2 m^2 s"}
 
 
 def _2d(x) -> np.ndarray:

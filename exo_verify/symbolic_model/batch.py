@@ -2,7 +2,7 @@
 
 Calling a CasADi Function from Python costs tens of microseconds, and converting NumPy
 arrays to CasADi matrices costs almost a microsecond per state.  :class:`BatchFunction`
-compiles ``f.map(chunk)`` to C once (cached, see :mod:`.codegen`) and calls the compiled
+compiles ``f.map(chunk)`` to C once (cached, see :mod:`exo_verify.compile_cache`) and calls the compiled
 code through ``ctypes`` directly on the NumPy buffers, in chunks spread over threads
 (``ctypes`` releases the GIL during the call).
 
@@ -22,7 +22,7 @@ from typing import Optional
 import casadi as ca
 import numpy as np
 
-from .codegen import compile_library
+from ..compile_cache import compile_library
 
 _DBL_P = ctypes.POINTER(ctypes.c_double)
 

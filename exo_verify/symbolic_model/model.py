@@ -102,10 +102,6 @@ class Model:
         return self.robot.n
 
     @property
-    def parameter_names(self) -> list:
-        return parameters.names(self.robot)
-
-    @property
     def reference(self) -> dict:
         """Lagrange-derived reference Functions ``M(q,p)``, ``C(q,dq,p)``, ``G(q,p)``, ``energy`` (built lazily)."""
         if self._reference is None:

@@ -38,11 +38,6 @@ def nominal(robot: RobotDescription) -> np.ndarray:
     return np.array(rows, dtype=float).ravel()
 
 
-def names(robot: RobotDescription) -> list:
-    """Names of the entries of p, e.g. ``upper_arm.m``."""
-    return [f"{link.name}.{k}" for link in robot.links for k in NAMES]
-
-
 def perturbed(robot: RobotDescription, u) -> np.ndarray:
     """Parameters of a "true" plant: u in [-1, 1]^(3 n), per link (mass, com, inertia) factors.
 

@@ -25,9 +25,6 @@ import numpy as np
 from ..lyapunov import scaling
 from .parallel import run_jobs
 
-LEVEL_ORDER = ("proven", "numerically verified", "not certified", "refuted")
-
-
 def _fast_proof(controller: str, gains: dict, delta: float, family: str) -> str:
     """First LP of the search, rounded to exact coefficients, then straight to the interval proof.
 

@@ -18,11 +18,6 @@ import numpy as np
 
 from ..errors import InputError
 
-def paper_gainset(controller: str):
-    from ..paper import paper_gainset as table
-
-    return table(controller)
-
 
 @dataclass
 class Report:
@@ -44,6 +39,7 @@ def build_report(controller: str, deltas, delta_basis: str, out_dir, objective: 
     """Run the whole pipeline; figures go to ``out_dir``."""
     from ..gains import GainSet
     from ..lyapunov.verify import verify_gainset
+    from ..paper import paper_gainset
     from ..simulate.experiments import simulate_gains
     from ..simulate.plots import write_plots
     from .gain_search import synthesise, write_outputs

@@ -1,8 +1,10 @@
 """An independent implementation of the same robot in Pinocchio (test oracle, benchmark reference).
 
-Pinocchio (``pip install pin``, the package's ``test`` extra) is not a runtime
-dependency: it is used by the tests to check M, C, G and inverse dynamics, and by the
-benchmarks as the speed reference.  The robot description is translated joint by joint:
+Test-only: Pinocchio (``pip install pin``, the package's ``test`` extra) is not a runtime
+dependency.  The tests check M, C, G and inverse dynamics against it, and
+``benchmarks/bench_model.py`` uses it as the speed reference.  The DH placement below is
+written here on purpose rather than imported from the package: an oracle that shares the
+code it checks would not catch a mistake in it.  The robot description is translated joint by joint:
 joint i turns about z of DH frame i-1, and the constant placement from joint i to joint
 i+1 is ``Rz(offset) Tz(d) Tx(a) Rx(alpha)`` of link i.
 """

@@ -1,0 +1,109 @@
+"""Generated C, compiled once and cached on disk.
+
+* :func:`c_source` writes the C source and header of any list of CasADi Functions
+  (CasADi CodeGenerator conventions; C99, warning-free under ``-Wall -Wextra -Werror``).
+* :func:`compile_functions` generates, compiles (``gcc -O2 -shared``) and loads them back,
+  cached by a hash of the generated source in ``$EXO_VERIFY_CACHE`` (default
+  ``~/.cache/exo-verify``), so a rollout, a batch evaluator or a refutation kernel is built
+  once per machine and model.
+
+Every part that runs compiled code (``symbolic_model``, ``simulate``, ``lyapunov``) uses
+this module; it depends on nothing else in the package.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import subprocess
+import tempfile
+from pathlib import Path
+from typing import Iterable, Optional
+
+import casadi as ca
+
+_CG_OPTS = {"with_header": True, "casadi_real": "double", "casadi_int": "long long int"}
+
+_SIGNATURE = re.compile(r"^((?:static |CASADI_SYMBOL_EXPORT )?\w+ \w+\(([^)]*)\)) \{$", re.M)
+
+
+def _mark_parameters_used(source: str) -> str:
+    """Add ``(void)param;`` to generated function bodies.
+
+    CasADi's generated functions share one signature whether or not they use every
+    argument (work arrays, memory index); the casts make ``-Wextra -Werror`` builds pass
+    without disabling any warning.
+    """
+    def repl(match):
+        params = [p.strip().split()[-1].lstrip("*") for p in match.group(2).split(",")
+                  if p.strip() and p.strip() != "void"]
+        casts = " ".join(f"(void){p};" for p in params)
+        return f"{match.group(1)} {{\n  {casts}" if casts else match.group(0)
+    return _SIGNATURE.sub(repl, source)
+
+
+def c_source(functions: Iterable[ca.Function], name: str, directory: Path) -> tuple:
+    """Write ``{name}.c`` and ``{name}.h`` of ``functions`` into ``directory``; returns both paths."""
+    cg = ca.CodeGenerator(f"{name}.c", _CG_OPTS)
+    for f in functions:
+        cg.add(f)
+    cg.generate(str(directory) + os.sep)
+    c_file = directory / f"{name}.c"
+    c_file.write_text(_mark_parameters_used(c_file.read_text()))
+    return c_file, directory / f"{name}.h"
+
+
+def cache_dir() -> Path:
+    """Directory of compiled libraries: ``$EXO_VERIFY_CACHE`` or ``~/.cache/exo-verify``."""
+    root = os.environ.get("EXO_VERIFY_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "exo-verify")
+    return Path(root)
+
+
+def _compile_shared(c_file: Path, lib: Path, flags) -> None:
+    tmp_lib = lib.with_name(f".{lib.name}.{os.getpid()}.tmp")
+    cmd = ["gcc", *flags, "-fPIC", "-shared", str(c_file), "-o", str(tmp_lib), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"gcc failed on generated code: {proc.stderr.strip()[:2000]}")
+    tmp_lib.replace(lib)  # atomic: concurrent builders never see a half-written library
+
+
+def compile_library(functions, name: str = "exo_functions", cache: Optional[Path] = None,
+                    flags=("-O2",)) -> Path:
+    """Generate C for ``functions``, compile it to a shared library (cached) and return its path."""
+    functions = list(functions)
+    root = Path(cache) if cache is not None else cache_dir()
+    root.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        c_file, _ = c_source(functions, name, Path(tmp))
+        source = c_file.read_bytes()
+        digest = hashlib.sha256(source + " ".join(flags).encode() + ca.__version__.encode()).hexdigest()[:16]
+        lib = root / f"{name}_{digest}.so"
+        if not lib.exists():
+            _compile_shared(c_file, lib, list(flags))
+    return lib
+
+
+def compile_functions(functions, name: str = "exo_functions", cache: Optional[Path] = None,
+                      flags=("-O2",)) -> dict:
+    """Compile CasADi Functions to a shared library and load them back.
+
+    Parameters
+    ----------
+    functions : list of casadi.Function
+    name : str
+        Base name of the generated C file.
+    cache : Path, optional
+        Cache directory (default :func:`cache_dir`).
+    flags : sequence of str
+        gcc flags (``-fPIC -shared`` are added).
+
+    Returns
+    -------
+    dict of str -> casadi.Function
+        The compiled functions (``casadi.external``), keyed by name.
+    """
+    functions = list(functions)
+    lib = compile_library(functions, name, cache, flags)
+    return {f.name(): ca.external(f.name(), str(lib)) for f in functions}
