@@ -1,4 +1,4 @@
-"""Benchmark of the interval proof (exo_verify.lyapunov.interval_proof) and of `exo-verify check`.
+"""Benchmark of the interval proof (exo_verify.lyapunov.proof) and of `exo-verify check`.
 
 Prints, per proof, the number of boxes and the seconds; then a 5-joint certificate check (the
 fixture joint and four exact homogeneity rescalings of it, L = 64, 1/64, 4096, 1/4096); then the
@@ -23,8 +23,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from exo_verify.cli.check import check_entries  # noqa: E402
-from exo_verify.lyapunov import interval_proof as ip  # noqa: E402
+from exo_verify.lyapunov import check  # noqa: E402
+from exo_verify.lyapunov.proof import prove  # noqa: E402
+from exo_verify.lyapunov.proof.enclosure import Evaluator, IntervalPoly  # noqa: E402
+from exo_verify.lyapunov.proof.field import derive  # noqa: E402
 from exo_verify.lyapunov.certificate import read_certificate, write_certificate  # noqa: E402
 
 FIXTURE = ROOT / "tests" / "fixtures" / "dic_gf6_certificate.json"
@@ -42,7 +44,7 @@ def scaled(entry, L: F, joint: int) -> dict:
                 proof=None)
 
 
-def arb_baseline(poly: "ip._IntervalPoly", lo, hi):
+def arb_baseline(poly: IntervalPoly, lo, hi):
     """Per-box natural interval extension with python-flint arb (one Python loop iteration per box)."""
     from flint import arb, fmpq
 
@@ -60,10 +62,10 @@ def arb_baseline(poly: "ip._IntervalPoly", lo, hi):
 def main() -> None:
     entry = read_certificate(FIXTURE)[0]
     print("== single proofs (fixture joint: DIC, gains 3/3/1.5, delta 1, 15 terms of degree 6)")
-    res = ip.prove(entry["controller"], entry["gains"], entry["delta"], entry["terms"], entry["coefficients"])
+    res = prove(entry["controller"], entry["gains"], entry["delta"], entry["terms"], entry["coefficients"])
     print(f"prove: proven={res.proven} boxes={res.n_boxes} seconds={res.seconds:.2f} margin={res.margin:.4g}")
     sta = read_certificate(ROOT / "tests" / "fixtures" / "sta_gf5_certificate.json")[0]
-    res = ip.prove(sta["controller"], sta["gains"], sta["delta"], sta["terms"], sta["coefficients"])
+    res = prove(sta["controller"], sta["gains"], sta["delta"], sta["terms"], sta["coefficients"])
     print(f"3-STA fixture (gains 15/1/4, delta 1, degree 5, exact |e1|^(-1/3) cancellation): "
           f"proven={res.proven} boxes={res.n_boxes} seconds={res.seconds:.2f} margin={res.margin:.4g}")
 
@@ -72,18 +74,19 @@ def main() -> None:
         path = os.path.join(tmp, "five.json")
         write_certificate(path, entries)
         t0 = time.perf_counter()
-        results = check_entries(read_certificate(path))
+        results = check(read_certificate(path))
         total = time.perf_counter() - t0
     print("== check of a 5-joint certificate (exact rescalings of the fixture joint)")
-    for ent, r, problem in results:
+    for item in results:
+        ent, r, problem = item.entry, item.result, item.problem
         print(f"joint {ent['joint']}: gains {ent['gains']} delta {ent['delta']:g}: proven={r.proven} "
               f"boxes={r.n_boxes} seconds={r.seconds:.2f}{'' if problem is None else ' ' + problem}")
     print(f"check total: {total:.2f} s (requirement: <= 60 s)")
 
     print("== enclosure speed: vectorised numpy (outward rounding) vs per-box arb loop (baseline)")
-    d = ip._derive("dic", entry["gains"], entry["delta"], entry["terms"], entry["coefficients"])
-    ev = ip._Evaluator(d)
-    poly = ev._poly("W", (1, 1, 1), (1, 1, 1), 1, 1)
+    d = derive("dic", entry["gains"], entry["delta"], entry["terms"], entry["coefficients"])
+    ev = Evaluator(d)
+    poly = ev.poly("W", (1, 1, 1), (1, 1, 1), 1, 1)
     rng = np.random.default_rng(0)
     n = 4000
     lo = rng.uniform(0.01, 0.9, (n, 3))

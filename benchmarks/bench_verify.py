@@ -1,4 +1,4 @@
-"""Benchmark of the Lyapunov verification (issue 3).
+"""Benchmark of the Lyapunov verification.
 
 Prints
 1. per-joint wall times of the default action (``--family auto``, Delta from the file, with
@@ -22,8 +22,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from exo_verify.gains import load_gains  # noqa: E402
-from exo_verify.lyapunov import direct, scaling  # noqa: E402
-from exo_verify.lyapunov.verify import verify_joint  # noqa: E402
+from exo_verify.lyapunov import largest_delta, scaling, verify_joint  # noqa: E402
+from exo_verify.lyapunov.search import dense_check, prepare_family, search  # noqa: E402
+from exo_verify.lyapunov.search.family import evaluate_rates  # noqa: E402
+from exo_verify.lyapunov.search.lp import solve_lp  # noqa: E402
+from exo_verify.lyapunov.search.sampling import cube_grid  # noqa: E402
 
 SHORT = {"proven": "PROVEN", "numerically verified": "numeric", "not certified": "not-cert", "refuted": "REFUTED"}
 
@@ -53,19 +56,19 @@ def part_baseline():
     for c, g in (("dic", {"k1": 37.3, "k2": 16.2, "k3": 28.2}), ("3sta", {"k1": 20.1, "k2": 5.5, "k3": 5.2})):
         kn = scaling.normalise(c, g, 1.0)
         k = [kn["k1"], kn["k2"], kn["k3"]]
-        fam = direct.prepare_family(c, "gf5", kn)
+        fam = prepare_family(c, "gf5", kn)
         t0 = time.perf_counter()
-        res = direct.search(fam, k)
+        res = search(fam, k)
         t_ex = time.perf_counter() - t0
-        fam2 = direct.prepare_family(c, "gf5", kn)
+        fam2 = prepare_family(c, "gf5", kn)
         fam2.scale = fam.scale.copy()      # same balanced section, to compare like with like
-        X = direct.cube_grid(c, 60)
+        X = cube_grid(c, 60)
         t0 = time.perf_counter()
-        rows = direct.evaluate_rates(fam2, X, k)
-        t_b, w_b, _ = direct.solve_lp(fam2, rows, 1.0)
+        rows = evaluate_rates(fam2, X, k)
+        t_b, w_b, _ = solve_lp(fam2, rows, 1.0)
         t_dense = time.perf_counter() - t0
-        dc_e = direct.dense_check(fam, k, 1.0, res.w, seed=99) if res.feasible else None
-        dc_b = direct.dense_check(fam2, k, 1.0, w_b, seed=99) if t_b > 0 else None
+        dc_e = dense_check(fam, k, 1.0, res.w, seed=99) if res.feasible else None
+        dc_b = dense_check(fam2, k, 1.0, w_b, seed=99) if t_b > 0 else None
         print(f"{c:5s} gf5: exchange {t_ex:.2f} s ({res.n_working} points, re-check "
               f"{'pass' if dc_e and dc_e.passed else 'fail'}) | dense LP {t_dense:.2f} s ({X.shape[0]} points, "
               f"re-check {'pass' if dc_b and dc_b.passed else 'fail'}) | ratio dense/exchange {t_dense / t_ex:.1f}x")
@@ -85,10 +88,9 @@ def part_sweep():
                 print(f"{c:5s} {fam:5s} Delta={delta:<4g}: " + " ".join(f"{x:9s}" for x in cells)
                       + f"  (max {max(times):.1f} s/joint)")
         for fam in ("paper", "gf4", "gf5", "gf6"):
-            from exo_verify.lyapunov.verify import largest_delta
             vals = []
             for j in range(gs.n_joints):
-                d, _ = largest_delta(c, fam, gs.joint(j))
+                d = largest_delta(c, fam, gs.joint(j)).value
                 vals.append("-" if d is None else f"{d:.3g}")
             print(f"{c:5s} {fam:5s} largest certifiable Delta (numerical): " + " ".join(f"{v:>7s}" for v in vals))
 

@@ -30,14 +30,24 @@ eq. 8, the torque is tau = M_nom(q) u, eq. 7):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Callable, Mapping
 
 import casadi as ca
 
 
-def spow(x, r: float):
-    """``|x|^r * sign(x)`` (``sign(x)`` for ``r == 0``), elementwise."""
-    if isinstance(r, (int, float)) and r == 0:  # r may also be a CasADi symbol (gains as inputs)
+def spow(x, r):
+    """``|x|^r * sign(x)`` (``sign(x)`` for ``r == 0``), elementwise.
+
+    ``x`` is a CasADi expression or number, or any object with its own exact ``spow``
+    (the monomials of :mod:`exo_verify.lyapunov.algebra`); ``r`` a number, a Fraction or a
+    CasADi symbol (NTSMC's exponents are gains).
+    """
+    if hasattr(x, "spow"):
+        return x.spow(r)
+    if isinstance(r, Fraction):
+        r = float(r)
+    if isinstance(r, (int, float)) and r == 0:
         return ca.sign(x)
     return ca.sign(x) * ca.fabs(x) ** r
 
@@ -88,15 +98,15 @@ class Law:
 
 
 def _sta_switching(e1, e2, k):
-    return e2 + k["k2"] * spow(e1, 2.0 / 3.0)
+    return e2 + k["k2"] * spow(e1, Fraction(2, 3))
 
 
 def _sta_feedback(e1, e2, k):
-    return -k["k1"] * spow(_sta_switching(e1, e2, k), 0.5)
+    return -k["k1"] * spow(_sta_switching(e1, e2, k), Fraction(1, 2))
 
 
 def _dic_feedback(e1, e2, k):
-    return -k["k1"] * spow(e1, 1.0 / 3.0) - k["k2"] * spow(e2, 0.5)
+    return -k["k1"] * spow(e1, Fraction(1, 3)) - k["k2"] * spow(e2, Fraction(1, 2))
 
 
 def _ntsmc_surface(e1, e2, k):

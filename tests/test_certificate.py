@@ -10,7 +10,7 @@ import pytest
 
 from exo_verify.errors import InputError
 from exo_verify.lyapunov.certificate import FORMAT, read_certificate, write_certificate
-from exo_verify.lyapunov.interval_proof import ProofResult
+from exo_verify.lyapunov.proof import ProofResult
 from exo_verify.lyapunov.terms import Term
 
 FIXTURE = Path(__file__).parent / "fixtures" / "dic_gf6_certificate.json"

@@ -82,16 +82,23 @@ def test_human_table_and_exit_1_for_refuted(tmp_path, capsys):
 
 
 def test_delta_option_forms(tmp_path):
-    from types import SimpleNamespace
-    from exo_verify.cli.verify import _deltas
     from exo_verify.errors import InputError
     from exo_verify.gains import load_gains
+    from exo_verify.lyapunov import resolve_deltas
     gs = load_gains(_file(tmp_path, GOOD.replace("[37.3]", "[37.3, 30]").replace("[16.2]", "[16.2, 15]")
                           .replace("[28.2]", "[28.2, 20]")))
-    assert list(_deltas(SimpleNamespace(delta="0.5,2"), gs)[0]) == [0.5, 2.0]
-    assert list(_deltas(SimpleNamespace(delta="3"), gs)[0]) == [3.0, 3.0]
-    assert list(_deltas(SimpleNamespace(delta=None), gs)[0]) == [1.0, 1.0]
+
+    def resolve(spec):
+        return resolve_deltas(spec, gs.n_joints, gs.delta, gs.source)
+
+    assert list(resolve("0.5,2").values) == [0.5, 2.0] and resolve("0.5,2").basis == "--delta"
+    assert list(resolve("3").values) == [3.0, 3.0]
+    assert list(resolve(None).values) == [1.0, 1.0] and resolve(None).basis.endswith(": delta")
     with pytest.raises(InputError, match="3 values for 2 joints"):
-        _deltas(SimpleNamespace(delta="1,2,3"), gs)
+        resolve("1,2,3")
     with pytest.raises(InputError, match="finite"):
-        _deltas(SimpleNamespace(delta="nan"), gs)
+        resolve("nan")
+    with pytest.raises(InputError, match="outside the supported range"):
+        resolve("1e9")
+    with pytest.raises(InputError, match="no delta"):
+        resolve_deltas(None, 2, None, "g.yaml")

@@ -1,7 +1,8 @@
-"""The interval prover's own vector field and V-dot agree with independent computations.
+"""The exact error field and the prover's V-dot agree with independent computations.
 
-* the closed-loop fields (14)/(23) written in exo_verify.lyapunov.interval_proof agree at random
-  points with exo_verify.controllers (the single source of the control laws);
+* the exact closed-loop fields (14)/(23) of exo_verify.lyapunov.closed_loop agree at random points
+  with the control laws of exo_verify.controllers evaluated in floats, and with a field written
+  out by hand in this test (the oracle below, which shares no code with the package);
 * V and V-dot derived symbolically by the prover agree with a CasADi derivation (CasADi gradient of
   V built from the Term list, times the field from controllers.py);
 * soundness: the rigorous box enclosures contain the CasADi point values of V and of the
@@ -15,7 +16,9 @@ import numpy as np
 import pytest
 
 from exo_verify.controllers import get_law, spow
-from exo_verify.lyapunov import interval_proof as ip
+from exo_verify.lyapunov.closed_loop import SWITCHING_INDEX, exact_field
+from exo_verify.lyapunov.proof import ProofBudget, enclose_boxes, prove
+from exo_verify.lyapunov.proof.field import derive
 from exo_verify.lyapunov.terms import Term
 
 A, S = "abs", "sgn"
@@ -76,7 +79,7 @@ def casadi_functions(controller, terms, coeffs, gains):
 def test_field_matches_controllers(controller):
     rng = np.random.default_rng(1)
     law = get_law(controller)
-    field = ip.closed_loop_field(controller, GAINS)
+    field = exact_field(controller, GAINS)
     for _ in range(50):
         e1, e2, e3 = rng.uniform(-2, 2, 3)
         if controller == "dic":
@@ -87,9 +90,9 @@ def test_field_matches_controllers(controller):
             x = (e1, psi, e3)
             de2 = float(law.feedback(e1, e2, GAINS)) + e3
             ref = [e2, de2 + (2 / 3) * GAINS["k2"] * abs(e1) ** (-1 / 3) * e2]
-        s = float(np.sign(x[ip.SWITCHING_INDEX[controller]]))
+        s = float(np.sign(x[SWITCHING_INDEX[controller]]))
         ref.append(float(law.integral_rate(e1, e2, GAINS)))
-        got = [ip.evaluate_point(f, x, s) for f in field]
+        got = [f.evaluate([*x, s, 0.0]) for f in field]
         np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
 
 
@@ -100,7 +103,7 @@ def test_vdot_matches_casadi_and_boxes_enclose(controller):
     coeffs = ([F(int(v), 7) for v in rng.integers(-9, 10, len(terms))] if controller == "dic"
               else sta_coeffs(GAINS["k2"]))
     fV, fW = casadi_functions(controller, terms, coeffs, GAINS)
-    sw = ip.SWITCHING_INDEX[controller]
+    sw = SWITCHING_INDEX[controller]
     # random points of the cube in x = signed roots, then tiny and larger boxes around them
     n = 300
     x = rng.uniform(-1, 1, (n, 3))
@@ -118,7 +121,7 @@ def test_vdot_matches_casadi_and_boxes_enclose(controller):
         hi = np.where(x > 0, x + half, np.minimum(x + half, 0.0))
         lo[np.arange(n), k] = x[np.arange(n), k]          # stay on the face
         hi[np.arange(n), k] = x[np.arange(n), k]
-        vlo, vhi, wlo, whi = ip.enclose_boxes(controller, GAINS, DELTA, terms, coeffs, lo, hi)
+        vlo, vhi, wlo, whi = enclose_boxes(controller, GAINS, DELTA, terms, coeffs, lo, hi)
         tol = 1e-9 * (1 + np.abs(v_ref))                    # the CasADi values are floats themselves
         assert np.all(vlo <= v_ref + tol) and np.all(v_ref <= vhi + tol)
         tol = 1e-9 * (1 + np.abs(w_ref))
@@ -131,9 +134,9 @@ def test_vdot_matches_casadi_and_boxes_enclose(controller):
 def test_sta_singular_terms_cancel_exactly_or_fail():
     terms = sta_terms()
     coeffs = sta_coeffs(GAINS["k2"])
-    d = ip._derive("3sta", GAINS, DELTA, terms, coeffs)
+    d = derive("3sta", GAINS, DELTA, terms, coeffs)
     assert d.n_cancelled > 0          # there were singular monomials, and they cancelled exactly
     bad = list(coeffs)
     bad[1] = bad[1] * F(101, 100)     # w12 off by 1 %: |e1|^(-1/3) psi^2 survives
-    res = ip.prove("3sta", GAINS, DELTA, terms, bad, time_limit=5)
+    res = prove("3sta", GAINS, DELTA, terms, bad, ProofBudget(max_boxes=100_000))
     assert not res.proven and "singular term" in res.reason and "not cancelled" in res.reason

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from exo_verify.errors import InputError
-from exo_verify.lyapunov import interval_proof as ip
+from exo_verify.lyapunov.closed_loop import SWITCHING_INDEX
+from exo_verify.lyapunov.proof import ProofBudget, enclose_boxes, prove
 from exo_verify.lyapunov.certificate import read_certificate
 from exo_verify.lyapunov.terms import Term
 
@@ -30,16 +31,14 @@ def cert():
 
 @pytest.fixture(scope="module")
 def valid_result(cert):
-    return ip.prove(cert["controller"], cert["gains"], cert["delta"], cert["terms"], cert["coefficients"],
-                    time_limit=60)
+    return prove(cert["controller"], cert["gains"], cert["delta"], cert["terms"], cert["coefficients"])
 
 
 def _prove(cert, **change):
     args = dict(controller=cert["controller"], gains=cert["gains"], delta=cert["delta"],
                 terms=cert["terms"], coeffs=cert["coefficients"])
     args.update(change)
-    return ip.prove(args["controller"], args["gains"], args["delta"], args["terms"], args["coeffs"],
-                    time_limit=30)
+    return prove(args["controller"], args["gains"], args["delta"], args["terms"], args["coeffs"])
 
 
 def _assert_fails_with_box(res):
@@ -65,7 +64,7 @@ def test_homogeneity_scaling_law_keeps_the_proof(cert):
     g = cert["gains"]
     gains = {"k1": g["k1"] * 16, "k2": g["k2"] * 8, "k3": g["k3"] * 64}
     coeffs = [c / L ** sum(t.powers) for t, c in zip(cert["terms"], cert["coefficients"])]
-    res = ip.prove("dic", gains, cert["delta"] * 64, cert["terms"], coeffs, time_limit=60)
+    res = prove("dic", gains, cert["delta"] * 64, cert["terms"], coeffs)
     assert res.proven, res.reason
 
 
@@ -121,19 +120,19 @@ def test_closed_form_bounds():
     terms = [Term((0, 0, 2), (A, A, A))]
     lo = np.array([[0.25, 0.0, 1.0], [-0.5, -0.25, 1.0], [0.0, 0.5, 1.0]])
     hi = np.array([[0.5, 0.5, 1.0], [-0.25, 0.0, 1.0], [0.25, 1.0, 1.0]])
-    vlo, vhi, wlo, whi = ip.enclose_boxes("dic", gains, delta, terms, [1], lo, hi)
+    vlo, vhi, wlo, whi = enclose_boxes("dic", gains, delta, terms, [1], lo, hi)
     assert np.all(vlo <= 1) and np.all(vhi >= 1)
     np.testing.assert_allclose(np.r_[vlo, vhi], 1.0, rtol=1e-14)     # tight up to outward rounding
     exact = [2 * (delta - 3.0), 2 * (delta + 3.0), 2 * (delta + 3.0)]    # third box touches e1 = 0
     assert np.all(whi >= exact)
     np.testing.assert_allclose(whi, exact, rtol=1e-14)
     assert wlo[0] <= exact[0] <= whi[0] and wlo[1] <= exact[1] <= whi[1]
-    res = ip.prove("dic", gains, delta, terms, [1], time_limit=5)
+    res = prove("dic", gains, delta, terms, [1], ProofBudget(max_boxes=100_000))
     assert not res.proven and "candidate fails" in res.reason
     terms = [Term((F(4, 3), 0, 0), (A, A, A)), Term((0, 2, 0), (A, A, A)), Term((0, 0, 4), (A, A, A))]
     lo = np.array([[1.0, 0.0, 0.0], [1.0, 0.5, 0.5]])
     hi = np.array([[1.0, 1.0, 1.0], [1.0, 1.0, 1.0]])
-    vlo, vhi, _, _ = ip.enclose_boxes("dic", gains, delta, terms, [1, 1, 1], lo, hi)
+    vlo, vhi, _, _ = enclose_boxes("dic", gains, delta, terms, [1, 1, 1], lo, hi)
     assert vlo[0] <= 1.0 and vhi[0] >= 3.0 and vlo[0] > 1 - 1e-14
     assert F(vlo[1]) <= 1 + F(1, 16) + F(1, 16) and vhi[1] >= 3.0
 
@@ -141,19 +140,19 @@ def test_closed_form_bounds():
 def test_structural_failures_are_reported_not_raised():
     gains = {"k1": 2.0, "k2": 1.0, "k3": 3.0}
     mixed = [Term((0, 0, 2), (A, A, A)), Term((0, 0, 4), (A, A, A))]
-    res = ip.prove("dic", gains, 1.0, mixed, [1, 1])
+    res = prove("dic", gains, 1.0, mixed, [1, 1])
     assert not res.proven and "not homogeneous" in res.reason and res.margin <= 0
     jump = [Term((0, 0, 4), (A, A, A)), Term((0, 1, 2), (S, A, A))]        # sgn(e1) * |e2| |e3|^2
-    res = ip.prove("dic", gains, 1.0, jump, [1, 1])
+    res = prove("dic", gains, 1.0, jump, [1, 1])
     assert not res.proven and "discontinuous" in res.reason
     odd_power = [Term((F(1, 2), 0, F(5, 2)), (A, A, A))]                    # |e1|^(1/2): x1^(3/2)
-    res = ip.prove("dic", gains, 1.0, odd_power, [1])
+    res = prove("dic", gains, 1.0, odd_power, [1])
     assert not res.proven and ("not a multiple" in res.reason or "singular" in res.reason)
 
 
 def test_budget_exhausted_is_not_proven(cert):
-    res = ip.prove(cert["controller"], cert["gains"], cert["delta"], cert["terms"], cert["coefficients"],
-                   max_boxes=2000)
+    res = prove(cert["controller"], cert["gains"], cert["delta"], cert["terms"], cert["coefficients"],
+                ProofBudget(max_boxes=2000))
     assert not res.proven and "budget exhausted" in res.reason and res.margin <= 0
 
 
@@ -166,7 +165,7 @@ def test_bad_input_raises_input_error(bad):
                 terms=[Term((0, 0, 4), (A, A, A))], coeffs=[1])
     args.update(bad)
     with pytest.raises(InputError):
-        ip.prove(args["controller"], args["gains"], args["delta"], args["terms"], args["coeffs"])
+        prove(args["controller"], args["gains"], args["delta"], args["terms"], args["coeffs"])
 
 
 STA_FIXTURE = Path(__file__).parent / "fixtures" / "sta_gf5_certificate.json"
@@ -179,7 +178,7 @@ def sta_cert():
 
 def test_valid_sta_certificate_is_proven_with_exact_cancellation(sta_cert):
     c = sta_cert
-    res = ip.prove(c["controller"], c["gains"], c["delta"], c["terms"], c["coefficients"], time_limit=60)
+    res = prove(c["controller"], c["gains"], c["delta"], c["terms"], c["coefficients"])
     assert res.proven, res.reason
     assert "singular monomial(s)" in res.reason and "cancelled exactly" in res.reason
 
@@ -210,7 +209,7 @@ def test_proven_certificates_pass_an_independent_dense_check(cert, sta_cert, whi
     k = rng.integers(0, 3, n)
     x[np.arange(n), k] = np.sign(x[np.arange(n), k])
     e = (np.sign(x) * np.abs(x) ** np.array([3, 2, 1])).T
-    s = np.sign(e[ip.SWITCHING_INDEX[which]])[None, :]
+    s = np.sign(e[SWITCHING_INDEX[which]])[None, :]
     v = np.array(fV.map(n)(e)).ravel()
     d = c["delta"]
     w = np.maximum(np.array(fW.map(n)(e, s, d * np.ones((1, n)))).ravel(),

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from exo_verify.lyapunov import candidates as C
-from exo_verify.lyapunov import monomials as M
+from exo_verify.lyapunov.search.constraints import nullspace, singular_constraints
+from exo_verify.lyapunov.vdot import term_vdots
 
 GAINS = {"dic": {"k1": 28.5, "k2": 20.2, "k3": 25.3}, "3sta": {"k1": 5.5, "k2": 1.7, "k3": 10.2}}
 
@@ -43,28 +44,27 @@ def test_monomial_expansion_matches_casadi_vdot(controller, family):
     g = GAINS[controller]
     k = [g["k1"], g["k2"], g["k3"]]
     vf = C.vdot_function(controller, terms)
-    mon = M.vdot_monomials(controller, terms, {n: Fr(v) for n, v in g.items()})
+    vdots = term_vdots(controller, terms, {n: Fr(v) for n, v in g.items()})
     rng = np.random.default_rng(3)
     for _ in range(25):
         z = rng.normal(size=3)
         w = rng.normal(size=len(terms))
         s, d = rng.choice([-1.0, 1.0]), rng.normal()
         a = float(vf(z, w, k, s, d))
-        b = sum(sum(float(c) * w[i] for i, c in co.items()) * M.evaluate_monomial(key, z, s, d)
-                for key, co in mon.items())
+        b = sum(w[i] * p.evaluate([*z, s, d]) for i, p in enumerate(vdots))
         assert a == pytest.approx(b, rel=1e-9, abs=1e-9)
 
 
 def test_singular_constraints_exact_nullspace():
     terms = C.family_terms("3sta", "gf6")
     g = {n: Fr(v) for n, v in GAINS["3sta"].items()}
-    eq, _, keys, _ = M.singular_constraints("3sta", terms, g)
-    assert eq and all(any(q < 0 for q, _ in key[:3]) for key in keys)
-    for b in M.nullspace(eq, len(terms)):
+    eq, keys = singular_constraints("3sta", terms, g)
+    assert eq and all(any(q < 0 for q in key[:3]) for key in keys)
+    for b in nullspace(eq, len(terms)):
         assert all(sum(r[i] * b[i] for i in range(len(terms))) == 0 for r in eq)   # exact
 
 
 def test_dic_has_no_singular_terms():
     terms = C.family_terms("dic", "gf6")
-    eq, le, _, _ = M.singular_constraints("dic", terms, {n: Fr(v) for n, v in GAINS["dic"].items()})
-    assert eq == [] and le == []
+    eq, keys = singular_constraints("dic", terms, {n: Fr(v) for n, v in GAINS["dic"].items()})
+    assert eq == [] and keys == []

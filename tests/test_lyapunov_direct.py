@@ -5,8 +5,9 @@ from fractions import Fraction as Fr
 import numpy as np
 import pytest
 
-from exo_verify.lyapunov import candidates, direct, monomials
-from exo_verify.lyapunov.verify import _search_at, exact_coefficients, verify_joint
+from exo_verify.lyapunov import candidates, exact_coefficients, search_coefficients, verify_joint
+from exo_verify.lyapunov.search import dense_check
+from exo_verify.lyapunov.search.constraints import satisfied, singular_constraints
 
 QUICK = dict(use_proof=False, bisect=False, paper=False)
 
@@ -17,16 +18,17 @@ def test_dic_k3_not_above_delta_never_certified(k3):
     assert rep.verdict == "refuted" and not rep.certified and not rep.necessary_ok
 
 
-def test_search_alone_does_not_certify_k3_below_delta():
-    """Without the necessary-condition shortcut the search + re-check still refuses."""
+@pytest.mark.parametrize("fam", ["gf4", "gf6"])
+def test_search_alone_does_not_certify_k3_below_delta(fam):
+    """Without the necessary-condition shortcut the search + re-check still refuses: either the LP
+    finds no coefficients, or the coefficients it finds fail the dense re-check."""
     g = {"k1": 37.3, "k2": 16.2, "k3": 0.9}
-    for fam in ("gf4", "gf6"):
-        fam_n, res = _search_at("dic", fam, g, 1.0)
-        if res.feasible:
-            coeffs, fam_o, ok = exact_coefficients("dic", fam, fam_n.terms, g, 1.0, fam_n, res.w)
-            dc = direct.dense_check(fam_o, [0.0 + g["k1"], g["k2"], g["k3"]], 1.0,
-                                    np.array([float(c) for c in coeffs]))
-            assert not dc.passed
+    fam_n, res = search_coefficients("dic", fam, g, 1.0)
+    passed = False
+    if res.feasible:
+        coeffs, fam_o, _ = exact_coefficients("dic", fam, fam_n.terms, g, 1.0, fam_n, res.w)
+        passed = dense_check(fam_o, [g["k1"], g["k2"], g["k3"]], 1.0, np.array([float(c) for c in coeffs])).passed
+    assert not passed
 
 
 def test_diverging_set_is_refuted_not_certified():
@@ -68,8 +70,8 @@ def test_reported_coefficients_recheck_on_unseen_points(controller, gains, famil
     vmin, wmax = _recheck_independently(rep)
     assert vmin > 0 and wmax < 0
     if controller == "3sta":   # singular monomials vanish exactly for the reported rationals
-        eq, _, _, _ = monomials.singular_constraints(controller, rep.terms, {k: Fr(v) for k, v in gains.items()})
-        assert all(sum(r[i] * rep.coefficients[i] for i in range(len(r))) == 0 for r in eq)
+        rows, _ = singular_constraints(controller, rep.terms, {k: Fr(v) for k, v in gains.items()})
+        assert rows and satisfied(rows, rep.coefficients)
 
 
 def test_numeric_verdict_says_not_a_proof():
@@ -77,9 +79,18 @@ def test_numeric_verdict_says_not_a_proof():
     assert "NOT a proof" in rep.rests_on
 
 
-def test_without_interval_proof_verdict_stops_at_numeric(monkeypatch):
-    import sys
-    monkeypatch.setitem(sys.modules, "exo_verify.lyapunov.interval_proof", None)   # import fails
+def test_without_the_proof_the_verdict_stops_at_numeric():
     rep = verify_joint("dic", {"k1": 37.3, "k2": 16.2, "k3": 28.2}, 1.0, family="gf5",
-                       use_proof=True, bisect=False, paper=False)
-    assert rep.verdict == "numerically verified" and "unavailable" in rep.proof_note
+                       use_proof=False, bisect=False, paper=False)
+    assert rep.verdict == "numerically verified" and rep.proof is None and "not requested" in rep.proof_note
+
+
+def test_a_proof_that_cannot_run_is_stated_never_proven(monkeypatch):
+    import exo_verify.lyapunov.certify as certify
+
+    def broken(*args, **kw):
+        raise RuntimeError("simulated failure")
+
+    monkeypatch.setattr(certify, "prove", broken)
+    rep = verify_joint("dic", {"k1": 37.3, "k2": 16.2, "k3": 28.2}, 1.0, family="gf5", bisect=False, paper=False)
+    assert rep.verdict == "numerically verified" and "failed to run" in rep.proof_note

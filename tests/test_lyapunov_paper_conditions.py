@@ -10,8 +10,7 @@ def test_dic_conditions_not_evaluable_phi():
 
 def test_3sta_conditions_name_undefined_symbols():
     r = evaluate("3sta", {"k1": 20.1, "k2": 5.5, "k3": 5.2}, 1.0)
-    assert r.status in ("not evaluable", "fail")
-    assert r.status != "pass"
+    assert r.status in ("not evaluable", "fail")          # never "pass" while a symbol is undefined
     assert any("beta" in s for _, s in r.not_evaluable)
 
 

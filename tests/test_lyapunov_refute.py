@@ -1,6 +1,6 @@
 """Adversarial simulation of the scalar error system."""
 
-from exo_verify.lyapunov.refute import refute
+from exo_verify.lyapunov import refute
 
 
 def test_k3_below_delta_diverges():

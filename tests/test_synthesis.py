@@ -75,7 +75,7 @@ def test_bad_search_options_exit_2(tmp_path, capsys):
 
 def test_map_verifies_the_paper_points_themselves():
     """Each paper marker carries the verdict of those gains at the equivalent Delta (exact scaling)."""
-    from exo_verify.lyapunov.verify import verify_joint
+    from exo_verify.lyapunov import verify_joint
     from exo_verify.paper import TABLE1
 
     rmap = region_map("dic", 1.0, 2.0, (1.0, 30.0), (1.0, 10.0), 2, 2, families=("gf6",))

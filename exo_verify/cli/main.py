@@ -26,7 +26,7 @@ SUBCOMMANDS = {
     "model": ("model", "print the symbolic model summary or its LaTeX"),
     "codegen": ("codegen", "write C code of the model functions"),
     "simulate": ("simulate", "closed-loop simulation of the exoskeleton"),
-    "check": ("check", "re-verify a certificate file independently"),
+    "check": ("check", "re-prove a certificate file (its recorded proof fields are not trusted)"),
     "search": ("search", "synthesise gains certified for a Delta"),
     "map": ("region_map", "map the certified region in the (k1, k2) plane"),
     "report": ("report", "Delta, synthesised and paper gains, verdicts and metrics in one Markdown report"),

@@ -9,6 +9,8 @@ import json
 import math
 import sys
 
+from . import options
+
 
 def add_arguments(parser):
     parser.add_argument("--controller", required=True, help="dic or 3sta")
@@ -23,7 +25,7 @@ def add_arguments(parser):
     parser.add_argument("--refute", action="store_true", help="run the adversarial simulation on uncertified points")
     parser.add_argument("--out", default="certified_region.png", help="PNG file (default certified_region.png)")
     parser.add_argument("--json", metavar="FILE", help="also write the verdict grid as JSON")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    options.add_progress(parser)
 
 
 def _range(text, default, name):
@@ -44,8 +46,9 @@ def run(args) -> int:
     from pathlib import Path
 
     from ..errors import InputError
+    from ..defaults import FAMILY_ORDER
+    from ..lyapunov import check_delta
     from ..lyapunov.scaling import EXPONENTS
-    from ..lyapunov.verify import AUTO_ORDER
     from ..progress import ProgressBar
     from ..synthesis.region_map import plot_map, region_map
 
@@ -55,15 +58,13 @@ def run(args) -> int:
         v = getattr(args, name)
         if not (v > 0 and math.isfinite(v)):
             raise InputError(f"--{name} {v}: must be a positive number")
-    from ..lyapunov.verify import check_delta
-
     check_delta(args.delta, "--delta")
     if args.k3 <= args.delta:
         raise InputError(f"--k3 {args.k3} <= --delta {args.delta}: k3 > Delta is necessary; the map would be empty")
     families = [f.strip() for f in args.family.split(",") if f.strip()]
-    bad = [f for f in families if f not in AUTO_ORDER]
+    bad = [f for f in families if f not in FAMILY_ORDER]
     if not families or bad:
-        raise InputError(f"--family {args.family!r}: use a comma list of {', '.join(AUTO_ORDER)}")
+        raise InputError(f"--family {args.family!r}: use a comma list of {', '.join(FAMILY_ORDER)}")
     if not 2 <= args.n <= 200:
         raise InputError(f"--n {args.n}: must be between 2 and 200")
     from ..validation import check_output_file

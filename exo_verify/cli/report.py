@@ -7,14 +7,14 @@ from __future__ import annotations
 
 import sys
 
+from . import options
+
 
 def add_arguments(parser):
     parser.add_argument("--controller", required=True, help="dic or 3sta")
-    parser.add_argument("--delta", default="auto", help="a number, a comma list, or auto (default)")
+    options.add_delta(parser, default="auto")
     parser.add_argument("--out", required=True, metavar="DIR", help="directory for report.md, figures, gains")
-    from .search import add_synthesis_options
-
-    add_synthesis_options(parser)
+    options.add_synthesis_options(parser)
 
 
 def run(args) -> int:
@@ -22,37 +22,25 @@ def run(args) -> int:
     import tempfile
     from pathlib import Path
 
-    from ..errors import InputError
-    from ..progress import ProgressBar
+    from ..lyapunov import resolve_deltas
+    from ..progress import bar_factory, stage_printer
     from ..symbolic_model import build_model
-    from ..synthesis.gain_search import OBJECTIVES, SynthesisFailed
+    from ..synthesis.gain_search import SynthesisFailed
     from ..synthesis.report import build_report, write_markdown
-    from .search import check_common, parse_deltas
-
-    check_common(args)
-    if args.objective not in OBJECTIVES:
-        raise InputError(f"--objective {args.objective}: choose torque, rmse or margin")
-    from ..simulate.loop import n_steps_for
-
-    n_steps_for(args.duration, 1e-3)  # the same limits as `exo-verify simulate`
     from ..validation import check_output_dir
 
+    options.check_synthesis_options(args)
     out = Path(args.out)
     check_output_dir(out, "--out")
     model = build_model(args.robot)
-    quiet = args.no_progress
-
-    def say(msg):
-        if not quiet:
-            print(f"exo-verify report: {msg}", file=sys.stderr, flush=True)
-
-    deltas, basis = parse_deltas(args.delta, model.n, model=model, say=say)
+    say = stage_printer("exo-verify report", args.no_progress)
+    deltas = resolve_deltas(args.delta, model.n, model=model, say=say)
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=f".{out.name}.", dir=out.parent) as tmp:
         try:
-            rep = build_report(args.controller, deltas, basis, tmp, args.objective, args.family, args.require,
-                               model, args.duration, say=say,
-                               progress_factory=lambda label, total: ProgressBar(total, label, not quiet))
+            rep = build_report(args.controller, deltas.values, deltas.basis, tmp, args.objective, args.family,
+                               args.require, model, args.duration, say=say,
+                               progress_factory=bar_factory(args.no_progress))
         except SynthesisFailed as exc:
             print(f"exo-verify report: no certified gains: {exc}", file=sys.stderr)
             return 1

@@ -1,38 +1,53 @@
-"""Lyapunov verification of 3-STA and DIC gains, per joint.
+"""Lyapunov verification of 3-STA and DIC gains: public stages with typed results.
 
-Public API (everything else is internal):
+The walk of a gains file (``docs/architecture.md``)::
 
-* :func:`verify_joint`, :func:`verify_gainset` -> :class:`JointReport` (verdict, what it
-  rests on, coefficients, largest certifiable Delta); :func:`format_table`.
-* :func:`family_terms` - the candidate families ("paper", "gf4", "gf5", "gf6").
-* :func:`evaluate_paper_conditions` - the paper's conditions (17)-(19) / (26)-(28).
-* :func:`refute` - adversarial simulation of the scalar error system.
-* :func:`scale_gains` - the exact homogeneity scaling law.
+    resolve_deltas -> verify_gains -> (per joint) verify_joint:
+        error_system -> necessary condition -> search_certificate -> prove_certificate
+        -> refute (when nothing certified) -> largest_delta
+    -> GainsReport (exit_status, certificate_entries) -> write_certificate -> check
+
+Stages and results:
+
+* :func:`resolve_deltas` -> :class:`Deltas`: Delta per joint from a number, a list or ``auto``.
+* :func:`error_system` -> :class:`ErrorSystem`: the closed loop (14) / (23) of one joint.
+* :func:`search_certificate` -> :class:`CertificateSearch`: LP + exchange + dense re-check.
+* :func:`prove_certificate` / :func:`prove` -> :class:`ProofResult`: the interval proof, with a
+  deterministic :class:`ProofBudget`.
+* :func:`largest_delta` -> :class:`LargestDelta`.
+* :func:`verify_joint` -> :class:`JointReport`; :func:`verify_gains` -> :class:`GainsReport`.
+* :func:`check` -> list of :class:`CheckedJoint`: re-proof of a certificate file.
+* :func:`refute`, :func:`evaluate_paper_conditions`, :func:`family_terms`, :func:`scale_gains`.
 
 Heavy modules (CasADi, cvxpy) are imported on first use.
 """
 
 from __future__ import annotations
 
+_EXPORTS = {
+    "resolve_deltas": "deltas", "Deltas": "deltas", "check_range": "deltas", "check_delta": "deltas",
+    "error_system": "closed_loop", "ErrorSystem": "closed_loop",
+    "search_certificate": "certify", "CertificateSearch": "certify", "prove_certificate": "certify",
+    "search_coefficients": "certify", "exact_coefficients": "certify",
+    "prove": "proof", "ProofResult": "proof", "ProofBudget": "proof",
+    "largest_delta": "pipeline", "LargestDelta": "pipeline", "verify_joint": "pipeline",
+    "verify_gains": "pipeline", "necessary_condition": "pipeline", "families_for": "pipeline",
+    "JointReport": "report", "GainsReport": "report", "format_table": "report", "LEVELS": "report",
+    "check": "checker", "CheckedJoint": "checker",
+    "read_certificate": "certificate", "write_certificate": "certificate",
+    "family_terms": "candidates", "refute": "adversarial", "scale_gains": "scaling",
+}
+
 
 def __getattr__(name):  # lazy: keep `import exo_verify.lyapunov` cheap
-    if name in ("verify_joint", "verify_gainset", "format_table", "JointReport", "LEVELS"):
-        from . import verify
-        return getattr(verify, name)
-    if name == "family_terms":
-        from .candidates import family_terms
-        return family_terms
     if name == "evaluate_paper_conditions":
         from .paper_conditions import evaluate
         return evaluate
-    if name == "refute":
-        from .refute import refute
-        return refute
-    if name == "scale_gains":
-        from .scaling import scale_gains
-        return scale_gains
+    if name in _EXPORTS:
+        import importlib
+
+        return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
     raise AttributeError(name)
 
 
-__all__ = ["verify_joint", "verify_gainset", "format_table", "JointReport", "LEVELS", "family_terms",
-           "evaluate_paper_conditions", "refute", "scale_gains"]
+__all__ = sorted([*_EXPORTS, "evaluate_paper_conditions"])

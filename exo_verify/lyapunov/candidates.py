@@ -16,7 +16,7 @@ A candidate is ``V = sum_i w_i T_i`` with the terms of :mod:`.terms`.  Families:
   ``p = 0`` (abs), ``p = 1`` (sgn kind only: x itself), ``p > 1`` (both kinds).  3-STA
   also admits ``[e1]^(2/3)`` (both kinds), whose singular derivative is needed to cancel
   the singular part of d psi/dt (verification-math notes); the singular V-dot monomials
-  are then constrained exactly (:mod:`.monomials`).  Only even terms (an even number
+  are then constrained exactly (:mod:`.search.constraints`).  Only even terms (an even number
   of sgn factors) are used: the closed loop is odd, so if V certifies so does
   (V(z) + V(-z))/2 - nothing is lost.
 """
@@ -29,7 +29,7 @@ from typing import List
 import casadi as ca
 
 from .terms import Term, WEIGHTS
-from .vector_fields import field_expr
+from .closed_loop import field_expr
 
 FAMILIES = ("paper", "gf4", "gf5", "gf6")
 

@@ -14,7 +14,7 @@ Layout (format ``exo-verify-certificate/1``)::
 Gains and delta are JSON numbers written with Python's shortest round-trip repr, so the exact
 binary floats that were proven are read back bit for bit.  Coefficients are exact rationals
 "p/q" (or "p").  The ``proof`` block records what the writer proved; ``exo-verify check``
-does not trust it and re-runs the proof (``exo_verify.lyapunov.interval_proof.prove``).
+does not trust it and re-runs the proof (:func:`exo_verify.lyapunov.check.check`).
 
 :func:`read_certificate` validates strictly and raises :class:`InputError` naming the field.
 """
@@ -29,7 +29,7 @@ import tempfile
 from fractions import Fraction
 
 from ..errors import InputError
-from .interval_proof import ProofResult
+from .proof import ProofResult
 from .terms import COORDINATES, Term
 
 FORMAT = "exo-verify-certificate/1"

@@ -9,7 +9,7 @@ that normalised set scaled by its own Delta_j.
 Steps
 -----
 1. inner step, certification: every normalised candidate of a coarse grid (three values
-   of k3, four of k1, three of k2) is verified with :func:`exo_verify.lyapunov.verify.verify_joint`
+   of k3, four of k1, three of k2) is verified with :func:`exo_verify.lyapunov.verify_joint`
    (LP + exchange, dense re-check, interval proof), jobs in parallel;
 2. outer step, objective, among the candidates at the required verdict level:
    ``margin``  -- the largest certifiable Delta of the normalised set (robustness ratio),
@@ -52,7 +52,7 @@ def level_ok(verdict: str, require: str) -> bool:
 def certify_job(controller: str, k1: float, k2: float, k3: float, delta: float, family: str,
                 require: str, with_margin: bool) -> dict:
     """One certification (a picklable job): verify_joint at (gains, delta) without paper conditions."""
-    from ..lyapunov.verify import verify_joint
+    from ..lyapunov import verify_joint
 
     t0 = time.perf_counter()
     rep = verify_joint(controller, {"k1": k1, "k2": k2, "k3": k3}, delta, 1, family,
@@ -214,7 +214,7 @@ class SynthesisFailed(Exception):
 
 
 def _final_job(controller, gains, delta, joint, family, require):
-    from ..lyapunov.verify import verify_joint
+    from ..lyapunov import verify_joint
 
     return verify_joint(controller, gains, delta, joint, family or "auto", use_proof=(require == "proof"),
                         bisect=False, paper=False, refute_sim=False)

@@ -1,6 +1,6 @@
 """Certified-region maps in the (k1, k2) plane at a fixed k3 and Delta.
 
-Every grid point is verified with :func:`exo_verify.lyapunov.verify.verify_joint`, family by
+Every grid point is verified with :func:`exo_verify.lyapunov.verify_joint`, family by
 family in the order given (smallest first); a point takes the verdict level of the first
 family that certifies it ("proven", or "numerically verified" when the proof fails or is
 switched off), else "not certified" -- or "refuted" when the adversarial simulation is
@@ -34,24 +34,24 @@ def _fast_proof(controller: str, gains: dict, delta: float, family: str) -> str:
     Returns "proven", "infeasible" (the LP that verify_joint would solve first has no positive
     margin: the family cannot certify this point) or "open".
     """
-    from ..lyapunov import verify as vf
+    from ..lyapunov import exact_coefficients, necessary_condition, prove_certificate, search_coefficients
 
-    if not vf.necessary_condition(gains, delta)[0]:
+    if not necessary_condition(gains, delta)[0]:
         return "open"
-    fam_n, res = vf._search_at(controller, family, gains, delta)
+    fam_n, res = search_coefficients(controller, family, gains, delta)
     if not res.feasible:
         return "infeasible"
-    coeffs, _, sign_ok = vf.exact_coefficients(controller, family, fam_n.terms, gains, delta, fam_n, res.w)
+    coeffs, _, sign_ok = exact_coefficients(controller, family, fam_n.terms, gains, delta, fam_n, res.w)
     if not sign_ok:
         return "open"
-    proof, _ = vf._try_prove(controller, gains, delta, fam_n.terms, coeffs, 30.0)
+    proof, _ = prove_certificate(controller, gains, delta, fam_n.terms, coeffs)
     return "proven" if proof is not None and proof.proven else "open"
 
 
 def map_job(controller: str, k1: float, k2: float, k3: float, delta: float, families: tuple,
             use_proof: bool, refute: bool) -> dict:
     """Verdict of one grid point (a picklable job)."""
-    from ..lyapunov.verify import verify_joint
+    from ..lyapunov import verify_joint
 
     gains = {"k1": k1, "k2": k2, "k3": k3}
     best = {"verdict": "not certified", "family": None}
@@ -70,7 +70,7 @@ def map_job(controller: str, k1: float, k2: float, k3: float, delta: float, fami
         if rep.verdict == "numerically verified" and best["family"] is None:
             best = {"verdict": "numerically verified", "family": fam}
     if best["family"] is None and refute:
-        from ..lyapunov.refute import refute as adversarial
+        from ..lyapunov import refute as adversarial
 
         if adversarial(controller, scaling.normalise(controller, gains, k3), delta / k3).refuted:
             return {"verdict": "refuted", "family": None}

@@ -38,7 +38,7 @@ def build_report(controller: str, deltas, delta_basis: str, out_dir, objective: 
                  say: Optional[Callable[[str], None]] = None, progress_factory=None) -> Report:
     """Run the whole pipeline; figures go to ``out_dir``."""
     from ..gains import GainSet
-    from ..lyapunov.verify import verify_gainset
+    from ..lyapunov import verify_gains
     from ..paper import paper_gainset
     from ..simulate.experiments import simulate_gains
     from ..simulate.plots import write_plots
@@ -56,8 +56,8 @@ def build_report(controller: str, deltas, delta_basis: str, out_dir, objective: 
     if paper.n_joints != len(deltas):
         raise InputError(f"the robot has {len(deltas)} joints, the paper's Table 1 has {paper.n_joints}")
     say("verifying the paper's Table 1 gains at the same Delta")
-    paper_reports = verify_gainset(paper, deltas, family=family, use_proof=(require == "proof"), bisect=True,
-                                   progress=say)
+    paper_reports = verify_gains(paper, deltas, family=family, use_proof=(require == "proof"), bisect=True,
+                                 progress=say).joints
     say("simulating both gain sets in the tracking scenario")
     sim_s = simulate_gains(GainSet(controller, syn.gains, deltas, "synthesised"), "tracking", model=model,
                            duration=duration)

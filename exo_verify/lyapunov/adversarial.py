@@ -1,8 +1,9 @@
 """Adversarial simulation of the scalar error system (refutation of a gain set).
 
 When a gain set is not certified, the family may be too small, or the closed loop may
-not converge at all.  This module simulates the per-joint error system (the law from
-:mod:`exo_verify.controllers`, ``e2' = u0(e1, e2) + e3``, ``e3' = -k3 sign(s) + d``) under
+not converge at all.  This module simulates the per-joint error system
+(:func:`exo_verify.lyapunov.closed_loop.physical_field`: ``e2' = u0(e1, e2) + e3``,
+``e3' = -k3 sign(s) + d``) under
 disturbance derivatives ``d = +/-Delta * sign(y)`` for y in {e1, e2, e3, s}, constant
 ``d = +/-Delta`` and ``d = 0`` (a set that fails with d = 0 is not even nominally stable),
 from several initial states.
@@ -25,6 +26,7 @@ import casadi as ca
 import numpy as np
 
 from ..controllers import get_law
+from .closed_loop import physical_field
 
 POLICIES = [("0 (no disturbance)", (0, 0, 0, 0, 0)), ("+Delta*sign(e1)", (1, 0, 0, 0, 0)), ("-Delta*sign(e1)", (-1, 0, 0, 0, 0)),
             ("+Delta*sign(e2)", (0, 1, 0, 0, 0)), ("-Delta*sign(e2)", (0, -1, 0, 0, 0)),
@@ -68,7 +70,7 @@ def step_function(controller: str, chunk: int) -> ca.Function:
     g = {"k1": k[0], "k2": k[1], "k3": k[2]}
     sw = law.switching(e[0], e[1], g)
     d = delta * (c[0] * ca.sign(e[0]) + c[1] * ca.sign(e[1]) + c[2] * ca.sign(e[2]) + c[3] * ca.sign(sw) + c[4])
-    rhs = ca.vertcat(e[1], law.feedback(e[0], e[1], g) + e[2], law.integral_rate(e[0], e[1], g) + d)
+    rhs = ca.vertcat(*physical_field(controller, e, g, ca.sign(sw), d))
     N = ca.fmax(ca.fmax(ca.fabs(e[0]) ** (1.0 / 3.0), ca.sqrt(ca.fabs(e[1]))), ca.fabs(e[2]))
     one = ca.Function("euler", [e, k, c, delta, h], [e + h * N * rhs])
     fold = one.fold(chunk)

@@ -1,0 +1,94 @@
+"""Options shared by several subcommands, defined once (names, defaults, help, validation).
+
+Defaults come from :mod:`exo_verify.defaults`; every validation failure is an
+:class:`~exo_verify.errors.InputError` (one line, exit status 2).
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..defaults import FAMILY_ORDER, PROOF_MAX_BOXES, PROOF_MIN_WIDTH
+from ..errors import InputError
+
+FAMILY_CHOICES = (*FAMILY_ORDER, "auto")
+REQUIRE_CHOICES = ("proof", "numeric")
+
+
+def add_delta(parser, required: bool = False, default=None) -> None:
+    parser.add_argument("--delta", required=required, default=default,
+                        help="bound on |d f/dt| in rad/s^3: a number, a comma list (one per joint) or 'auto' "
+                             "(estimated along the tracking scenario over sampled plants)")
+
+
+def add_family(parser) -> None:
+    parser.add_argument("--family", default="auto",
+                        help="Lyapunov candidate family: paper, gf4, gf5, gf6 or auto (paper first, then larger)")
+
+
+def add_require(parser) -> None:
+    parser.add_argument("--require", default="proof", help="exit 0 only if every joint is 'proof' (proven) "
+                                                           "or 'numeric' (numerically verified or proven)")
+
+
+def add_proof_budget(parser) -> None:
+    parser.add_argument("--proof-boxes", type=int, default=PROOF_MAX_BOXES, metavar="N",
+                        help=f"interval proof budget per joint, in boxes (default {PROOF_MAX_BOXES}); "
+                             f"deterministic: the same verdict on any machine")
+    parser.add_argument("--proof-time", type=float, default=None, metavar="S",
+                        help="optional wall-time safety net per proof in s (default off); a verdict it stops "
+                             "says so, and may differ between machines")
+
+
+def add_robot(parser) -> None:
+    parser.add_argument("--robot", metavar="FILE", help="robot YAML file (default: the shipped 5-DOF exoskeleton)")
+
+
+def add_progress(parser) -> None:
+    parser.add_argument("--no-progress", action="store_true", help="no progress display on stderr")
+
+
+def check_family(family: str) -> None:
+    if family not in FAMILY_CHOICES:
+        raise InputError(f"--family: unknown family {family!r}; choose one of {', '.join(FAMILY_CHOICES)}")
+
+
+def check_require(require: str) -> None:
+    if require not in REQUIRE_CHOICES:
+        raise InputError(f"--require: expected 'proof' or 'numeric', got {require!r}")
+
+
+def proof_budget(args):
+    """The :class:`~exo_verify.lyapunov.ProofBudget` of ``--proof-boxes`` / ``--proof-time``."""
+    from ..lyapunov.proof import ProofBudget
+
+    if args.proof_boxes < 1:
+        raise InputError(f"--proof-boxes: must be a positive number of boxes, got {args.proof_boxes}")
+    t = args.proof_time
+    if t is not None and not (t > 0 and math.isfinite(t)):
+        raise InputError(f"--proof-time: must be a positive number of seconds, got {t}")
+    return ProofBudget(max_boxes=args.proof_boxes, min_width=PROOF_MIN_WIDTH, time_limit=t)
+
+
+def add_synthesis_options(parser) -> None:
+    """Options shared by ``search`` and ``report``."""
+    add_family(parser)
+    parser.add_argument("--objective", default="torque", help="torque | rmse | margin (default torque)")
+    add_require(parser)
+    parser.add_argument("--duration", type=float, default=10.0, help="tracking-scenario length, s (default 10)")
+    add_robot(parser)
+    add_progress(parser)
+
+
+def check_synthesis_options(args) -> None:
+    """Validate the options of :func:`add_synthesis_options` and ``--controller``."""
+    from ..simulate.loop import n_steps_for
+    from ..synthesis.gain_search import OBJECTIVES
+
+    if args.controller not in ("dic", "3sta"):
+        raise InputError(f"--controller {args.controller}: gain synthesis needs a Lyapunov analysis (dic or 3sta)")
+    check_family(args.family)
+    check_require(args.require)
+    if args.objective not in OBJECTIVES:
+        raise InputError(f"--objective {args.objective}: choose torque, rmse or margin")
+    n_steps_for(args.duration, 1e-3)  # the same limits as `exo-verify simulate`

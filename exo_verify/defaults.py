@@ -1,0 +1,37 @@
+"""Defaults of exo-verify, in one place.
+
+Every default a user can meet (a command-line option, a keyword argument) is defined here and
+imported where it is used, so a default is changed once.  Units: rad, s, rad/s^3.
+"""
+
+from __future__ import annotations
+
+# --- verification ----------------------------------------------------------------------------
+#: Candidate families tried by ``--family auto``, smallest first.
+FAMILY_ORDER = ("paper", "gf4", "gf5", "gf6")
+#: Delta (rad/s^3) outside this range: the exact coefficients of V(e / Delta) leave double precision.
+DELTA_RANGE = (1e-4, 1e5)
+#: Gains normalised to Delta = 1 outside this range are beyond the LP's and the simulation's numerics.
+SUPPORTED_GAIN_RANGE = (1e-6, 1e6)
+#: Interval proof budget (work, not time: the same verdict on any machine): boxes examined ...
+PROOF_MAX_BOXES = 2_000_000
+#: ... and the smallest box side that may still be split, relative to the section (the depth).
+PROOF_MIN_WIDTH = 1e-9
+#: Boxes bounded per vectorised batch (no effect on the verdict, only on memory).
+PROOF_BATCH = 20000
+#: Optional wall-time safety net of one proof, seconds (None: off).
+PROOF_TIME_LIMIT = None
+#: Largest certifiable Delta: bisection stops at this relative bracket or after this many searches.
+LARGEST_DELTA_REL_TOL = 0.05
+LARGEST_DELTA_MAX_SEARCHES = 8
+#: `check`: a recorded margin larger than the re-proven one by more than this factor is a problem.
+CHECK_MARGIN_RTOL = 1e-6
+
+# --- simulation ------------------------------------------------------------------------------
+#: Sample period of the controller (s): the paper's 1 ms.
+SAMPLE_PERIOD = 1e-3
+#: Simulated time (s): more than twice the paper's slowest settling time (4.2 s, Table 3)
+#: and more than 1.5 periods of eq. 30.
+DURATION = 10.0
+#: Settling band (rad): settling time = last time |e| is outside it.
+SETTLING_BAND = 0.01

@@ -1,0 +1,122 @@
+"""Certificate stages of one joint: search coefficients, fix them exactly, re-check, prove.
+
+* :func:`search_coefficients` -- LP + exchange at Delta, run on the problem normalised to
+  Delta = 1 by the exact scaling law (:mod:`.scaling`);
+* :func:`exact_coefficients` -- the coefficients mapped back to the given gains and Delta
+  (V_e(e) = V_z(e / Delta)) as exact rationals, inside the exact null space of the singular
+  constraints, so 3-STA's |e1|^(-1/3) monomials vanish exactly;
+* :func:`search_certificate` -- search, fix, dense re-check (violators go back into the working
+  set): a :class:`CertificateSearch` at the "numerically verified" level or nothing;
+* :func:`prove_certificate` -- the interval proof of the exact coefficients (:mod:`.proof`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from fractions import Fraction as Fr
+from typing import Callable, Optional
+
+import numpy as np
+
+from . import scaling
+from .proof import ProofBudget, ProofResult, prove
+from .search import dense_check, prepare_family, search
+from .search.constraints import satisfied
+
+
+def _finite(x):
+    return float(x) if np.isfinite(x) else None
+
+
+def search_coefficients(controller: str, family: str, gains: dict, delta: float, working=None):
+    """LP + exchange at ``delta`` by normalising to Delta = 1; returns (Family, SearchResult)."""
+    kn = scaling.normalise(controller, gains, delta)
+    fam = prepare_family(controller, family, kn)
+    res = search(fam, [kn["k1"], kn["k2"], kn["k3"]], 1.0, working=working)
+    return fam, res
+
+
+def exact_coefficients(controller, family, terms, gains, delta, fam_norm, w_norm):
+    """Map normalised coefficients to the given gains and Delta, as exact rationals.
+
+    V_e(e) = V_z(e / Delta); the result lies exactly in the null space of the singular
+    equality constraints of the *given* gains (3-STA), so those monomials vanish exactly.
+    Returns (coefficients, family prepared for the given gains, singular constraints exact).
+    """
+    w = np.array([wi * scaling.coefficient_factor(t, delta) for wi, t in zip(w_norm, terms)])
+    w = w / np.max(np.abs(w))
+    fam = prepare_family(controller, family, gains, terms)
+    y, *_ = np.linalg.lstsq(fam.basis, w, rcond=None)
+    y_exact = [Fr(float(v)) for v in y]  # exact binary values: no coefficient is rounded away at any scale
+    coeffs = [sum((b[i] * yv for b, yv in zip(fam.basis_exact, y_exact)), Fr(0)) for i in range(len(terms))]
+    fam.scale = fam_norm.scale * np.array([delta ** (1 / 3), delta ** 0.5, delta])
+    return coeffs, fam, satisfied(fam.eq_exact, coeffs)
+
+
+@dataclass
+class CertificateSearch:
+    """Outcome of :func:`search_certificate` for one family.
+
+    ``found``: coefficients passed the dense re-check ("numerically verified"); ``search`` and
+    ``dense`` are the records of the last attempt (``dense`` None when no search was feasible).
+    """
+
+    found: bool
+    family: str
+    terms: list = field(default_factory=list)
+    coefficients: list = field(default_factory=list)
+    search: Optional[dict] = None
+    dense: Optional[dict] = None
+    rests_on: str = ""
+
+
+def _search_record(res, family, attempt) -> dict:
+    return {"family": family, "feasible": res.feasible, "lp_margin": _finite(res.t), "rounds": res.rounds,
+            "working_points": res.n_working, "reason": res.reason, "attempt": attempt}
+
+
+def search_certificate(controller: str, family: str, gains: dict, delta: float, joint: int = 1,
+                       say: Optional[Callable[[str], None]] = None, attempts: int = 3,
+                       search_delta: Optional[float] = None) -> CertificateSearch:
+    """Search, fix exactly, re-check; dense-check violators go back into the working set and the
+    final re-check always uses a grid and random points (new seed) the search never saw.
+
+    ``search_delta`` (>= delta) runs the search at a larger bound: worst-case V-dot grows with
+    Delta, so coefficients that work at search_delta work at delta; the re-check (and the proof
+    that follows) use the real delta.
+    """
+    say = say or (lambda msg: None)
+    out = CertificateSearch(False, family)
+    working = None
+    k = [gains["k1"], gains["k2"], gains["k3"]]
+    sd = delta if search_delta is None else search_delta
+    for attempt in range(attempts):
+        fam_n, res = search_coefficients(controller, family, gains, sd, working)
+        out.search = _search_record(res, family, attempt + 1)
+        if not res.feasible:
+            return out
+        coeffs, fam_o, sign_ok = exact_coefficients(controller, family, fam_n.terms, gains, sd, fam_n, res.w)
+        wf = np.array([float(c) for c in coeffs])
+        say(f"joint {joint}: independent dense re-check ({family}, attempt {attempt + 1})")
+        dc = dense_check(fam_o, k, delta, wf, n=57 + 4 * attempt, seed=1000 + attempt)
+        out.dense = {"passed": dc.passed and sign_ok, "points": dc.n_points, "min_V": dc.min_v,
+                     "max_worst_Vdot": dc.max_vdot, "worst_point_x": dc.worst_point,
+                     "singular_constraints_exact": sign_ok}
+        if dc.passed and sign_ok:
+            out.found, out.terms, out.coefficients = True, list(fam_n.terms), coeffs
+            out.rests_on = (f"LP+exchange ({res.rounds} rounds, {res.n_working} points) and a dense re-check on "
+                            f"{dc.n_points} unseen points (max worst-case V-dot {dc.max_vdot:.3g}, min V "
+                            f"{dc.min_v:.3g} on the unit cube); sampled evidence, NOT a proof")
+            return out
+        out.search["reason"] += f"; dense re-check found a violation (max worst-case V-dot {dc.max_vdot:.3g})"
+        working = np.vstack([res.working, dc.violators])
+    return out
+
+
+def prove_certificate(controller, gains, delta, terms, coeffs, budget: ProofBudget = ProofBudget()):
+    """(ProofResult or None, note): the interval proof of the exact coefficients."""
+    try:
+        res: ProofResult = prove(controller, dict(gains), float(delta), list(terms), list(coeffs), budget)
+    except Exception as exc:  # noqa: BLE001 - a failure to run is "not proven", stated, never "proven"
+        return None, f"interval proof failed to run ({type(exc).__name__}: {exc})"
+    return res, str(res.reason)

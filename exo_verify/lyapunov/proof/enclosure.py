@@ -1,0 +1,170 @@
+"""Rigorous enclosures of V and of the worst-case V-dot on batches of boxes.
+
+A box lies in u = |x| (x the signed roots of :mod:`.field`) on one side of every coordinate
+plane, with side signs s.  On a box every sign(x_j) multiplying a positive power of |x_j| takes
+the box's side value; a sign of power zero (the switching sign, and sign(x_j)|x_j|^0 from a
+non-smooth V) takes its one-sided value when the box is off the plane x_j = 0 and BOTH values
++-1 when the box touches it (:meth:`Evaluator.combos`): V-dot is affine in each such sign, so this
+covers the Filippov set-valued field and the Clarke gradient.
+
+Each polynomial is enclosed by the intersection of its natural interval extension and its
+mean-value form about the box centre, with outward rounding (:mod:`.intervals`).
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from itertools import product
+
+import numpy as np
+
+from . import intervals as iv
+from .field import Derived
+
+ZERO = Fraction(0)
+
+
+def fold(xpoly: list, s, t, sigma, scale=Fraction(1), into=None) -> dict:
+    """Fix the signs: dict A -> exact coefficient of prod u_j^A_j (u = |x|)."""
+    out = {} if into is None else into
+    for A, par, ps, c in xpoly:
+        sign = 1
+        for j in range(3):
+            if par[j]:
+                sign *= s[j] if A[j] > 0 else t[j]
+        if ps:
+            sign *= sigma
+        out[A] = out.get(A, ZERO) + c * sign * scale
+    return out
+
+
+class IntervalPoly:
+    """A real polynomial in u in [0, inf)^3 with outward-rounded interval evaluation."""
+
+    def __init__(self, coeffs: dict):
+        items = [(A, c) for A, c in coeffs.items() if c != 0]
+        self.exact = dict(items)
+        self.A = [A for A, _ in items]
+        self.c = [iv.fraction_interval(c) for _, c in items]
+        self.maxpow = [max((A[j] for A in self.A), default=0) for j in range(3)]
+        self._deriv = {}
+
+    def derivative(self, j: int) -> "IntervalPoly":
+        if j not in self._deriv:
+            d = {}
+            for A, c in self.exact.items():
+                if A[j] > 0:
+                    B = list(A)
+                    B[j] -= 1
+                    d[tuple(B)] = d.get(tuple(B), ZERO) + c * A[j]
+            self._deriv[j] = IntervalPoly(d)
+        return self._deriv[j]
+
+    def natural(self, lo, hi):
+        """Natural interval extension on boxes lo, hi (N x 3, 0 <= lo <= hi)."""
+        n = lo.shape[0]
+        acc = (np.zeros(n), np.zeros(n))
+        if not self.A:
+            return acc
+        pw = [iv.powers_nonneg((lo[:, j], hi[:, j]), self.maxpow[j]) for j in range(3)]
+        for A, c in zip(self.A, self.c):
+            m = None
+            for j in range(3):
+                if A[j]:
+                    f = (pw[j][0][A[j]], pw[j][1][A[j]])
+                    m = f if m is None else iv.mul_nonneg(m, f)
+            if m is None:
+                m = (np.ones(n), np.ones(n))
+            acc = iv.add(acc, iv.scale_nonneg(c, m))
+        return acc
+
+    def enclose(self, lo, hi):
+        """Natural extension intersected with the mean-value form about the box centre."""
+        nat = self.natural(lo, hi)
+        if not self.A:
+            return nat
+        width = hi - lo
+        mid = np.clip(lo + 0.5 * width, lo, hi)
+        mv = self.natural(mid, mid)
+        for j in range(3):
+            if not np.any(width[:, j] > 0):
+                continue
+            dj = self.derivative(j)
+            if not dj.A:
+                continue
+            d = dj.natural(lo, hi)
+            w = (iv.down(lo[:, j] - mid[:, j]), iv.up(hi[:, j] - mid[:, j]))
+            mv = iv.add(mv, iv.mul(d, w))
+        return np.maximum(nat[0], mv[0]), np.minimum(nat[1], mv[1])
+
+
+class Evaluator:
+    """Bounds of V and of the worst-case V-dot on batches of boxes with fixed side signs."""
+
+    def __init__(self, d: Derived):
+        self.d = d
+        self.zero_sign = [any(par[j] and A[j] == 0 for A, par, _, _ in d.nominal + d.g) for j in range(3)]
+        self.has_sigma = any(ps for _, _, ps, _ in d.nominal)
+        self._cache = {}
+
+    def poly(self, kind, s, t, sigma, pm=1) -> IntervalPoly:
+        """V (``kind`` "V") or P+- = nominal V-dot + pm Delta dV/de3 ("W") with the signs fixed:
+        side signs s, zero-power signs t, switching sign sigma."""
+        key = (kind, s, t, sigma, pm)
+        if key not in self._cache:
+            if kind == "V":
+                coeffs = fold(self.d.V, s, s, 1)
+            else:
+                coeffs = fold(self.d.nominal, s, t, sigma)
+                fold(self.d.g, s, t, sigma, scale=pm * self.d.delta, into=coeffs)
+            self._cache[key] = IntervalPoly(coeffs)
+        return self._cache[key]
+
+    def combos(self, s, touch):
+        """All (t, sigma) sign assignments a box with side signs s and contact flags must satisfy."""
+        opts = [((-1, 1) if (touch[j] and self.zero_sign[j]) else (s[j],)) for j in range(3)]
+        sw = self.d.sw
+        sig = (-1, 1) if (touch[sw] and self.has_sigma) else (s[sw],)
+        return [(t, sg) for t in product(*opts) for sg in sig]
+
+    def bounds(self, lo, hi, signs):
+        """(lower bound of V, upper bound of worst V-dot) for boxes in u with side signs (N x 3)."""
+        n = lo.shape[0]
+        vlo = np.empty(n)
+        wup = np.empty(n)
+        touch = lo == 0.0
+        code = ((signs > 0).astype(np.int64) * np.array([1, 2, 4])).sum(1) \
+            + (touch.astype(np.int64) * np.array([8, 16, 32])).sum(1)
+        for c in np.unique(code):
+            idx = np.nonzero(code == c)[0]
+            s = tuple(int(x) for x in signs[idx[0]])
+            tch = tuple(bool(x) for x in touch[idx[0]])
+            l, h = lo[idx], hi[idx]
+            vlo[idx] = self.poly("V", s, s, 1).enclose(l, h)[0]
+            best = np.full(idx.size, -np.inf)
+            for t, sg in self.combos(s, tch):
+                for pm in (1, -1):
+                    best = np.maximum(best, self.poly("W", s, t, sg, pm).enclose(l, h)[1])
+            wup[idx] = best
+        return vlo, wup
+
+    def side_bounds(self, lo, hi, signs, form: str = "enclose"):
+        """(upper bound of V, lower bound of worst V-dot) on boxes in u with the boxes' own side
+        signs (valid off the coordinate planes); ``form`` is "natural" or "enclose"."""
+        n = lo.shape[0]
+        vhi = np.empty(n)
+        wlo = np.empty(n)
+        code = ((signs > 0).astype(np.int64) * np.array([1, 2, 4])).sum(1)
+        for c in np.unique(code):
+            idx = np.nonzero(code == c)[0]
+            s = tuple(int(v) for v in signs[idx[0]])
+            a, b = lo[idx], hi[idx]
+            bound = lambda poly: getattr(poly, form)(a, b)  # noqa: E731
+            vhi[idx] = bound(self.poly("V", s, s, 1))[1]
+            sg = s[self.d.sw]
+            wlo[idx] = np.maximum(bound(self.poly("W", s, s, sg, 1))[0], bound(self.poly("W", s, s, sg, -1))[0])
+        return vhi, wlo
+
+    def point_values(self, x, signs):
+        """Rigorous (upper bound of V, lower bound of worst V-dot) at points x in u (N x 3), off the planes."""
+        return self.side_bounds(x, x, signs, "natural")

@@ -1,0 +1,168 @@
+"""The exchange (cutting-plane) loop of the direct search, and its local maximisation.
+
+Each round solves the LP (:mod:`.lp`) on a working set of sample points, evaluates a fine grid
+and fresh random points, refines the worst by local optimisation (CasADi nlpsol / IPOPT) and adds
+every violating point, until none violates (the loop converged) or the LP optimum t <= 0 shows
+that no coefficients of the family satisfy the conditions even on the finite working set.
+A successful search is a *search* result: it is evidence, not a proof.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import casadi as ca
+import numpy as np
+
+from .family import Family, evaluate_rates, margins
+from .lp import solve_lp
+from .sampling import SWITCHING_COORD, cube_grid, random_face_points, regularise
+
+T_INFEASIBLE = 1e-10
+
+
+_NLP = {}
+
+
+def _face_nlp(fam: Family, j: int, v: float, kind: str):
+    """nlpsol minimising V (kind 'V') or maximising w.Tdot + sigma*delta*w.G ('W+'/'W-')
+    over the face x_j = v, parameters p = (w, k, delta)."""
+    key = (fam.controller, fam.name, tuple(fam.terms), j, v, kind)
+    if key in _NLP:
+        return _NLP[key]
+    n = len(fam.terms)
+    y = ca.SX.sym("y", 2)
+    p = ca.SX.sym("p", n + 7)
+    w, k, delta, scale = p[:n], p[n:n + 3], p[n + 3], p[n + 4:n + 7]
+    others = [i for i in range(3) if i != j]
+    xs = [None, None, None]
+    xs[j] = ca.SX(v)
+    xs[others[0]], xs[others[1]] = y[0], y[1]
+    T, Td, G = fam.rates(ca.vertcat(*xs) * scale, k, 1.0)
+    if kind == "V":
+        obj = ca.dot(w, T)
+    else:
+        sigma = 1.0 if kind == "W+" else -1.0
+        obj = -(ca.dot(w, Td) + sigma * delta * ca.dot(w, G))
+    opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.max_iter": 40, "ipopt.tol": 1e-8,
+            "ipopt.sb": "yes", "show_eval_warnings": False, "calc_lam_p": False, "calc_lam_x": False}
+    solver = ca.nlpsol(f"local_{j}_{'p' if v > 0 else 'm'}_{'V' if kind == 'V' else ('Wp' if kind == 'W+' else 'Wm')}", "ipopt", {"x": y, "p": p, "f": obj}, opts)
+    _NLP[key] = (solver, others)
+    return _NLP[key]
+
+
+def local_worst(fam: Family, k, delta: float, w: np.ndarray, starts: np.ndarray, kind: str):
+    """Refine start points (P, 3) by local optimisation; returns the refined points (P, 3)."""
+    sc = SWITCHING_COORD[fam.controller]
+    out = []
+    p = np.concatenate([w, np.asarray(k, float), [delta], fam.scale])
+    for x0 in starts:
+        j = int(np.argmax(np.abs(x0)))
+        v = float(np.sign(x0[j])) or 1.0
+        if j == sc and v < 0:
+            continue
+        solver, others = _face_nlp(fam, j, v, kind)
+        lb = [0.0 if i == sc else -1.0 for i in others]
+        start = np.clip(x0[others] + 1e-6 * (np.abs(x0[others]) < 1e-6), lb, 1.0)
+        try:
+            res = solver(x0=start, p=p, lbx=lb, ubx=[1.0, 1.0])
+            yopt = np.array(res["x"]).ravel()
+        except RuntimeError:
+            continue
+        if not np.all(np.isfinite(yopt)):
+            continue
+        x = np.array(x0, float)
+        x[j] = v
+        x[others] = np.clip(yopt, lb, 1.0)
+        out.append(x)
+    return regularise(fam.controller, np.array(out).reshape(-1, 3))
+
+
+@dataclass
+class SearchResult:
+    """Outcome of :func:`search` for one gain set (normally normalised to Delta = 1)."""
+
+    feasible: bool              # the exchange loop converged with margin t > 0
+    t: float                    # LP margin on the final working set
+    w: np.ndarray               # coefficients (float), one per term
+    rounds: int
+    n_working: int
+    reason: str
+    worst_v: float = np.nan     # min V on the fine grid (+ local refinement)
+    worst_vdot: float = np.nan  # max worst-case V-dot there
+    working: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+
+def initial_working_set(controller: str, n: int = 6) -> np.ndarray:
+    return cube_grid(controller, n)
+
+
+def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = None,
+           fine_n: int = 36, max_rounds: int = 15, add_per_round: int = 60,
+           local_starts: int = 8, n_random: int = 3000, seed: int = 1, adapt: int = 2) -> SearchResult:
+    """LP + exchange loop for one gain set; see the module docstring.
+
+    Each round: solve the LP on the working set; evaluate the fine grid and fresh random
+    points; refine the worst ones by IPOPT; add every point where V < t/2 or the worst-case
+    V-dot > -t/2 (t/4 for the refined ones).  Converged when no point is added.  The first
+    ``adapt`` feasible rounds also rebalance ``fam.scale`` (equal V on the three axes).
+    """
+    rng = np.random.default_rng(seed)
+    X = initial_working_set(fam.controller) if working is None else working
+    fine = cube_grid(fam.controller, fine_n, shift=0.0)
+    cache = {}
+
+    def rates(P, key=None):
+        if key is not None and key in cache:
+            return cache[key]
+        r = evaluate_rates(fam, P, k)
+        if key is not None:
+            cache[key] = r
+        return r
+
+    t, w = -np.inf, np.zeros(len(fam.terms))
+    m = float(fam.terms[0].degree)
+    for rnd in range(1, max_rounds + 1):
+        rows = rates(X)
+        t, w, _ = solve_lp(fam, rows, delta)
+        if not t > T_INFEASIBLE:
+            return SearchResult(False, t, w, rnd, X.shape[0],
+                                f"family infeasible: the LP has no positive margin on {X.shape[0]} points",
+                                working=X)
+        if adapt > 0:
+            axis = evaluate_rates(fam, np.eye(3), k)[0] @ w
+            if np.all(axis > 0):
+                factor = np.clip((axis[0] / axis) ** (1.0 / m), 0.2, 5.0)
+                if np.max(np.abs(np.log(factor))) > np.log(1.5):
+                    fam.scale = fam.scale * factor
+                    cache.clear()
+                    adapt -= 1
+                    continue
+        P = np.vstack([fine, random_face_points(fam.controller, n_random, rng)])
+        Tf, Tdf, Gf = rates(fine, "fine")
+        Tr, Tdr, Gr = rates(P[fine.shape[0]:])
+        Tf, Tdf, Gf = np.vstack([Tf, Tr]), np.vstack([Tdf, Tdr]), np.vstack([Gf, Gr])
+        V, Gw = Tf @ w, Gf @ w
+        W = Tdf @ w + delta * np.abs(Gw)
+        score = np.maximum(t / 2 - V, W + t / 2)            # > 0: violated
+        bad = np.argsort(-score)[:add_per_round]
+        new = [P[bad[score[bad] > 0]]]
+        starts_v = P[np.argsort(V)[:local_starts]]
+        orderW = np.argsort(-W)[:2 * local_starts]
+        loc = [local_worst(fam, k, delta, w, starts_v, "V")]
+        for sig, kind in ((1, "W+"), (-1, "W-")):
+            st = P[orderW[np.sign(Gw[orderW]) == sig]]
+            if len(st):
+                loc.append(local_worst(fam, k, delta, w, st, kind))
+        loc = np.vstack(loc)
+        lv, lw = margins(fam, loc, k, delta, w) if len(loc) else (np.zeros(0), np.zeros(0))
+        new.append(loc[np.maximum(t / 4 - lv, lw + t / 4) > 0])
+        new = np.vstack(new)
+        if new.shape[0] == 0:
+            return SearchResult(True, t, w, rnd, X.shape[0], "exchange loop converged",
+                                min(V.min(), lv.min(initial=np.inf)), max(W.max(), lw.max(initial=-np.inf)),
+                                working=X)
+        X = np.vstack([X, new])
+    return SearchResult(False, t, w, max_rounds, X.shape[0],
+                        f"exchange loop did not converge in {max_rounds} rounds", working=X)

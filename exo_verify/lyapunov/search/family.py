@@ -1,0 +1,88 @@
+"""A candidate family prepared for one gain set: exact structure and fast evaluation.
+
+For fixed gains, V and V-dot are linear in the Lyapunov coefficients w.  The family holds
+
+* the terms of :mod:`exo_verify.lyapunov.candidates`;
+* an exact basis of the coefficients for which every singular monomial of V-dot vanishes
+  (:mod:`.constraints`): w = basis @ y, y free;
+* a compiled CasADi function of the per-term values, nominal rates and d f/dt coefficients at
+  sample points (V-dot derived by CasADi from the error system, gains as inputs);
+* the section ``scale``: points of the unit cube are mapped to x = scale * point (any such
+  box meets every dilation orbit once).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from fractions import Fraction as Fr
+
+import casadi as ca
+import numpy as np
+
+from .. import candidates
+from .constraints import nullspace, singular_constraints
+
+
+@dataclass
+class Family:
+    """A candidate family prepared for one controller and one gain set."""
+
+    controller: str
+    name: str
+    terms: list
+    basis: np.ndarray            # (n_terms, n_free): w = basis @ y
+    basis_exact: list            # the same as lists of Fractions
+    eq_exact: list               # exact rows of the singular constraints, row . w == 0
+    rates: ca.Function
+    scale: np.ndarray = field(default_factory=lambda: np.ones(3))   # x = scale * (unit-cube point)
+
+
+_RATES = {}
+
+
+def rates_function(controller: str, family: str, terms) -> ca.Function:
+    """Cached :func:`candidates.term_rates_function`, mapped over many points."""
+    key = (controller, family, tuple(terms))
+    if key not in _RATES:
+        _RATES[key] = candidates.term_rates_function(controller, terms)
+    return _RATES[key]
+
+
+def prepare_family(controller: str, family: str, gains: dict, terms=None) -> Family:
+    """Exact singular constraints and the free-coefficient basis for ``gains``."""
+    terms = list(terms) if terms is not None else candidates.family_terms(controller, family)
+    g = {k: Fr(float(gains[k])) for k in ("k1", "k2", "k3")}
+    eq, _ = singular_constraints(controller, terms, g)
+    basis = nullspace(eq, len(terms))
+    B = np.array([[float(v) for v in b] for b in basis]).T.reshape(len(terms), len(basis))
+    return Family(controller, family, terms, B, basis, eq, rates_function(controller, family, terms),
+                  initial_scale(controller, gains))
+
+
+def initial_scale(controller: str, gains: dict) -> np.ndarray:
+    """Anisotropic section of the dilation orbits: x = scale * (point of the unit cube).
+
+    Any set max(|x_j| / scale_j) = 1 meets every dilation orbit once, so it is as valid as
+    the unit cube; balancing the coordinates by the gains keeps the LP margins of one order.
+    DIC: e3 balances k1 [e1]^(1/3), e2 balances k1 via k2 [e2]^(1/2).  3-STA: psi balances
+    k2 [e1]^(2/3) and e3 balances k1 [psi]^(1/2).
+    """
+    k1, k2 = float(gains["k1"]), float(gains["k2"])
+    if controller == "dic":
+        return np.array([1.0, max(k1 / k2, 1.0), k1])
+    return np.array([1.0, k2 ** 0.5, k1 * k2 ** 0.5])
+
+
+def evaluate_rates(fam: Family, X: np.ndarray, k, s: float = 1.0):
+    """Per-term (T, Tdot, G), each (P, n_terms), at unit-cube points X (P, 3) (x = scale*X)."""
+    X = X * fam.scale
+    F = fam.rates.map(X.shape[0])
+    T, Td, G = F(X.T, np.tile(np.asarray(k, float).reshape(3, 1), (1, X.shape[0])), s)
+    return np.array(T).T, np.array(Td).T, np.array(G).T
+
+
+def margins(fam: Family, X: np.ndarray, k, delta: float, w: np.ndarray):
+    """V(x) and worst-case V-dot W(x) = w.Tdot + delta*|w.G| at the points X (P, 3)."""
+    T, Td, G = evaluate_rates(fam, X, k)
+    return T @ w, Td @ w + delta * np.abs(G @ w)
+
