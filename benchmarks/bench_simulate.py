@@ -119,7 +119,7 @@ def main():
     t0 = time.perf_counter()
     f, _ = compiled_rollout(model, sc, "3sta", N, opts)
     cold = time.perf_counter() - t0
-    loop._MEMO.clear()
+    loop.forget_compiled()
     t0 = time.perf_counter()
     f, _ = compiled_rollout(model, sc, "3sta", N, opts)
     warm = time.perf_counter() - t0

@@ -30,3 +30,17 @@ def asymmetric_model():
 @pytest.fixture(params=["default", "asymmetric"])
 def any_model(request, default_model, asymmetric_model):
     return default_model if request.param == "default" else asymmetric_model
+
+
+def pytest_addoption(parser):
+    parser.addoption("--runslow", action="store_true", default=False,
+                     help="also run the checks marked slow (CI runs them; the default run skips them)")
+
+
+def pytest_collection_modifyitems(config, items):
+    if config.getoption("--runslow") or os.environ.get("EXO_VERIFY_SLOW_TESTS") == "1":
+        return
+    skip = pytest.mark.skip(reason="slow check: run with --runslow (CI does)")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)

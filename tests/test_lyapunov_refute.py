@@ -1,5 +1,7 @@
 """Adversarial simulation of the scalar error system."""
 
+import pytest
+
 from exo_verify.lyapunov import refute
 
 
@@ -25,8 +27,12 @@ def test_small_gains_k3_slightly_above_delta_diverge():
 
 
 def test_large_transient_is_not_a_refutation():
-    """Table 1 DIC joint 2 at Delta = 1: N first grows ~3.5x, then converges (also with h/5)."""
+    """Table 1 DIC joint 2 at Delta = 1: N first grows ~3.5x, then converges."""
     assert not refute("dic", {"k1": 23.2, "k2": 3.2, "k3": 24.8}, 1.0).refuted
+
+
+@pytest.mark.slow
+def test_large_transient_converges_with_a_five_times_smaller_step():
     assert not refute("dic", {"k1": 23.2, "k2": 3.2, "k3": 24.8}, 1.0, h=2e-5, steps=2_000_000,
                       chunk=100_000).refuted
 

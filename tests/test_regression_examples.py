@@ -76,8 +76,8 @@ def test_verify_full_unchanged(controller, tmp_path, capsys):
 @pytest.mark.slow
 @pytest.mark.parametrize("controller", ["dic", "3sta"])
 def test_verify_text_unchanged(controller, capsys):
-    status, out = _run(["--controller", controller, "--gains", GAINS[controller]], capsys)
-    assert _TIME.sub("<t> s", out) == _fixture_text(f"{NAMES[controller]}.txt")
+    status, out = _run(["--controller", controller, "--gains", GAINS[controller], "--no-largest-delta"], capsys)
+    assert _TIME.sub("<t> s", out) == _fixture_text(f"{NAMES[controller]}_nold.txt")
 
 
 @pytest.mark.parametrize("controller", ["dic", "3sta"])

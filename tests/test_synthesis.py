@@ -41,6 +41,7 @@ def test_synthesised_gains_follow_the_scaling_law(synthesis_margin):
     assert res.reports[1].delta == 4.0 and res.reports[1].verdict == "proven"
 
 
+@pytest.mark.slow
 def test_map_agrees_with_direct_verification(tmp_path, capsys):
     rmap = region_map("dic", 2.0, 4.0, (3.0, 20.0), (1.0, 10.0), 3, 2, families=("gf6",))
     assert len(rmap.verdicts) == 2 and len(rmap.verdicts[0]) == 3

@@ -6,9 +6,10 @@
   torque) with one column per controller and the paper's numbers beside ours.  Our
   model is not the paper's (the paper does not publish its inertial data), so the
   numbers are expected to differ; they are printed for orientation only.
-* :func:`monte_carlo` runs many sampled plants (eq. 2) through the same compiled rollout
-  (``Function.map`` with 2 threads) and reports the distribution of RMSE and maximum
-  torque per joint.
+* :func:`monte_carlo` runs many sampled plants (eq. 2) through a compiled rollout that keeps
+  running sums instead of time series (``kind="metrics"`` of :func:`.loop.compiled_rollout`),
+  mapped over chunks of plants with ``Function.map`` on threads, and reports the distribution of
+  RMSE, maximum torque and settling time per joint.
 
 The "true" plant of a single run is, by default, one plant drawn from the robot file's
 uncertainty block with seed 0 (``plant="sampled"``); ``plant="nominal"`` runs the exact model.
@@ -238,8 +239,10 @@ def monte_carlo(gainset, n_plants: int = 1000, scenario: str = "tracking", model
                 progress: bool = True) -> MonteCarloResult:
     """Roll out ``n_plants`` plants sampled from the uncertainty set (eq. 2) through one compiled rollout.
 
-    The compiled rollout is mapped over a chunk of plants with ``Function.map(chunk, "thread",
-    workers)``; metrics are computed from the returned time series (:mod:`.metrics`).
+    The metrics rollout (:func:`.loop.metrics_rollout_function`: final state, sum of e^2, peak
+    torque, last time outside the band) is mapped over a chunk of plants with
+    ``Function.map(chunk, "thread", workers)``; the last sample is added here, with the
+    definitions of :mod:`.metrics`.
     """
     from ..symbolic_model import build_model
 
@@ -275,7 +278,7 @@ def monte_carlo(gainset, n_plants: int = 1000, scenario: str = "tracking", model
                                                                    args["cfg"], args["noise"], band))
         e_end = x_end[:n] - q_d_end.reshape(-1, 1)                      # the last sample, k = N
         with np.errstate(invalid="ignore", over="ignore"):
-            res["rmse"][i:i + m] = np.sqrt((s2 + e_end ** 2) / (N + 1)).T
+            res["rmse"][i:i + m] = mt.rmse_from_sum(s2 + e_end ** 2, N + 1).T
             res["max_tau"][i:i + m] = mx.T
             st = np.where(t_out < 0, 0.0, t_out)
             res["settling_time"][i:i + m] = np.where(np.abs(e_end) <= band, st, np.nan).T

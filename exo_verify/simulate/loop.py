@@ -297,6 +297,11 @@ def metrics_rollout_function(model, scenario: Scenario, controller: str, n_steps
 _MEMO: dict = {}
 
 
+def forget_compiled() -> None:
+    """Drop the in-memory rollouts (the disk cache stays): the next build loads from disk."""
+    _MEMO.clear()
+
+
 def compiled_rollout(model, scenario: Scenario, controller: str, n_steps: int,
                      options: LoopOptions = LoopOptions(), kind: str = "series") -> tuple:
     """(rollout Function, build seconds): compiled to C for ``rk4`` (cached in memory and on disk).

@@ -37,7 +37,14 @@ def _2d(x) -> np.ndarray:
 
 def rmse(e) -> np.ndarray:
     """RMSE of eq. 32 per joint; ``e`` (N+1,) or (N+1, n) in rad."""
-    return np.sqrt(np.mean(_2d(e) ** 2, axis=0))
+    x = _2d(e)
+    return rmse_from_sum(np.sum(x ** 2, axis=0), x.shape[0])
+
+
+def rmse_from_sum(sum_sq, n_samples: int):
+    """RMSE of eq. 32 from the running sum of e_k^2 over ``n_samples`` samples (what a rollout
+    that keeps no time series accumulates)."""
+    return np.sqrt(sum_sq / n_samples)
 
 
 def max_abs(x) -> np.ndarray:

@@ -12,20 +12,29 @@ import casadi as ca
 from .robot import Link
 
 
+def dh_frame(ct, st, ca_, sa, a, d):
+    """Standard DH link transform from cos/sin of theta (= q + offset) and of alpha, written once.
+
+    Returns (R, p): the rotation ^{i-1}R_i as 3 rows of 3 entries and the origin of frame i in
+    frame i-1 coordinates as 3 entries; the entries are whatever type the inputs are (CasADi,
+    SymPy or floats), so the symbolic model and the LaTeX form share this one transform.
+    """
+    R = [[ct, -st * ca_, st * sa],
+         [st, ct * ca_, -ct * sa],
+         [0, sa, ca_]]
+    return R, [a * ct, a * st, d]
+
+
 def dh_rotation(theta, link: Link):
     """Rotation ^{i-1}R_i of a standard DH link, 3x3 SX."""
-    ct, st = ca.cos(theta), ca.sin(theta)
-    ca_, sa = ca.cos(link.alpha), ca.sin(link.alpha)
-    return ca.vertcat(
-        ca.horzcat(ct, -st * ca_, st * sa),
-        ca.horzcat(st, ct * ca_, -ct * sa),
-        ca.horzcat(0, sa, ca_),
-    )
+    R, _ = dh_frame(ca.cos(theta), ca.sin(theta), ca.cos(link.alpha), ca.sin(link.alpha), link.a, link.d)
+    return ca.vertcat(*[ca.horzcat(*row) for row in R])
 
 
 def dh_translation(theta, link: Link):
     """Origin of frame i in frame i-1 coordinates, 3x1."""
-    return ca.vertcat(link.a * ca.cos(theta), link.a * ca.sin(theta), link.d)
+    _, p = dh_frame(ca.cos(theta), ca.sin(theta), ca.cos(link.alpha), ca.sin(link.alpha), link.a, link.d)
+    return ca.vertcat(*p)
 
 
 def local_offset(link: Link):

@@ -23,6 +23,7 @@ import math
 import sympy as sp
 
 from . import parameters
+from .kinematics import dh_frame
 
 
 def _angle(value: float):
@@ -75,9 +76,8 @@ def _dh(ring: _Ring, i: int, link):
     st = ring.s[i] * co + ring.c[i] * so   # sin(q + offset)
     ct = ring.c[i] * co - ring.s[i] * so   # cos(q + offset)
     sa, ca_ = _angle(link.alpha)
-    R = sp.Matrix([[ct, -st * ca_, st * sa], [st, ct * ca_, -ct * sa], [0, sa, ca_]])
-    p = sp.Matrix([link.a * ct, link.a * st, link.d])
-    return R, p
+    R, p = dh_frame(ct, st, ca_, sa, link.a, link.d)
+    return sp.Matrix(R), sp.Matrix(p)
 
 
 def sympy_model(robot):
