@@ -1,4 +1,4 @@
-"""Speed of the symbolic model (the model issue's benchmark).
+"""Speed of the symbolic model.
 
 Prints, for the default model (or --robot FILE):
   * CasADi instruction counts of the model functions (after CSE);

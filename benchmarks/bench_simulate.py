@@ -1,4 +1,4 @@
-"""Speed of the closed-loop simulation (issue 5).  Run:  python benchmarks/bench_simulate.py [--mc N]
+"""Speed of the closed-loop simulation.  Run:  python benchmarks/bench_simulate.py [--mc N]
 
 Measures, in one run:
 1. build of the compiled 10 s tracking rollout (derive + generate C + gcc), cold (empty cache)

@@ -1,4 +1,4 @@
-"""Speed of gain synthesis and of certified-region maps (the synthesis issue's benchmark).
+"""Speed of gain synthesis and of certified-region maps.
 
 Prints
   * wall time of a 5-joint DIC synthesis at one Delta per joint (objective torque: grid
@@ -6,7 +6,7 @@ Prints
     the certified candidates, refinement, final proofs at each joint's Delta);
   * the baseline a user would otherwise run: certifying the same grid separately at every
     joint's own Delta (no scaling law) -- measured for one joint, times the number of joints;
-  * wall time of an N x N map (default 12 x 12; --map-n 40 for the issue's 40 x 40) and the
+  * wall time of an N x N map (default 12 x 12; --map-n 40 for the README's 40 x 40) and the
     per-point cost against calling ``exo-verify`` once per grid point in a new process
     (measured on a few points).
 
