@@ -9,7 +9,7 @@ from pathlib import Path
 from exo_verify.lyapunov import read_certificate, verify_joint
 from exo_verify.lyapunov.proof import ProofBudget, prove
 
-FIXTURE = Path(__file__).parent / "fixtures" / "dic_gf6_certificate.json"
+FIXTURE = Path(__file__).parent / "fixtures" / "sta_gf5_certificate.json"
 
 
 @contextmanager
@@ -30,7 +30,7 @@ def _outcome(res):
 def test_proof_and_budget_stop_are_the_same_under_load():
     c = read_certificate(FIXTURE)[0]
     args = (c["controller"], c["gains"], c["delta"], c["terms"], c["coefficients"])
-    short = ProofBudget(max_boxes=20_000)           # stops this proof part-way (it needs 59,158 boxes)
+    short = ProofBudget(max_boxes=3_000)            # stops this proof part-way (it needs 7,956 boxes)
     idle = [_outcome(prove(*args)), _outcome(prove(*args, short))]
     with both_cores_busy():
         busy = [_outcome(prove(*args)), _outcome(prove(*args, short))]

@@ -4,7 +4,7 @@ from fractions import Fraction as F
 
 import numpy as np
 
-from exo_verify.lyapunov.proof import intervals as iv
+from exo_verify import intervals as iv
 
 
 def _exact(a):

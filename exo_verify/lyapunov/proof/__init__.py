@@ -4,7 +4,7 @@ Modules, in the order a proof uses them:
 
 * :mod:`.field` -- V, nominal V-dot and dV/de3 of the candidate as polynomials in signed roots,
   from the exact algebra of :mod:`exo_verify.lyapunov.vdot` (structural checks included);
-* :mod:`.intervals` -- interval arithmetic with outward rounding, vectorised over boxes;
+* :mod:`exo_verify.intervals` -- interval arithmetic with outward rounding, vectorised over boxes;
 * :mod:`.enclosure` -- rigorous enclosures of V and the worst-case V-dot on batches of boxes;
 * :mod:`.branch_and_bound` -- the proof itself, with a deterministic budget.
 

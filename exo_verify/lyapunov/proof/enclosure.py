@@ -8,7 +8,7 @@ non-smooth V) takes its one-sided value when the box is off the plane x_j = 0 an
 covers the Filippov set-valued field and the Clarke gradient.
 
 Each polynomial is enclosed by the intersection of its natural interval extension and its
-mean-value form about the box centre, with outward rounding (:mod:`.intervals`).
+mean-value form about the box centre, with outward rounding (:mod:`exo_verify.intervals`).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from itertools import product
 
 import numpy as np
 
-from . import intervals as iv
+from ... import intervals as iv
 from .field import Derived
 
 ZERO = Fraction(0)
