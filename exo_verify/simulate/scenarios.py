@@ -77,6 +77,8 @@ class Scenario:
         Whether the desired trajectory stays inside Table 5's ranges.
     moving : tuple of int
         0-based indices of the joints the exercise moves (for plots).
+    period : float
+        The desired trajectory repeats with this period (s): q_d(t + period) = q_d(t) for all t >= 0.
     """
 
     name: str
@@ -87,6 +89,7 @@ class Scenario:
     description: str
     inside_table5: bool
     moving: tuple = field(default=())
+    period: float = 2 * math.pi
 
     @property
     def n(self) -> int:
@@ -129,7 +132,7 @@ def tracking(n: int = 5) -> Scenario:
     q0 = _initial(n)
     return Scenario("tracking", q0, np.zeros(n), desired, jerk,
                     "eq. 30: q_d_j = sin(t + (j-1) pi/5), q(0) of section 4.1 (leaves Table 5's ranges)",
-                    False, tuple(range(n)))
+                    False, tuple(range(n)), 2 * math.pi)
 
 
 def shoulder_rotation(n: int = 5) -> Scenario:
@@ -142,7 +145,7 @@ def shoulder_rotation(n: int = 5) -> Scenario:
     return Scenario("shoulder-rotation", _initial(n), np.zeros(n), desired, jerk,
                     "shoulder internal/external rotation -60 <-> +60 deg, cubic segments of 2 s; "
                     "elbow held at 90 deg, shoulder flexion 0 deg, abduction 10 deg, wrist 0 deg",
-                    True, (2, 3))
+                    True, (2, 3), 4.0)
 
 
 def reaching(n: int = 5) -> Scenario:
@@ -156,7 +159,7 @@ def reaching(n: int = 5) -> Scenario:
     return Scenario("reaching", _initial(n), np.zeros(n), desired, jerk,
                     "reaching: shoulder flexion 10 <-> 60 deg with elbow 90 <-> 30 deg (starts at 90), "
                     "cubic segments of 2.5 s; abduction 10 deg, rotation 0 deg, wrist 0 deg",
-                    True, (0, 3))
+                    True, (0, 3), 5.0)
 
 
 def _initial(n: int) -> np.ndarray:
