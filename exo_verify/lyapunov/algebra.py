@@ -185,6 +185,25 @@ class Poly:
             out[key] = out.get(key, ZERO) + c
         return Poly(self.names, out)
 
+    def at(self, j: int, value) -> "Poly":
+        """Coordinate j fixed to the exact number ``value``: each factor |x_j|^q sign(x_j)^p (q a
+        non-negative integer) is evaluated exactly; monomials are merged in first-seen order."""
+        n = self.n
+        v = _fraction(value)
+        out: Dict[Key, Fraction] = {}
+        for k, c in self.terms.items():
+            q, p = k[j], k[n + j]
+            if q < 0 or q.denominator != 1:
+                raise ValueError(f"cannot evaluate |x|^({q}) exactly")
+            if p and q == 0 and v == 0:
+                raise ValueError("sign(0) is undefined")
+            factor = abs(v) ** int(q) * (-1 if (p and v < 0) else 1)
+            key = list(k)
+            key[j], key[n + j] = ZERO, 0
+            key = tuple(key)
+            out[key] = out.get(key, ZERO) + c * factor
+        return Poly(self.names, out)
+
     def label(self, key: Key) -> str:
         """Readable form of one monomial key, e.g. ``sgn(e1)*|e1|^(1/3)``."""
         n = self.n

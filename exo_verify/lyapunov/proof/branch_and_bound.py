@@ -155,7 +155,7 @@ def section(delta: float) -> tuple:
     return (d ** (1.0 / 3.0), d ** 0.5, d)
 
 
-class _Search:
+class BoxSearch:
     """State of one branch and bound: the stack of undecided boxes and the bounds proven so far."""
 
     def __init__(self, ev: Evaluator, boxes, budget: ProofBudget, min_width: float):
@@ -206,7 +206,7 @@ class _Search:
         self.stack.append((np.concatenate([lo, lo_b]), np.concatenate([hi_a, hi]), np.concatenate([sg, sg])))
 
 
-def _counterexample(ev: Evaluator, d, lo, hi, sg):
+def counterexample(ev: Evaluator, d, lo, hi, sg):
     """A box centre that rigorously violates V > 0 or worst V-dot < 0: (reason, box) or None."""
     mid = np.clip(lo + 0.5 * (hi - lo), lo, hi)
     vhi_c, wlo_c = ev.point_values(mid, sg)
@@ -232,6 +232,46 @@ def _proven_reason(d, delta, even, sec, n_boxes, v_min, w_max) -> str:
             f"surface{sing}; V homogeneous of degree {d.degree}")
 
 
+@dataclass
+class SectionOutcome:
+    """Result of :func:`search_section`: proven, the bounds reached (over the boxes decided so far
+    when not proven), boxes examined, and (when not proven) the reason and a failing box."""
+
+    proven: bool
+    v_min: float
+    w_max: float
+    n_boxes: int
+    reason: str = ""
+    box: Optional[list] = None
+
+
+def search_section(ev, d, even: bool, sec, budget: ProofBudget) -> SectionOutcome:
+    """Branch and bound of ``ev`` (lower(V) > 0 and upper(W) < 0 on every box) over the section
+    box ``sec``; ``ev`` has ``bounds`` and ``point_values`` as :class:`Evaluator`, ``d`` the
+    coordinates (``d.coords``)."""
+    run = BoxSearch(ev, initial_boxes(half=even, section_box=sec), budget, budget.min_width * min(sec))
+    while run.stack:
+        lo, hi, sg, vlo, wup = run.bound(*run.pop())
+        if lo.shape[0] == 0:
+            continue
+        v_all, w_all = min(run.v_min, float(vlo.min())), max(run.w_max, float(wup.max()))
+        bad = counterexample(ev, d, lo, hi, sg)
+        if bad is not None:
+            return SectionOutcome(False, v_all, w_all, run.n_boxes, *bad)
+        wj = (hi - lo)[np.arange(lo.shape[0]), np.argmax(hi - lo, axis=1)]
+        if np.any(wj < run.min_width):
+            i = int(np.argmin(wj))
+            return SectionOutcome(False, v_all, w_all, run.n_boxes,
+                                  f"undecided at resolution {run.min_width:g}: bounds not strict on a box of "
+                                  f"width {wj[i]:.3g}", to_e_box(lo[i], hi[i], sg[i]))
+        spent = run.over_budget(sum(s[0].shape[0] for s in run.stack) + lo.shape[0])
+        if spent is not None:
+            i = int(np.argmax(wup))
+            return SectionOutcome(False, v_all, w_all, run.n_boxes, spent, to_e_box(lo[i], hi[i], sg[i]))
+        run.split(lo, hi, sg)
+    return SectionOutcome(True, run.v_min, run.w_max, run.n_boxes)
+
+
 def prove(controller: str, gains: Mapping, delta: float, terms: Sequence[Term], coeffs: Sequence,
           budget: ProofBudget = ProofBudget()) -> ProofResult:
     """Prove V > 0 and worst-case V-dot < 0 on the Delta-scaled homogeneous section (:func:`section`).
@@ -254,29 +294,11 @@ def prove(controller: str, gains: Mapping, delta: float, terms: Sequence[Term], 
         return result(False, math.nan, math.nan, 0, f"not provable: {exc}")
     ev = Evaluator(d)
     even, sec = is_even(terms, coeffs), section(delta)
-    run = _Search(ev, initial_boxes(half=even, section_box=sec), budget, budget.min_width * min(sec))
-    while run.stack:
-        lo, hi, sg, vlo, wup = run.bound(*run.pop())
-        if lo.shape[0] == 0:
-            continue
-        v_all, w_all = min(run.v_min, float(vlo.min())), max(run.w_max, float(wup.max()))
-        bad = _counterexample(ev, d, lo, hi, sg)
-        if bad is not None:
-            return result(False, v_all, w_all, run.n_boxes, *bad)
-        wj = (hi - lo)[np.arange(lo.shape[0]), np.argmax(hi - lo, axis=1)]
-        if np.any(wj < run.min_width):
-            i = int(np.argmin(wj))
-            return result(False, v_all, w_all, run.n_boxes,
-                          f"undecided at resolution {run.min_width:g}: bounds not strict on a box of width "
-                          f"{wj[i]:.3g}", to_e_box(lo[i], hi[i], sg[i]))
-        spent = run.over_budget(sum(s[0].shape[0] for s in run.stack) + lo.shape[0])
-        if spent is not None:
-            i = int(np.argmax(wup))
-            return result(False, v_all, w_all, run.n_boxes, spent, to_e_box(lo[i], hi[i], sg[i]))
-        run.split(lo, hi, sg)
-    return result(True, run.v_min, run.w_max, run.n_boxes,
-                  _proven_reason(d, delta, even, sec, run.n_boxes, run.v_min, run.w_max))
-
+    out = search_section(ev, d, even, sec, budget)
+    if not out.proven:
+        return result(False, out.v_min, out.w_max, out.n_boxes, out.reason, out.box)
+    return result(True, out.v_min, out.w_max, out.n_boxes,
+                  _proven_reason(d, delta, even, sec, out.n_boxes, out.v_min, out.w_max))
 
 def enclose_boxes(controller, gains, delta, terms, coeffs, x_lo, x_hi):
     """Rigorous enclosures on boxes given in signed x = (sign(e1)|e1|^(1/3), sign(x2)|x2|^(1/2), e3).

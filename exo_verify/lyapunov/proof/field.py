@@ -45,7 +45,7 @@ class Derived:
     degree: Fraction
 
 
-def _label(key, names) -> str:
+def monomial_label(key, names) -> str:
     """Readable monomial: the three coordinates, then ``s`` for the switching sign."""
     n = len(names)
     parts = []
@@ -60,7 +60,9 @@ def _label(key, names) -> str:
     return "*".join(parts) or "1"
 
 
-def _to_x(poly, what: str) -> list:
+def to_x(poly, what: str) -> list:
+    """The monomials of ``poly`` as ``(A, parities (3), switching parity, coefficient)`` in signed roots
+    (NotProvable when a power of |x_j| times its weight is not an integer)."""
     names = poly.names
     n, js = len(names), names.index(SIGN)
     out = []
@@ -69,14 +71,15 @@ def _to_x(poly, what: str) -> list:
         for j in range(3):
             a = key[j] * WEIGHTS[j]
             if a.denominator != 1:
-                raise NotProvable(f"{what}: monomial {_label(key, names)} has a power of |{names[j]}| "
+                raise NotProvable(f"{what}: monomial {monomial_label(key, names)} has a power of |{names[j]}| "
                                   f"that is not a multiple of 1/{WEIGHTS[j]} (not supported by this prover)")
             A.append(int(a))
         out.append((tuple(A), key[n:n + 3], key[n + js], c))
     return out
 
 
-def _check_candidate(terms: Sequence[Term], coeffs: Sequence[Fraction]):
+def check_candidate(terms: Sequence[Term], coeffs: Sequence[Fraction]):
+    """(active (term, coefficient) pairs, homogeneous degree m > 0), or NotProvable."""
     active = [(t, c) for t, c in zip(terms, coeffs) if c != 0]
     if not active:
         raise NotProvable("all coefficients are zero")
@@ -92,14 +95,14 @@ def _check_candidate(terms: Sequence[Term], coeffs: Sequence[Fraction]):
 def derive(controller: str, gains, delta, terms: Sequence[Term], coeffs: Sequence[Fraction]) -> Derived:
     """V, nominal V-dot and dV/de3 of the candidate, checked and written in x (see the module docstring)."""
     coords = COORDINATES[controller]
-    active, degree = _check_candidate(terms, coeffs)
+    active, degree = check_candidate(terms, coeffs)
     names = exact_names(controller)
     n = len(names)
     V = lyapunov_poly([t for t, _ in active], [c for _, c in active], names)
     for key in V.terms:
         for j in range(3):
             if key[n + j] and key[j] == 0:
-                raise NotProvable(f"V is discontinuous: term {_label(key, names)} has sign({coords[j]}) with power 0")
+                raise NotProvable(f"V is discontinuous: term {monomial_label(key, names)} has sign({coords[j]}) with power 0")
     pieces = vdot_pieces(V, exact_field(controller, gains))
     n_cancelled = len({k for piece in pieces for k in singular_keys(piece)})
     vdot = poly_sum(pieces, names)
@@ -107,7 +110,7 @@ def derive(controller: str, gains, delta, terms: Sequence[Term], coeffs: Sequenc
     nominal, g = vdot.select(jd, 0), vdot.select(jd, 1).drop(jd)
     for what, poly in (("V-dot", nominal), ("dV/de3", g)):
         for key in singular_keys(poly):
-            raise NotProvable(f"singular term {poly.terms[key]}*{_label(key, names)} of {what} not cancelled "
+            raise NotProvable(f"singular term {poly.terms[key]}*{monomial_label(key, names)} of {what} not cancelled "
                               f"(unbounded near {coords[0]} = 0)")
-    return Derived(coords, SWITCHING_INDEX[controller], _to_x(V, "V"), _to_x(nominal, "V-dot"),
-                   _to_x(g, "dV/de3"), Fraction(delta), n_cancelled, degree)
+    return Derived(coords, SWITCHING_INDEX[controller], to_x(V, "V"), to_x(nominal, "V-dot"),
+                   to_x(g, "dV/de3"), Fraction(delta), n_cancelled, degree)
