@@ -9,6 +9,11 @@ Tables 1 and 2 are used: the numbers of examples/gains/table1_3sta.yaml, table1_
 table2_ntsmc.yaml, held in :mod:`exo_verify.paper`) or given several times (each file names its
 controller; the files are simulated side by side in the order given).  With one controller exactly one
 ``--gains`` file is needed and its controller must match.
+
+    exo-verify simulate --controller dic --gains examples/gains/table1_dic.yaml --accuracy --plant nominal
+
+``--accuracy`` measures the sampled-data accuracy instead (:mod:`exo_verify.simulate.accuracy`): the
+steady |e1|, |e2| at each sample period of ``--sample-periods`` and their fitted exponents in h.
 """
 
 from __future__ import annotations
@@ -36,7 +41,8 @@ def add_arguments(parser):
     parser.add_argument("--seed", type=int, default=0, help="seed of the sampled plant(s) and noise (default 0)")
     parser.add_argument("--integrator", default="rk4", choices=["rk4", "cvodes", "idas"],
                         help="plant integrator between samples (default rk4, compiled; cvodes/idas: reference)")
-    parser.add_argument("--substeps", type=int, default=1, help="RK4 steps per 1 ms sample (default 1)")
+    parser.add_argument("--substeps", type=int, default=None,
+                        help="RK4 steps per sample (default 1; 4 with --accuracy)")
     parser.add_argument("--compensation", action="store_true",
                         help="3-STA/DIC: add the nominal C dq + G to tau = M_nom u (default off, eq. 7)")
     parser.add_argument("--no-disturbance", action="store_true", help="switch off the disturbance of eq. 31")
@@ -51,6 +57,11 @@ def add_arguments(parser):
                         help="also estimate the Delta the robot produces along the scenario (rad/s^3 per joint)")
     parser.add_argument("--monte-carlo", type=int, metavar="N",
                         help="also run N plants sampled from the uncertainty set (RMSE and max torque distributions)")
+    parser.add_argument("--accuracy", action="store_true",
+                        help="3-STA/DIC: measure the steady |e1|, |e2| at several sample periods and fit their "
+                             "exponents in h (theory: h^3, h^2); default duration 4 periods of the scenario")
+    parser.add_argument("--sample-periods", type=float, nargs="+", metavar="S", default=None,
+                        help="with --accuracy: the sample periods in s (default 0.001 0.0005 0.00025)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
 
@@ -70,7 +81,8 @@ def _gainsets(args):
     return [load_gains(f) for f in files]
 
 
-def _options(args):
+def _options(args, substeps: int = 1):
+    """LoopOptions from the command line; ``substeps`` when --substeps is not given."""
     from ..errors import InputError
     from ..simulate.loop import LoopOptions
 
@@ -80,7 +92,8 @@ def _options(args):
             raise InputError(f"--{name.replace('_', '-')} must be a positive number, got {v}")
     if args.monte_carlo is not None and args.monte_carlo < 1:
         raise InputError(f"--monte-carlo must be a positive number of plants, got {args.monte_carlo}")
-    opts = LoopOptions(integrator=args.integrator, substeps=args.substeps, compensation=args.compensation,
+    substeps = substeps if args.substeps is None else args.substeps
+    opts = LoopOptions(integrator=args.integrator, substeps=substeps, compensation=args.compensation,
                        disturbance=not args.no_disturbance, torque_limit=args.torque_limit,
                        quantisation=args.quantisation, noise_std=tuple(args.noise), seed=args.seed)
     opts.check()
@@ -98,6 +111,52 @@ def _check_outputs(args):
         check_output_file(args.csv, "--csv")
 
 
+def _accuracy_gainsets(args) -> tuple:
+    """(3-STA/DIC gain sets, notes): with --controller all, NTSMC is skipped with a note."""
+    from ..errors import InputError
+
+    gainsets, notes = [], []
+    for gs in _gainsets(args):
+        if args.controller == "all" and gs.controller == "ntsmc":
+            notes.append(f"{gs.source}: NTSMC skipped: it is not a third-order sliding mode (no h^3, h^2 prediction)")
+        else:
+            gainsets.append(gs)
+    if not gainsets:
+        raise InputError("--accuracy: no 3-STA or DIC gains to measure (NTSMC is not a third-order sliding mode)")
+    return gainsets, notes
+
+
+def _run_accuracy(args) -> int:
+    """``--accuracy``: a table (or JSON under ``accuracy``) per 3-STA/DIC gains set; --controller all skips NTSMC."""
+    import json
+
+    from ..errors import InputError
+    from ..progress import ProgressBar
+    from ..simulate.accuracy import DEFAULT_PERIODS, DEFAULT_SUBSTEPS, sampled_accuracy
+    from ..simulate.experiments import CONTROLLER_LABEL, check_joint_count
+    from ..symbolic_model import build_model
+
+    clash = [o for o, v in (("--plot", args.plot), ("--csv", args.csv), ("--delta", args.delta),
+                            ("--monte-carlo", args.monte_carlo), ("--band", args.band)) if v]
+    if clash:
+        raise InputError(f"--accuracy cannot be combined with {', '.join(clash)}")
+    opts = _options(args, DEFAULT_SUBSTEPS)
+    gainsets, notes = _accuracy_gainsets(args)
+    model = build_model(args.robot)
+    for gs in gainsets:
+        check_joint_count(gs, model)
+    periods = args.sample_periods or DEFAULT_PERIODS
+    quiet = args.no_progress or args.json
+    results = [sampled_accuracy(gs, args.scenario, model, periods, args.duration, None, opts, args.plant, args.seed,
+                                progress=ProgressBar(0, f"accuracy {CONTROLLER_LABEL[gs.controller]}", not quiet))
+               for gs in gainsets]
+    if args.json:
+        print(json.dumps({"accuracy": [r.to_json() for r in results], "notes": notes}, indent=2, allow_nan=False))
+    else:
+        print("\n\n".join([r.format_table() for r in results] + (["\n".join(notes)] if notes else [])))
+    return 0
+
+
 def run(args) -> int:
     from ..errors import InputError
     from ..simulate.experiments import (check_joint_count, format_comparison, monte_carlo, results_json,
@@ -106,6 +165,10 @@ def run(args) -> int:
     from ..simulate.scenarios import DEFAULT_DURATION
     from ..symbolic_model import build_model
 
+    if args.accuracy:
+        return _run_accuracy(args)
+    if args.sample_periods is not None:
+        raise InputError("--sample-periods needs --accuracy")
     opts = _options(args)
     _check_outputs(args)
     gainsets = _gainsets(args)
