@@ -28,6 +28,11 @@ def run(args) -> int:
     from ..lyapunov.terms import COORDINATES
 
     budget = options.proof_budget(args)
+    from ..lyapunov.robot.certificate import load_format2
+
+    robot = load_format2(args.certificate)
+    if robot is not None:
+        return _check_robot(args, robot, budget)
     results = check(read_certificate(args.certificate), budget)
     status = 0
     for item in results:
@@ -47,3 +52,20 @@ def run(args) -> int:
     print(f"{n_ok} of {len(results)} joint(s) proven; the verdict rests on the interval re-proof "
           f"of the exact coefficients in {args.certificate}, not on its recorded proof fields")
     return status
+
+
+def _check_robot(args, obj, budget) -> int:
+    from ..lyapunov.robot.certificate import check_robot, read_robot_certificate
+
+    joints, robot = read_robot_certificate(obj, args.certificate)
+    res = check_robot(joints, robot, budget)
+    for j in res["joints"]:
+        print(f"joint {j['joint']}: {'PROVEN' if j['proven'] else 'NOT PROVEN'} ({j['n_boxes']} boxes): {j['reason']}")
+    for prob in res["problems"]:
+        print(f"  problem: {prob}")
+    verdict = "PROVEN" if res["proven"] else "NOT PROVEN"
+    print(f"robot certificate ({robot['scenario']}, uncertainty scale {robot['uncertainty_scale']:g}, level "
+          f"{float(robot['level']):.4g}): {verdict}; the verdict rests on the re-proof of every joint, the exact "
+          f"small-gain check and the model bounds re-derived on the region, not on the recorded results")
+    return 0 if res["proven"] else 1
+

@@ -30,6 +30,7 @@ SUBCOMMANDS = {
     "search": ("search", "synthesise gains certified for a Delta"),
     "map": ("region_map", "map the certified region in the (k1, k2) plane"),
     "report": ("report", "Delta, synthesised and paper gains, verdicts and metrics in one Markdown report"),
+    "robot": ("robot", "robot-level verdict: region of attraction and settling-time bound on the uncertain robot"),
 }
 
 

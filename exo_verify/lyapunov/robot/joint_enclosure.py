@@ -27,44 +27,72 @@ from ..proof.enclosure import IntervalPoly, fold
 from .joint_condition import JointPolynomials
 
 _STEPS = 4
+#: entries per call settled by the exact fallback (the rest keep the trivial bound)
+_FALLBACK = 10000
 
 
 def _int_power_bounds(x, k: int):
-    """(lower, upper) of x^k for arrays x >= 0 (degenerate intervals), outward rounded."""
-    lo, hi = iv.powers_nonneg((x, x), k)
+    """(lower, upper) of x^k for arrays x >= 0 (degenerate intervals), outward rounded (overflow: inf)."""
+    with np.errstate(over="ignore", under="ignore"):
+        lo, hi = iv.powers_nonneg((x, x), k)
     return lo[k], hi[k]
 
 
+def _slack(A):
+    """Relative slack covering the rounding of the exponent a/c (error <= 1.2e-16, amplified by |ln A|)
+    and of pow itself, so that a few ulp steps settle the check."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return 4e-16 * (3.0 + np.abs(np.nan_to_num(np.log(A), posinf=800.0, neginf=800.0)))
+
+
+def _exact_fallback(A, cand, a: int, c: int, upper: bool, out, pending) -> None:
+    """Entries the vectorised check could not settle (under- or overflow of the integer powers):
+    step the candidate and check exactly in rational arithmetic (at most a few ulps each)."""
+    for i in np.nonzero(pending)[0][:_FALLBACK]:
+        x, v = Fraction(float(A.flat[i])) ** a, float(cand.flat[i])
+        if not np.isfinite(v):
+            continue
+        for _ in range(_STEPS):
+            if upper and Fraction(v) ** c >= x or (not upper and Fraction(v) ** c <= x):
+                out.flat[i] = v
+                break
+            v = float(np.nextafter(v, np.inf if upper else 0.0))
+
+
 def pow_upper(A: np.ndarray, a: int, c: int) -> np.ndarray:
-    """Rigorous upper bounds of A^(a/c) for A >= 0 (arrays)."""
+    """Rigorous upper bounds of A^(a/c) for A >= 0 (arrays; +inf where none is established)."""
     A = np.asarray(A, float)
-    with np.errstate(over="ignore", invalid="ignore"):
-        U = np.power(A, a / c)
+    with np.errstate(over="ignore", invalid="ignore", under="ignore", divide="ignore"):
+        U = np.power(A, a / c) * (1 + _slack(A))
     target = _int_power_bounds(A, a)[1]
     out = np.full(A.shape, np.inf)
-    pending = np.isfinite(U) & np.isfinite(target)
+    pending = np.isfinite(U) & (A > 0)
+    start = U.copy()
     for _ in range(_STEPS):
         U = iv.up(U)
-        ok = pending & (_int_power_bounds(U, c)[0] >= target)
+        ok = pending & np.isfinite(target) & (target > 0) & (_int_power_bounds(U, c)[0] >= target)
         out[ok] = U[ok]
         pending &= ~ok
+    _exact_fallback(A, start, a, c, True, out, pending)
     out[A == 0] = 0.0
     return out
 
 
 def pow_lower(A: np.ndarray, a: int, c: int) -> np.ndarray:
-    """Rigorous lower bounds of A^(a/c) for A >= 0 (arrays)."""
+    """Rigorous lower bounds of A^(a/c) for A >= 0 (arrays; 0 where none is established)."""
     A = np.asarray(A, float)
-    with np.errstate(over="ignore", invalid="ignore"):
-        L = np.power(A, a / c)
+    with np.errstate(over="ignore", invalid="ignore", under="ignore", divide="ignore"):
+        L = np.power(A, a / c) * (1 - _slack(A))
     target = _int_power_bounds(A, a)[0]
     out = np.zeros(A.shape)
     pending = np.isfinite(L) & (A > 0)
+    start = L.copy()
     for _ in range(_STEPS):
         L = np.maximum(iv.down(L), 0.0)
-        ok = pending & (_int_power_bounds(L, c)[1] <= target)
+        ok = pending & np.isfinite(target) & (_int_power_bounds(L, c)[1] <= target) & (L > 0)
         out[ok] = L[ok]
         pending &= ~ok
+    _exact_fallback(A, start, a, c, False, out, pending)
     return out
 
 

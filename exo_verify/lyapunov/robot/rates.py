@@ -43,9 +43,11 @@ def robot_rates_function(controller: str, terms) -> ca.Function:
     return f
 
 
-def evaluate(f: ca.Function, X: np.ndarray, k) -> tuple:
-    """(T, N0, N1, G, D) each (P, n_terms) and U (P,) at points X (P, 3) in x coordinates, s = +1."""
+def evaluate(f: ca.Function, X: np.ndarray, k, s=1.0) -> tuple:
+    """(T, N0, N1, G, D) each (P, n_terms) and U (P,) at points X (P, 3) in x coordinates, with the
+    switching sign value s (a number or one per point; the search samples the side s = +1)."""
     F = f.map(X.shape[0])
-    out = F(X.T, np.tile(np.asarray(k, float).reshape(3, 1), (1, X.shape[0])), 1.0)
+    s = np.broadcast_to(np.asarray(s, float), (X.shape[0],)).reshape(1, -1)
+    out = F(X.T, np.tile(np.asarray(k, float).reshape(3, 1), (1, X.shape[0])), s)
     T, N0, N1, G, D, U = (np.array(v) for v in out)
     return T.T, N0.T, N1.T, G.T, D.T, U.ravel()

@@ -1,0 +1,122 @@
+"""``exo-verify robot``: the robot-level verdict of a gains file (docs/robot_level.md).
+
+    exo-verify robot --controller dic --gains G.yaml [--robot FILE] [--scenario tracking] [--compensation]
+                     [--uncertainty-scale S] [--json] [--certificate OUT.json]
+
+Without ``--uncertainty-scale`` the ladder runs: the exact model (scale 0), a tenth of the robot
+file's uncertainty block (0.1), then the block itself (1); each rung is reported before the next,
+and a rung is tried only after the one below it was proven.  The verdict (and the exit status) is
+the one of the highest scale asked for: 0 proven, 1 not certified or refuted, 2 unusable input.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+from . import options
+
+LADDER = (0.0, 0.1, 1.0)
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--controller", choices=("dic", "3sta"), help="controller of the gains file")
+    parser.add_argument("--gains", required=True, help="gains file (YAML)")
+    options.add_robot(parser)
+    parser.add_argument("--scenario", default="tracking", help="desired trajectory: tracking (default), "
+                                                             "shoulder-rotation or reaching")
+    parser.add_argument("--compensation", action="store_true", help="torque M_nom u + C_nom dq + G_nom")
+    parser.add_argument("--uncertainty-scale", type=float, default=None, metavar="S",
+                        help="one rung: the robot file's uncertainty block times S (default: the ladder 0, 0.1, 1)")
+    parser.add_argument("--initial-errors", type=float, nargs=2, metavar=("E1", "E2"), default=None,
+                        help="also decide whether every initial error |e1| <= E1 rad, |e2| <= E2 rad/s (all joints, "
+                             "e3 = 0) lies in the proven region")
+    parser.add_argument("--family", default="auto", help="candidate family of the joint certificates: gf4, gf5, "
+                                                         "gf6 or auto (gf6, gf5, gf4)")
+    parser.add_argument("--json", action="store_true", help="machine-readable report on stdout")
+    parser.add_argument("--certificate", metavar="OUT.json", help="write the robot certificate when proven")
+    parser.add_argument("--no-witness", action="store_true", help="do not look for a diverging simulation")
+    options.add_proof_budget(parser)
+    options.add_progress(parser)
+
+
+def _validate(args, model):
+    from ..errors import InputError
+
+    scale = args.uncertainty_scale
+    if scale is not None and not (math.isfinite(scale) and 0 <= scale <= 1):
+        raise InputError(f"--uncertainty-scale {scale}: must be in [0, 1]")
+    if args.family not in ("auto", "gf4", "gf5", "gf6"):
+        raise InputError(f"--family {args.family}: choose gf4, gf5, gf6 or auto (the robot-level condition needs "
+                         f"degree >= 3 generalized forms)")
+    if args.initial_errors is not None and not all(v > 0 and math.isfinite(v) for v in args.initial_errors):
+        raise InputError(f"--initial-errors {args.initial_errors}: an empty region; give two positive numbers")
+    wants_uncertainty = scale is None or scale > 0
+    if wants_uncertainty and all(float(max(v)) == 0 for v in model.robot.uncertainty.values()):
+        raise InputError(f"{model.robot.source}: the robot has no uncertainty block (every half-width is 0); "
+                         f"use --uncertainty-scale 0 or give the file an uncertainty block")
+    if args.certificate:
+        from ..validation import check_output_file
+
+        check_output_file(args.certificate, "--certificate")
+    return LADDER if scale is None else (scale,)
+
+
+def run(args) -> int:
+    from ..gains import load_gains
+    from ..lyapunov.robot.verdict import verify_robot
+    from ..lyapunov.robot.report import format_report
+    from ..progress import stage_printer
+    from ..simulate.scenarios import get_scenario
+    from ..symbolic_model import build_model
+
+    budget = options.proof_budget(args)
+    gs = load_gains(args.gains, args.controller)
+    model = build_model(args.robot)
+    scenario = get_scenario(args.scenario, model.n)
+    rungs = _validate(args, model)
+    if gs.controller not in ("dic", "3sta"):
+        from ..errors import InputError
+
+        raise InputError(f"{gs.source}: the robot-level verdict needs 3-STA or DIC gains")
+    if gs.n_joints != model.n:
+        from ..errors import InputError
+
+        raise InputError(f"{gs.source}: {gs.n_joints} joints in the gains file, but the robot has {model.n}")
+    say = stage_printer("exo-verify robot", args.no_progress, timed=True)
+    reports = []
+    for scale in rungs:
+        rep = verify_robot(model, gs, scenario, scale, args.compensation, args.family, budget, say,
+                           witness=not args.no_witness)
+        reports.append(rep)
+        if not args.json:
+            print(format_report(rep))
+            print()
+        if not rep.proven:
+            break
+    final = reports[-1]
+    status = 0 if (final.proven and final.uncertainty_scale == rungs[-1]) else 1
+    inside = None
+    if args.initial_errors is not None and status == 0:
+        from ..lyapunov.robot.verdict import initial_errors_inside
+
+        inside = initial_errors_inside(final, gs, *args.initial_errors)
+        status = 0 if inside["inside"] else 1
+        if not args.json:
+            print(f"initial errors |e1| <= {args.initial_errors[0]:g} rad, |e2| <= {args.initial_errors[1]:g} rad/s: "
+                  f"{inside['reason']}")
+    if args.certificate and status == 0:
+        from ..lyapunov.robot.certificate import write_robot_certificate
+
+        write_robot_certificate(args.certificate, final, gs, model, scenario)
+        say(f"robot certificate written to {args.certificate}")
+    if args.json:
+        out = final.to_json()
+        out["ladder"] = [r.to_json() for r in reports]
+        out["initial_errors"] = inside
+        out["exit_status"] = status
+        print(json.dumps(out, indent=2, default=str))
+    else:
+        top = "proven" if status == 0 else ("refuted" if final.verdict == "refuted" else "not certified")
+        print(f"robot-level verdict at uncertainty scale {rungs[-1]:g}: {top} (exit {status})")
+    return status

@@ -1,0 +1,332 @@
+"""The robot-level verdict: every premise proven true of the robot, its uncertainty and its coupling.
+
+:func:`verify_robot` runs, for one uncertainty scale (docs/robot_level.md):
+
+1. model bounds along the desired trajectory (zero errors): b, |B_ji|, the rest of delta;
+2. capacities with margins: the b range, D_j = rest_j + sum_i beta_ji k3_i times a margin, beta
+   times a margin (scale 0: beta = 0 exactly, no coupling);
+3. per joint, a certificate searched for the robot-level objective and its interval proof at the
+   capacities (:mod:`.joint_search`, :mod:`.joint_proof`); the proven pair gives the capacity Gamma_j;
+4. the small-gain condition with the capped beta (:mod:`.small_gain`, exact check): weights lambda_j
+   and scalings s_j of the certificates;
+5. the largest level c of W = sum lambda_j s_j V_j whose region the model bounds keep inside the
+   capacities (:mod:`.region`): invariance;
+6. the region of attraction in physical units and the settling-time bound T = m c^(1/m) / kappa.
+
+When something fails the verdict is "not certified" with the condition and its ratio; "refuted"
+needs a diverging closed-loop simulation of the robot (:mod:`.witness`).
+"""
+
+from __future__ import annotations
+
+import time
+from fractions import Fraction
+from typing import Callable, Optional
+
+import numpy as np
+
+from ...errors import InputError
+from ..proof import ProofBudget
+from .joint_proof import prove_joint
+from .joint_search import capacity_pair, search_joint
+from .region import box_from_rho, largest_level, rho_of_level, root_upper
+from .report import RobotJoint, RobotReport, region_json
+from .small_gain import small_gain
+
+#: D_j capacities tried, as multiples of the bound along the trajectory (largest first)
+DELTA_MARGINS = (2.0, 1.3, 1.05)
+#: widening of the b range and of the coupling bounds beyond their values along the trajectory
+B_MARGIN, BETA_MARGIN = 0.25, 0.25
+#: back-off factors of the sampled capacity pair before the proof (eta; alpha is taken at 0.9)
+ETA_BACKOFF = (0.5, 0.2, 0.05)
+FAMILIES_AUTO = ("gf6", "gf5", "gf4")
+
+
+def _zero_region(n):
+    from .model_bounds import ModelRegion as Region
+
+    z = np.zeros(n)
+    return Region(z, z, z, z)
+
+
+def _bounds(model, scenario, region, scale, compensation):
+    from .model_bounds import model_bounds
+
+    return model_bounds(model, scenario, region, uncertainty_scale=scale, compensation=compensation)
+
+
+def _delta_bound(mb, k3) -> np.ndarray:
+    """D_j = rest_j + sum_{i != j} beta_ji k3_i (rigorous upper bounds, rounded up)."""
+    out = []
+    for j in range(len(k3)):
+        total = Fraction(float(mb.delta_rest[j])) + sum((Fraction(float(mb.coupling[j][i])) * Fraction(float(k3[i]))
+                                                       for i in range(len(k3)) if i != j), Fraction(0))
+        f = float(total)
+        out.append(f if Fraction(f) >= total else float(np.nextafter(f, np.inf)))
+    return np.array(out)
+
+
+def _caps(mb0, k3, factor, scale):
+    lo, hi = np.asarray(mb0.b_lo, float), np.asarray(mb0.b_hi, float)
+    width = hi - lo
+    b_cap = (lo - B_MARGIN * width, hi + B_MARGIN * width)
+    beta = np.asarray(mb0.coupling, float)
+    beta_cap = np.zeros_like(beta) if scale == 0 else beta * (1 + BETA_MARGIN) + 1e-12 * (beta > 0)
+    return b_cap, beta_cap, _delta_bound(mb0, k3) * factor
+
+
+def _prove_one(controller, g, delta_cap, b_range, family, coupled: bool, budget):
+    """(JointProof or None, search, pair): certificate search and proof of one joint."""
+    js = search_joint(controller, g, delta_cap, b_range, family)
+    if not js.found:
+        return None, js, None
+    if not coupled:
+        return prove_joint(controller, g, js.terms, js.coefficients, b_range, delta_cap, 0, 0, budget), js, (0, 0)
+    pair = capacity_pair(controller, g, delta_cap, b_range, js.terms, js.coefficients)
+    if pair is None:
+        return None, js, None
+    alpha = Fraction(pair[0] * 0.9)
+    res = None
+    for back in ETA_BACKOFF:
+        eta = Fraction(pair[1] * back)
+        res = prove_joint(controller, g, js.terms, js.coefficients, b_range, delta_cap, alpha, eta, budget)
+        if res.proven:
+            return res, js, (alpha, eta)
+    return res, js, None
+
+
+def _scalings(sg, pairs, m):
+    """s_j = (alpha^_j / alpha_j)^(m-2) (alpha_j = 0: s_j from eta alone, or 1)."""
+    out = []
+    for (a_hat, e_hat), a, e in zip(pairs, sg.alpha, sg.eta):
+        if a > 0:
+            out.append((Fraction(a_hat) / a) ** (m - 2))
+        elif e > 0 and e_hat > 0:
+            out.append(e / Fraction(e_hat))
+        else:
+            out.append(Fraction(1))
+    return out
+
+
+class _Check:
+    """check(c): do the model bounds on the region of W <= c stay within the capacities?"""
+
+    def __init__(self, model, scenario, scale, compensation, gset, D, lam_s, v_min, m, caps):
+        self.args = (model, scenario, scale, compensation)
+        self.gset, self.D, self.lam_s, self.v_min, self.m = gset, D, lam_s, v_min, m
+        self.b_cap, self.beta_cap, self.delta_cap = caps
+        self.last_ok, self.last_fail = None, None
+
+    def __call__(self, c) -> bool:
+        from .model_bounds import ModelRegion as Region
+
+        model, scenario, scale, comp = self.args
+        rho = rho_of_level(c, self.lam_s, self.v_min, self.m)
+        box = box_from_rho(self.gset.controller, [self.gset.joint(j) for j in range(self.gset.n_joints)], self.D, rho)
+        mb = _bounds(model, scenario, Region(box.e1_max, box.e2_max, box.e3_max, box.u0_max), scale, comp)
+        D = _delta_bound(mb, self.gset.gains["k3"])
+        problems = []
+        for j in range(len(D)):
+            if not (self.b_cap[0][j] <= mb.b_lo[j] and mb.b_hi[j] <= self.b_cap[1][j]):
+                problems.append(f"joint {j + 1}: b in [{mb.b_lo[j]:.4g}, {mb.b_hi[j]:.4g}] leaves the proven "
+                                f"[{self.b_cap[0][j]:.4g}, {self.b_cap[1][j]:.4g}]")
+            if D[j] > self.delta_cap[j]:
+                problems.append(f"joint {j + 1}: |delta| bound {D[j]:.4g} > the proven {self.delta_cap[j]:.4g} "
+                                f"(ratio {D[j] / self.delta_cap[j]:.3g})")
+        over = np.asarray(mb.coupling, float) > self.beta_cap
+        if np.any(over):
+            j, i = np.argwhere(over)[0]
+            problems.append(f"|B_{j + 1}{i + 1}| bound {mb.coupling[j][i]:.3g} > the small-gain's "
+                            f"{self.beta_cap[j, i]:.3g}")
+        record = (c, box, mb, D, problems)
+        if problems:
+            self.last_fail = record
+            return False
+        self.last_ok = record
+        return True
+
+
+def verify_robot(model, gainset, scenario="tracking", uncertainty_scale: float = 1.0, compensation: bool = False,
+                 family: str = "auto", budget: ProofBudget = ProofBudget(),
+                 say: Optional[Callable[[str], None]] = None, witness: bool = True) -> RobotReport:
+    """The robot-level verdict of ``gainset`` (3-STA or DIC) on ``model`` for one uncertainty scale."""
+    say = say or (lambda msg: None)
+    t0 = time.perf_counter()
+    controller, n = gainset.controller, gainset.n_joints
+    if controller not in ("dic", "3sta"):
+        raise InputError(f"controller '{controller}': the robot-level verdict needs 3-STA or DIC gains")
+    if n != model.n:
+        raise InputError(f"{gainset.source}: {n} joints in the gains file, but the robot '{model.robot.name}' has {model.n}")
+    sc = _scenario(scenario, model)
+    k3 = np.asarray(gainset.gains["k3"], float)
+    joints = [RobotJoint(j + 1) for j in range(n)]
+    rep = RobotReport(controller, sc.name, float(uncertainty_scale), bool(compensation), "not certified", "", joints)
+    say(f"scale {uncertainty_scale:g}: model bounds along the desired trajectory")
+    tb = time.perf_counter()
+    mb0 = _bounds(model, sc, _zero_region(n), uncertainty_scale, compensation)
+    rep.seconds["bounds"] = time.perf_counter() - tb
+    coupled = uncertainty_scale != 0 and float(np.max(np.asarray(mb0.coupling, float))) > 0
+    families = FAMILIES_AUTO if family == "auto" else (family,)
+    tp = time.perf_counter()
+    found = _certificates(rep, model, gainset, mb0, families, coupled, budget, say)
+    rep.seconds["proofs"] = time.perf_counter() - tp
+    if found is None:
+        return _finish(rep, gainset, model, sc, witness, t0, say)
+    caps, proofs, pairs, fam, m = found
+    sg = small_gain(caps[1], [Fraction(a) ** (m - 2) * Fraction(e) if coupled else Fraction(1) for a, e in pairs], m) \
+        if coupled else small_gain(np.zeros((n, n)), [Fraction(1)] * n, m)
+    for j, jr in enumerate(joints):
+        jr.small_gain_ratio = sg.ratios[j] if sg.ratios else None
+    if not sg.holds:
+        rep.reason = f"small-gain condition {sg.reason}"
+        for j, jr in enumerate(joints):
+            if sg.ratios and sg.ratios[j] > 1:
+                jr.failing = f"small gain: alpha^(m-2) eta is {sg.ratios[j]:.3g} x the proven capacity"
+        return _finish(rep, gainset, model, sc, witness, t0, say)
+    s = _scalings(sg, pairs, m) if coupled else [Fraction(1)] * n
+    lam_s = [sg.lam[j] * s[j] for j in range(n)]
+    for j, jr in enumerate(joints):
+        jr.alpha, jr.eta, jr.scale = sg.alpha[j], sg.eta[j], s[j]
+    rep.lam, rep.small_gain_eps, rep.beta_cap = sg.lam, sg.eps, caps[1]
+    tf = time.perf_counter()
+    say(f"scale {uncertainty_scale:g}: fixed point of the region and the bounds")
+    D = [float(p.delta) for p in proofs]
+    # W = sum (lambda_j s_j) V_j: lam_s carries the scalings, so the unscaled v_min of V_j goes here
+    check = _Check(model, sc, uncertainty_scale, compensation, gainset, D, lam_s, [p.v_min for p in proofs], m, caps)
+    c_small = min(float(ls) * p.v_min for ls, p in zip(lam_s, proofs)) * 1e-12
+    c_ok, c_bad = largest_level(check, c_small)
+    rep.seconds["fixed_point"] = time.perf_counter() - tf
+    rep.level, rep.level_refused = c_ok, c_bad
+    if c_ok is None:
+        rep.reason = "the region does not close even for a tiny level: " + "; ".join(check.last_fail[4])
+        return _finish(rep, gainset, model, sc, witness, t0, say)
+    _proven(rep, check, proofs, lam_s, s, sg, m, c_ok, gainset)
+    rep.seconds["total"] = time.perf_counter() - t0
+    return rep
+
+
+def _scenario(scenario, model):
+    from ...simulate.scenarios import get_scenario
+
+    return get_scenario(scenario, model.n) if isinstance(scenario, str) else scenario
+
+
+def _certificates(rep, model, gainset, mb0, families, coupled, budget, say):
+    """Caps, proofs, pairs, family and degree for the first margin and family that prove every joint."""
+    n, controller = gainset.n_joints, gainset.controller
+    k3 = np.asarray(gainset.gains["k3"], float)
+    last = None
+    for factor in DELTA_MARGINS:
+        caps = _caps(mb0, k3, factor, rep.uncertainty_scale)
+        b_cap, beta_cap, delta_cap = caps
+        short = [j for j in range(n) if k3[j] * b_cap[0][j] <= delta_cap[j]]
+        if short and factor == DELTA_MARGINS[-1]:
+            for j in short:
+                rep.joints[j].failing = (f"k3 b- = {k3[j] * b_cap[0][j]:.4g} <= D = {delta_cap[j]:.4g} (ratio "
+                                         f"{delta_cap[j] / (k3[j] * b_cap[0][j]):.3g}): k3 cannot dominate the "
+                                         f"perturbation bound")
+            rep.reason = f"k3 does not dominate the proven perturbation bound on joint(s) {', '.join(str(j + 1) for j in short)}"
+            return None
+        if short:
+            continue
+        for fam in families:
+            say(f"scale {rep.uncertainty_scale:g}: joint certificates ({fam}, D = {factor:g} x the trajectory bound)")
+            proofs, pairs, ok = [], [], True
+            for j in range(n):
+                b_range = (b_cap[0][j], b_cap[1][j])
+                res, js, pair = _prove_one(controller, gainset.joint(j), float(delta_cap[j]), b_range, fam,
+                                           coupled, budget)
+                jr = rep.joints[j]
+                jr.family, jr.b_range, jr.delta_cap = fam, b_range, float(delta_cap[j])
+                if res is None or not res.proven:
+                    jr.failing = (f"no certificate ({js.reason})" if res is None else f"joint proof: {res.reason}")
+                    ok = False
+                    last = f"joint {j + 1}, family {fam}: {jr.failing}"
+                    break
+                jr.proof, jr.terms, jr.coefficients, jr.failing = res, js.terms, js.coefficients, ""
+                jr.capacity = pair[0] ** (int(res.degree) - 2) * pair[1] if coupled else None
+                proofs.append(res)
+                pairs.append(pair)
+            if ok:
+                return caps, proofs, pairs, fam, int(proofs[0].degree)
+    rep.reason = f"no family proved every joint at the capacities tried (last: {last})"
+    return None
+
+
+def _proven(rep, check, proofs, lam_s, s, sg, m, c, gainset):
+    c_val, box, mb, D, _ = check.last_ok
+    rep.verdict = "proven"
+    rep.degree = m
+    for j, jr in enumerate(rep.joints):
+        jr.verdict = "proven"
+        jr.b_bounds = (float(mb.b_lo[j]), float(mb.b_hi[j]))
+        jr.b_sampled = (float(mb.sampled_b_lo[j]), float(mb.sampled_b_hi[j]))
+        jr.delta_bound = float(D[j])
+        jr.delta_sampled = float(mb.sampled_delta_rest[j])
+        jr.coupling = [float(v) for v in mb.coupling[j]]
+        jr.coupling_sampled = [float(v) for v in mb.sampled_coupling[j]]
+    rep.region = region_json(box)
+    rep.initial_box = _initial_box(rep, proofs, lam_s, m, c, gainset)
+    kappa = min(p.kappa * (float(ls) ** (1.0 / m)) * (1 - 1e-12) for p, ls in zip(proofs, lam_s))
+    rep.kappa = kappa
+    rep.settling_time_bound = float(np.nextafter(m * root_upper(Fraction(c), m) / kappa, np.inf))
+    rep.weights = [float(ls) for ls in lam_s]
+    rep.reason = (f"W = sum lambda_j s_j V_j (degree {m}) decreases on the region W <= {c:.4g}, which the model "
+                  f"bounds keep inside the proven capacities")
+    rep.rests_on = ("interval proofs of each joint's condition at both b vertices (exact rational coefficients), "
+                    "the exact rational small-gain check, and interval bounds of the robot model (rigorous sin/cos, "
+                    "outward rounding) on the region; no sample enters the proof")
+
+
+def _initial_box(rep, proofs, lam_s, m, c, gainset):
+    """A section-shaped box of initial errors inside W <= c (each joint gets c / n), rounded down."""
+    n = len(proofs)
+    out = {"e1_max": [], "e2_max": [], "e3_max": []}
+    for j, (p, ls) in enumerate(zip(proofs, lam_s)):
+        r = (c / (n * float(ls) * p.v_max)) ** (1.0 / m) * (1 - 1e-9)
+        d = float(p.delta) * (1 - 1e-9)
+        e1, x2, e3 = d * r ** 3, d * r ** 2, d * r
+        if rep.controller == "3sta":   # |e2| + k2 |e1|^(2/3) <= |psi| bound keeps the (e1, e2) box inside
+            x2 = max(0.0, x2 - gainset.joint(j)["k2"] * e1 ** (2.0 / 3.0) * (1 + 1e-9))
+        out["e1_max"].append(e1)
+        out["e2_max"].append(x2)
+        out["e3_max"].append(e3)
+    return out
+
+
+def _finish(rep, gainset, model, sc, witness, t0, say):
+    if witness:
+        from .witness import find_witness
+
+        say(f"scale {rep.uncertainty_scale:g}: looking for a diverging closed-loop simulation (a witness)")
+        w = find_witness(model, gainset, sc, rep.uncertainty_scale, rep.compensation)
+        rep.witness = w
+        if w.get("diverged"):
+            rep.verdict = "refuted"
+            rep.reason = f"closed-loop simulation diverges: {w['summary']}"
+    rep.seconds["total"] = time.perf_counter() - t0
+    return rep
+
+
+def initial_errors_inside(rep: RobotReport, gainset, e1: float, e2: float) -> dict:
+    """Does every initial error |e1_j| <= e1, |e2_j| <= e2 (e3_j = 0) lie in the proven region W <= c?
+
+    Per joint the box lies in the section norm rho <= max((e1/D)^(1/3), (x2/D)^(1/2)) with x2 = e2
+    (DIC) or e2 + k2 e1^(2/3) (3-STA), where V_j <= v_max_j rho^m; the box is inside when
+    sum_j lambda_j s_j v_max_j rho_j^m <= c (upper bounds throughout).
+    """
+    if not rep.proven:
+        return {"inside": False, "reason": "the rung is not proven"}
+    m, total = rep.degree, Fraction(0)
+    for j, jr in enumerate(rep.joints):
+        d = Fraction(jr.proof.delta)
+        x2 = Fraction(e2) if rep.controller == "dic" else \
+            Fraction(e2) + Fraction(gainset.joint(j)["k2"]) * Fraction(root_upper(Fraction(e1) ** 2, 3))
+        rho = max(Fraction(root_upper(Fraction(e1) / d, 3)), Fraction(root_upper(x2 / d, 2)))
+        total += Fraction(rep.weights[j]) * Fraction(jr.proof.v_max) * rho ** m
+    ratio = float(total / Fraction(rep.level))
+    inside = total <= Fraction(rep.level)
+    return {"inside": bool(inside), "ratio": ratio,
+            "reason": (f"W <= {float(total):.4g} on the box, inside the proven level {rep.level:.4g}" if inside else
+                       f"refused: W reaches {float(total):.4g} on the box, {ratio:.3g} x the largest proven level "
+                       f"{rep.level:.4g} (the region would have to be larger than the fixed point)")}
