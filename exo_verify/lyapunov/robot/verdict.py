@@ -37,8 +37,8 @@ from .small_gain import small_gain
 DELTA_MARGINS = (2.0, 1.3, 1.05)
 #: widening of the b range and of the coupling bounds beyond their values along the trajectory
 B_MARGIN, BETA_MARGIN = 0.25, 0.25
-#: back-off factors of the sampled capacity pair before the proof (eta; alpha is taken at 0.9)
-ETA_BACKOFF = (0.5, 0.2, 0.05)
+#: back-off factors (alpha, eta) of the sampled capacity pair, tried in turn until the proof holds
+BACKOFF = ((0.9, 0.5), (0.5, 0.2), (0.1, 0.05))
 FAMILIES_AUTO = ("gf6", "gf5", "gf4")
 
 
@@ -85,10 +85,9 @@ def _prove_one(controller, g, delta_cap, b_range, family, coupled: bool, budget)
     pair = capacity_pair(controller, g, delta_cap, b_range, js.terms, js.coefficients)
     if pair is None:
         return None, js, None
-    alpha = Fraction(pair[0] * 0.9)
     res = None
-    for back in ETA_BACKOFF:
-        eta = Fraction(pair[1] * back)
+    for back_a, back_e in BACKOFF:
+        alpha, eta = Fraction(pair[0] * back_a), Fraction(pair[1] * back_e)
         res = prove_joint(controller, g, js.terms, js.coefficients, b_range, delta_cap, alpha, eta, budget)
         if res.proven:
             return res, js, (alpha, eta)
