@@ -52,12 +52,13 @@ def test_root_upper_and_the_error_box_are_upper_bounds():
             assert F(u) ** m >= F(x) and u == pytest.approx(x ** (1 / m), rel=1e-14)
     gains = [{"k1": 20.0, "k2": 3.0, "k3": 8.0}] * 2
     for controller in ("dic", "3sta"):
-        box = box_from_rho(controller, gains, [2.0, 0.5], [0.3, 1e-3])
-        for j, (d, r) in enumerate(zip([2.0, 0.5], [0.3, 1e-3])):
-            assert F(box.e1_max[j]) >= F(d) * F(r) ** 3 and F(box.e3_max[j]) >= F(d) * F(r)
-            assert box.e2_max[j] >= box.x2_max[j] >= d * r ** 2 * (1 - 1e-15)
+        secs = [(2.0, 3.0, 5.0), (0.5, 0.25, 0.125)]
+        box = box_from_rho(controller, gains, secs, [0.3, 1e-3])
+        for j, ((a1, a2, a3), r) in enumerate(zip(secs, [0.3, 1e-3])):
+            assert F(box.e1_max[j]) >= (F(a1) * F(r)) ** 3 and F(box.e3_max[j]) >= F(a3) * F(r)
+            assert box.e2_max[j] >= box.x2_max[j] >= (a2 * r) ** 2 * (1 - 1e-15)
             assert box.u0_max[j] > 0
-        bigger = box_from_rho(controller, gains, [2.0, 0.5], [0.6, 2e-3])
+        bigger = box_from_rho(controller, gains, secs, [0.6, 2e-3])
         assert np.all(bigger.e1_max > box.e1_max) and np.all(bigger.u0_max > box.u0_max)
 
 
@@ -71,5 +72,5 @@ def test_rho_of_level_and_largest_level():
         return c <= 3.7
 
     lo, hi = largest_level(check, 1e-6)
-    assert lo <= 3.7 < hi and hi / lo < 1.2
+    assert lo <= 3.7 < hi and hi / lo < 1.2 and len(calls) <= 21
     assert largest_level(lambda c: False, 1.0) == (None, 1.0)

@@ -2,6 +2,7 @@
 
     exo-verify search --controller dic --delta auto --objective torque --out gains.yaml
     exo-verify search --controller dic --delta 2.5 --joints 1,2 --objective margin --out g.yaml
+    exo-verify search --controller dic --robot-level [--uncertainty-scale S] --out g.yaml
 
 Exit status: 0 every synthesised joint certified at the required level (and files written),
 1 no certified gains found, 2 unusable input.
@@ -12,12 +13,21 @@ from __future__ import annotations
 import json
 import sys
 
+import numpy as np
+
 from . import options
 
 
 def add_arguments(parser):
     parser.add_argument("--controller", required=True, help="dic or 3sta")
-    options.add_delta(parser, required=True)
+    options.add_delta(parser)
+    parser.add_argument("--robot-level", action="store_true",
+                        help="gains proven at robot level (docs/robot_level.md): smallest peak torque among the "
+                             "proven candidates; the robot certificate is written beside the gains")
+    parser.add_argument("--uncertainty-scale", type=float, default=1.0, metavar="S",
+                        help="with --robot-level: the robot file's uncertainty block times S (default 1)")
+    parser.add_argument("--scenario", default="tracking", help="with --robot-level: desired trajectory (default tracking)")
+    parser.add_argument("--compensation", action="store_true", help="with --robot-level: torque M_nom u + C_nom dq + G_nom")
     parser.add_argument("--joints", help="comma list of 1-based joints to synthesise (default all)")
     parser.add_argument("--out", metavar="FILE", help="write the gains file here (certificate beside it)")
     parser.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
@@ -48,6 +58,12 @@ def run(args) -> int:
     from ..synthesis.gain_search import SynthesisFailed, all_certified, describe, synthesise, write_outputs
 
     options.check_synthesis_options(args)
+    if args.robot_level:
+        return _robot_level(args)
+    if args.delta is None:
+        from ..errors import InputError
+
+        raise InputError("--delta is required (or give --robot-level)")
     if args.out is not None:
         from ..validation import check_output_file
 
@@ -83,3 +99,52 @@ def run(args) -> int:
         if args.out and not ok:
             print("nothing written: not every joint reached the required level at its own Delta", file=sys.stderr)
     return 0 if ok else 1
+
+
+def _robot_level(args) -> int:
+    import math
+    from pathlib import Path
+
+    from ..errors import InputError
+    from ..gains import save_gains
+    from ..lyapunov.robot.certificate import write_robot_certificate
+    from ..lyapunov.robot.report import format_report
+    from ..progress import stage_printer
+    from ..simulate.scenarios import get_scenario
+    from ..symbolic_model import build_model
+    from ..synthesis.robot_search import search_robot_gains
+    from ..validation import check_output_file
+
+    if not (math.isfinite(args.uncertainty_scale) and 0 <= args.uncertainty_scale <= 1):
+        raise InputError(f"--uncertainty-scale {args.uncertainty_scale}: must be in [0, 1]")
+    if args.out is not None:
+        check_output_file(args.out, "--out")
+        out = Path(args.out)
+        cert = out.with_name(out.stem + ".certificate.json")
+        check_output_file(cert, "--out (certificate beside it)")
+    model = build_model(args.robot)
+    scenario = get_scenario(args.scenario, model.n)
+    say = stage_printer("exo-verify search", args.no_progress, timed=True)
+    res = search_robot_gains(model, args.controller, scenario, args.uncertainty_scale, args.compensation, say=say)
+    result = {"controller": res.controller, "uncertainty_scale": res.uncertainty_scale,
+              "candidates": res.candidates, "seconds": res.seconds,
+              "gains": None if res.gainset is None else {k: v.tolist() for k, v in res.gainset.gains.items()},
+              "peak_torque": res.peak_torque, "report": None if res.report is None else res.report.to_json()}
+    if res.gainset is not None and args.out is not None:
+        write_robot_certificate(cert, res.report, res.gainset, model, scenario)
+        save_gains(res.gainset, out, f"synthesised by exo-verify search --robot-level (uncertainty scale "
+                                     f"{res.uncertainty_scale:g}); robot certificate: {cert.name}")
+        result["files"] = {"gains": str(out), "certificate": str(cert)}
+    if args.json:
+        print(json.dumps(result, indent=2, default=str))
+    else:
+        for c in res.candidates:
+            print(f"candidate {c['normalised']}: {c['verdict']} - {c['reason']}")
+        if res.report is not None:
+            print(format_report(res.report))
+            print(f"chosen (smallest peak torque {max(res.peak_torque):.4g} N m): "
+                  + ", ".join(f"{k} = {np.round(v, 4).tolist()}" for k, v in res.gainset.gains.items()))
+        else:
+            print("no candidate was proven at robot level; nothing written", file=sys.stderr)
+    return 0 if res.gainset is not None else 1
+

@@ -44,6 +44,7 @@ def robot_certificate_json(rep, gainset, model, scenario) -> dict:
                        "coefficients": [_f(c) for c in jr.coefficients],
                        "b_range": [_f(b) for b in p.b_range], "delta": _f(p.delta),
                        "alpha": _f(p.alpha), "eta": _f(p.eta), "scale": _f(jr.scale),
+                       "section": [float(v) for v in p.section],
                        "recorded": {"v_min": p.v_min, "v_max": p.v_max, "phi_max": p.phi_max,
                                     "kappa": p.kappa, "n_boxes": p.n_boxes}})
     sg_eps = rep.small_gain_eps
@@ -81,7 +82,7 @@ def write_robot_certificate(path, rep, gainset, model, scenario) -> None:
 def _joint_entry(obj, i: int) -> dict:
     where = f"joints[{i}]"
     need = {"joint", "controller", "gains", "family", "terms", "coefficients", "b_range", "delta", "alpha", "eta",
-            "scale"}
+            "scale", "section"}
     if not isinstance(obj, dict) or need - set(obj):
         raise InputError(f"{where}: missing field(s) {', '.join(sorted(need - set(obj or {})))}")
     controller = obj["controller"]
@@ -100,10 +101,15 @@ def _joint_entry(obj, i: int) -> dict:
     if len(b_range) != 2 or not 0 < b_range[0] <= b_range[1]:
         raise InputError(f"{where}.b_range: expected [b-, b+] with 0 < b- <= b+")
     vals = {k: _rational(obj[k], f"{where}.{k}") for k in ("delta", "alpha", "eta", "scale")}
+    sec = obj["section"]
+    if not (isinstance(sec, list) and len(sec) == 3 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                             and v > 0 for v in sec)):
+        raise InputError(f"{where}.section: expected three positive numbers")
     if vals["delta"] <= 0 or vals["scale"] <= 0 or vals["alpha"] < 0 or vals["eta"] < 0:
         raise InputError(f"{where}: delta and scale must be positive, alpha and eta >= 0")
     return {"joint": obj["joint"], "controller": controller, "gains": {k: float(v) for k, v in g.items()},
-            "family": obj["family"], "terms": terms, "coefficients": coeffs, "b_range": b_range, **vals}
+            "family": obj["family"], "terms": terms, "coefficients": coeffs, "b_range": b_range,
+            "section": tuple(float(v) for v in sec), **vals}
 
 
 def load_format2(path):
@@ -151,7 +157,7 @@ def check_robot(joints, robot, budget=None) -> dict:
     proofs = []
     for ent in joints:
         p = prove_joint(ent["controller"], ent["gains"], ent["terms"], ent["coefficients"], ent["b_range"],
-                        ent["delta"], ent["alpha"], ent["eta"], budget)
+                        ent["delta"], ent["alpha"], ent["eta"], budget, ent["section"])
         proofs.append(p)
         out.append({"joint": ent["joint"], "proven": p.proven, "reason": p.reason, "n_boxes": p.n_boxes})
         if not p.proven:
@@ -177,7 +183,7 @@ def check_robot(joints, robot, budget=None) -> dict:
     caps = (np.array(caps[0]), np.array(caps[1])), np.array(robot["beta_cap"], float), \
         np.array([float(e["delta"]) for e in joints])
     chk = _Check(model, get_scenario(robot["scenario"], model.n), float(robot["uncertainty_scale"]),
-                 bool(robot["compensation"]), gs, [float(e["delta"]) for e in joints], lam_s,
+                 bool(robot["compensation"]), gs, [e["section"] for e in joints], lam_s,
                  [p.v_min for p in proofs], m, caps)
     if not chk(float(robot["level"])):
         problems += chk.last_fail[4]

@@ -212,6 +212,16 @@ class JointEvaluator:
             wlo[idx] = best
         return vhi, wlo
 
+    def bounds_v(self, lo, hi, signs):
+        """Lower bounds of V on boxes in u with side signs."""
+        out = np.empty(lo.shape[0])
+        code = ((signs > 0).astype(np.int64) * np.array([1, 2, 4])).sum(1)
+        for c in np.unique(code):
+            idx = np.nonzero(code == c)[0]
+            s = tuple(int(v) for v in signs[idx[0]])
+            out[idx] = self.poly("V", s, s, 1).enclose(lo[idx], hi[idx])[0]
+        return out
+
     def v_upper(self, lo, hi, signs):
         """Upper bounds of V on boxes in u with side signs."""
         out = np.empty(lo.shape[0])

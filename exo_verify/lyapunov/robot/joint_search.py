@@ -5,8 +5,10 @@ normalised to Delta = 1 (exact scaling law, :mod:`exo_verify.lyapunov.scaling`; 
 Gamma = alpha^(m-2) eta is invariant under it, docs/robot_level.md section 3) in two linear
 programs over sample points of the homogeneous unit cube (cvxpy + Clarabel):
 
-1. robust: max t  s.t.  V >= t,  N(b) +- Delta dV/de3 <= -t  at both vertices of b  (the
-   per-joint LP with b), with the exchange loop and the section rebalancing of
+1. robust: max t  s.t.  t <= V <= 1,  N(b) +- Delta dV/de3 <= -t  at both vertices of b  (the
+   per-joint LP with b, and V kept round: its largest and smallest values on the section decide how
+   much of the invariant region the reported region of attraction keeps), with the exchange loop
+   and the section rebalancing of
    :mod:`exo_verify.lyapunov.search`: is the family able to carry the b range at all?
 2. capacity: with alpha fixed, max eta  s.t.  N(b) + Delta |dV/de3| + alpha s_i + eta |u0|^(m-1) <= 0,
    s_i >= |dV/dx2|^((m-1)/(m-2)), V >= tau, |w| <= 1.  The convex constraint on s_i is imposed by
@@ -34,6 +36,8 @@ from ..search.sampling import cube_grid, random_face_points
 from .rates import evaluate, robot_rates_function
 
 T_MIN = 1e-10
+#: share of the robust LP's margin kept as a margin by the capacity LP
+MARGIN_SHARE = 0.1
 
 
 @dataclass
@@ -47,6 +51,7 @@ class JointSearch:
     gamma_estimate: float = 0.0
     robust_margin: float = float("nan")
     reason: str = ""
+    section: tuple = ()      # x half-widths (e-units) of the section the search balanced V on
 
 
 def _rows(f, fam, X, k):
@@ -68,7 +73,7 @@ def _solve(prob) -> bool:
 
 
 def _robust_lp(fam, f, k, b_range, X, fine):
-    """Step 1; returns (margin t, working set) with the section rebalanced."""
+    """Step 1; returns (margin t, coefficients w, working set) with the section rebalanced."""
     import cvxpy as cp
 
     m = float(fam.terms[0].degree)
@@ -76,10 +81,10 @@ def _robust_lp(fam, f, k, b_range, X, fine):
     for _ in range(15):
         T, N0, N1, G, D, U = _rows(f, fam, X, k)
         y, t = cp.Variable(fam.basis.shape[1]), cp.Variable()
-        cons = [T @ y >= t, fam.basis @ y <= 1, fam.basis @ y >= -1, t <= 1]
+        cons = [T @ y >= t, T @ y <= 1, fam.basis @ y <= 1, fam.basis @ y >= -1, t <= 1]
         cons += [(N0 + b * N1) @ y + sg * (G @ y) <= -t for b in b_range for sg in (1, -1)]
         if not _solve(cp.Problem(cp.Maximize(t), cons)) or not t.value > T_MIN:
-            return -np.inf, X
+            return -np.inf, None, X
         t_val, yv = float(t.value), y.value
         if adapt > 0:
             axis = _rows(f, fam, np.eye(3), k)[0] @ yv
@@ -95,13 +100,14 @@ def _robust_lp(fam, f, k, b_range, X, fine):
         bad = np.argsort(-score)[:60]
         bad = bad[score[bad] > 0]
         if bad.size == 0:
-            return t_val, X
+            return t_val, fam.basis @ yv, X
         X = np.vstack([X, fine[bad]])
-    return -np.inf, X
+    return -np.inf, None, X
 
 
-def _capacity_lp(fam, f, k, b_range, X, fine, alpha0: float, rounds: int = 40):
-    """Step 2; returns (eta, w) for the normalised problem (eta 0 when it fails)."""
+def _capacity_lp(fam, f, k, b_range, X, fine, alpha0: float, margin: float, rounds: int = 40):
+    """Step 2; returns (eta, w) for the normalised problem (eta 0 when it fails).  ``margin`` keeps
+    V >= margin and Phi <= -margin (a share of the robust margin: a settling-time bound needs it)."""
     import cvxpy as cp
 
     m = int(fam.terms[0].degree)
@@ -114,8 +120,8 @@ def _capacity_lp(fam, f, k, b_range, X, fine, alpha0: float, rounds: int = 40):
         Um = np.abs(U) ** (m - 1)
         n = X.shape[0]
         y, eta, s = cp.Variable(fam.basis.shape[1]), cp.Variable(), cp.Variable(n)
-        cons = [T @ y >= 1e-6, fam.basis @ y <= 1, fam.basis @ y >= -1, eta >= 0, s >= 0]
-        cons += [(N0 + b * N1) @ y + cp.abs(G @ y) + alpha0 * s + eta * Um <= 0 for b in b_range]
+        cons = [T @ y >= margin, fam.basis @ y <= 1, fam.basis @ y >= -1, eta >= 0, s >= 0]
+        cons += [(N0 + b * N1) @ y + cp.abs(G @ y) + alpha0 * s + eta * Um <= -margin for b in b_range]
         if cuts:
             idx = np.array([i for i, a in cuts.items() for _ in a])
             slope = np.array([p * v ** (p - 1) for a in cuts.values() for v in a])
@@ -133,7 +139,7 @@ def _capacity_lp(fam, f, k, b_range, X, fine, alpha0: float, rounds: int = 40):
         phi = (np.max([(N02 + b * N12) @ yv for b in b_range], axis=0) + np.abs(G2 @ yv)
                + alpha0 * np.abs(D2 @ yv) ** p + ev * np.abs(U2) ** (m - 1))
         bad = np.argsort(-phi)[:40]
-        bad = bad[(phi[bad] > 0) | (T2[bad] @ yv <= 0)]
+        bad = bad[(phi[bad] > -margin / 2) | (T2[bad] @ yv <= margin / 2)]
         if new_cuts.size == 0 and bad.size == 0:
             return ev, fam.basis @ yv
         if bad.size:
@@ -142,9 +148,11 @@ def _capacity_lp(fam, f, k, b_range, X, fine, alpha0: float, rounds: int = 40):
     return 0.0, best[1]
 
 
-def search_joint(controller: str, gains: dict, delta: float, b_range, family: str, alpha0: float = 1.0,
-                 n_random: int = 6000, seed: int = 1) -> JointSearch:
-    """Search (see the module docstring); ``gains`` and ``delta`` (rad/s^3) as given."""
+def search_joint(controller: str, gains: dict, delta: float, b_range, family: str, coupled: bool = True,
+                 alpha0: float = 1.0, margin_share: float = MARGIN_SHARE, n_random: int = 6000,
+                 seed: int = 1) -> JointSearch:
+    """Search (see the module docstring); ``gains`` and ``delta`` (rad/s^3) as given.  Without
+    coupling (``coupled=False``) the robust LP's coefficients are the certificate (largest margin)."""
     kn = scaling.normalise(controller, gains, delta)
     k = [kn["k1"], kn["k2"], kn["k3"]]
     fam = prepare_family(controller, family, kn)
@@ -153,32 +161,41 @@ def search_joint(controller: str, gains: dict, delta: float, b_range, family: st
     f = robot_rates_function(controller, fam.terms)
     b_range = tuple(float(b) for b in b_range)
     fine = np.vstack([cube_grid(controller, 30), random_face_points(controller, n_random, np.random.default_rng(seed))])
-    t_rob, X = _robust_lp(fam, f, k, b_range, cube_grid(controller, 6), fine)
+    t_rob, w_rob, X = _robust_lp(fam, f, k, b_range, cube_grid(controller, 6), fine)
     if not t_rob > T_MIN:
         return JointSearch(False, family, reason=f"family {family} cannot carry b in [{b_range[0]:g}, {b_range[1]:g}] "
                                                  f"with |delta| <= {delta:g} (robust LP infeasible)")
-    eta, w = _capacity_lp(fam, f, k, b_range, X, fine, alpha0)
+    if not coupled:
+        return _exact(controller, family, fam, gains, delta, w_rob, t_rob, 0.0,
+                      f"robust LP margin {t_rob:.3g} (normalised; samples, not a proof)")
+    eta, w = _capacity_lp(fam, f, k, b_range, X, fine, alpha0, margin_share * t_rob)
     if w is None or not eta > 0:
         return JointSearch(False, family, robust_margin=t_rob,
                            reason=f"family {family}: the capacity LP found no positive eta")
-    coeffs, _, exact = exact_coefficients(controller, family, fam.terms, gains, delta, fam, w)
+    m = int(fam.terms[0].degree)
+    return _exact(controller, family, fam, gains, delta, w, t_rob, alpha0 ** (m - 2) * eta,
+                  f"robust LP margin {t_rob:.3g}; capacity LP eta {eta:.3g} at alpha {alpha0:g} "
+                  f"(normalised; samples, not a proof)")
+
+
+def _exact(controller, family, fam, gains, delta, w, t_rob, gamma, reason) -> JointSearch:
+    coeffs, fam_e, exact = exact_coefficients(controller, family, fam.terms, gains, delta, fam, w)
     if not exact:
         return JointSearch(False, family, robust_margin=t_rob, reason="singular constraints not exact")
-    m = int(fam.terms[0].degree)
-    return JointSearch(True, family, list(fam.terms), coeffs, alpha0 ** (m - 2) * eta, t_rob,
-                       f"robust LP margin {t_rob:.3g}; capacity LP eta {eta:.3g} at alpha {alpha0:g} "
-                       f"(normalised; samples, not a proof)")
+    return JointSearch(True, family, list(fam.terms), coeffs, gamma, t_rob, reason,
+                       tuple(float(v) for v in fam_e.scale))
 
 
-def capacity_pair(controller: str, gains: dict, delta: float, b_range, terms, coeffs, n_random: int = 20000,
-                  seed: int = 7) -> Optional[tuple]:
+def capacity_pair(controller: str, gains: dict, delta: float, b_range, terms, coeffs, section_box=None,
+                  n_random: int = 20000, seed: int = 7) -> Optional[tuple]:
     """(alpha, eta, Gamma) maximising alpha^(m-2) eta for the exact V on samples of its section
-    (e-units, section of :func:`exo_verify.lyapunov.proof.section`); None when no positive pair exists."""
+    (e-units; ``section_box`` x half-widths, default :func:`exo_verify.lyapunov.proof.section`);
+    None when no positive pair exists."""
     m = int(terms[0].degree)
     p = (m - 1) / (m - 2)
     f = robot_rates_function(controller, terms)
     X = np.vstack([cube_grid(controller, 40), random_face_points(controller, n_random, np.random.default_rng(seed))])
-    X = X * np.array(section(delta))
+    X = X * np.array(section(delta) if section_box is None else section_box)
     w = np.array([float(c) for c in coeffs])
     T, N0, N1, G, D, U = evaluate(f, X, [gains["k1"], gains["k2"], gains["k3"]])
     A = -(np.max([(N0 + float(b) * N1) @ w for b in b_range], axis=0) + float(delta) * np.abs(G @ w))

@@ -1,9 +1,10 @@
 """The region the closed loop stays in, as a function of the level c of W (docs/robot_level.md, 5).
 
 W = sum_j lambda_j s_j V_j.  A point with W <= c has, for each joint, V_j <= c / (lambda_j s_j),
-so its section norm rho_j (z = D_rho z~ with z~ on joint j's section of scale D_j) is at most
-(c / (lambda_j s_j v_min_j))^(1/m): :func:`error_box` turns c into the box of errors, integral
-coordinates and feedback that the model bounds must cover.  Every float in it is an upper bound
+so its section norm rho_j (z = D_rho z~ with z~ on joint j's section, the box of x half-widths
+(a1, a2, a3)) is at most (c / (lambda_j s_j v_min_j))^(1/m); then |e1| <= (a1 rho)^3,
+|x2| <= (a2 rho)^2, |e3| <= a3 rho.  :func:`box_from_rho` turns this into the box of errors,
+integral coordinates and feedback that the model bounds must cover.  Every float in it is an upper bound
 checked in exact rational arithmetic (a region that is too small would void the proof).
 :func:`largest_level` finds the largest c for which a monotone check holds (bisection in log c
 with a fixed number of steps: deterministic).
@@ -17,8 +18,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-#: bisection steps of :func:`largest_level` (each a model-bound evaluation)
-LEVEL_STEPS = 14
+#: checks of :func:`largest_level` after the first (each a model-bound evaluation), and its growth factor
+LEVEL_STEPS, LEVEL_GROWTH = 20, 1e4
 
 
 def root_upper(x, m: int) -> float:
@@ -52,13 +53,15 @@ class ErrorBox:
     u0_max: np.ndarray
 
 
-def box_from_rho(controller: str, gains: Sequence[dict], D: Sequence[float], rho: Sequence[float]) -> ErrorBox:
-    """The error box of section norms rho_j on sections of scale D_j (upper bounds, checked exactly)."""
+def box_from_rho(controller: str, gains: Sequence[dict], sections: Sequence, rho: Sequence[float]) -> ErrorBox:
+    """The error box of section norms rho_j on sections of x half-widths sections[j] (upper bounds,
+    checked exactly)."""
     n = len(rho)
     out = {k: np.zeros(n) for k in ("e1_max", "x2_max", "e2_max", "e3_max", "u0_max")}
     for j in range(n):
-        r, d, g = Fraction(rho[j]), Fraction(D[j]), gains[j]
-        e1, x2, e3 = d * r ** 3, d * r ** 2, d * r
+        r, g = Fraction(rho[j]), gains[j]
+        a1, a2, a3 = (Fraction(float(v)) for v in sections[j])
+        e1, x2, e3 = (a1 * r) ** 3, (a2 * r) ** 2, a3 * r
         e1u = _up(e1)
         if controller == "dic":
             e2 = x2
@@ -76,17 +79,18 @@ def rho_of_level(c, lam_s: Sequence[Fraction], v_min: Sequence[float], m: int) -
     return [root_upper(Fraction(c) / (Fraction(ls) * Fraction(vm)), m) for ls, vm in zip(lam_s, v_min)]
 
 
-def largest_level(check: Callable[[float], bool], c_small: float, steps: int = LEVEL_STEPS):
+def largest_level(check: Callable[[float], bool], c_small: float, steps: int = LEVEL_STEPS,
+                  grow: float = LEVEL_GROWTH):
     """(largest c found with check(c) true, smallest c found false or None); check must be monotone.
 
-    Starts at c_small (returns (None, c_small) when even that fails), grows by factors of 100 while
-    the check holds, then bisects in log c.
+    Starts at c_small (returns (None, c_small) when even that fails), grows by ``grow`` while the
+    check holds, then bisects in log c; at most ``steps`` checks after the first.
     """
     if not check(c_small):
         return None, c_small
     lo, hi, n = c_small, None, 0
     while hi is None and n < steps:
-        cand = lo * 100.0
+        cand = lo * grow
         n += 1
         if check(cand):
             lo = cand

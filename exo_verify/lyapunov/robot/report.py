@@ -98,6 +98,7 @@ class RobotReport:
     lam: Optional[list] = None             # exact weights lambda_j of W
     small_gain_eps: Optional[list] = None  # exact Young splits eps_ji (None where beta_ji = 0)
     beta_cap: Optional[object] = None      # the coupling bounds the small-gain check used (n x n)
+    disturbance: bool = True               # eq. 31 applied
 
     @property
     def proven(self) -> bool:
@@ -106,7 +107,7 @@ class RobotReport:
     def to_json(self) -> dict:
         return {"verdict": self.verdict, "reason": self.reason, "controller": self.controller,
                 "scenario": self.scenario, "uncertainty_scale": self.uncertainty_scale,
-                "compensation": self.compensation, "degree": self.degree,
+                "compensation": self.compensation, "disturbance": self.disturbance, "degree": self.degree,
                 "settling_time_bound": _num(self.settling_time_bound), "kappa": _num(self.kappa),
                 "level": _num(self.level), "level_refused": _num(self.level_refused),
                 "region": self.initial_box, "invariant_box": self.region,

@@ -27,7 +27,7 @@ import numpy as np
 
 from ...errors import InputError
 from ..proof import ProofBudget
-from .joint_proof import prove_joint
+from .joint_proof import prove_joint, v_upper_on_box
 from .joint_search import capacity_pair, search_joint
 from .region import box_from_rho, largest_level, rho_of_level, root_upper
 from .report import RobotJoint, RobotReport, region_json
@@ -40,6 +40,10 @@ B_MARGIN, BETA_MARGIN = 0.25, 0.25
 #: back-off factors (alpha, eta) of the sampled capacity pair, tried in turn until the proof holds
 BACKOFF = ((0.9, 0.5), (0.5, 0.2), (0.1, 0.05))
 FAMILIES_AUTO = ("gf6", "gf5", "gf4")
+#: section norm of the smallest level tried by the fixed point
+SMALL_RHO = 1e-6
+#: the reported region of attraction: e3 radius as a share of D, and bisection steps of its scale
+E3_SHARE, BOX_STEPS = 0.01, 30
 
 
 def _zero_region(n):
@@ -49,16 +53,21 @@ def _zero_region(n):
     return Region(z, z, z, z)
 
 
-def _bounds(model, scenario, region, scale, compensation):
+def _bounds(model, scenario, region, scale, compensation, disturbance=True):
     from .model_bounds import model_bounds
 
-    return model_bounds(model, scenario, region, uncertainty_scale=scale, compensation=compensation)
+    return model_bounds(model, scenario, region, uncertainty_scale=scale, compensation=compensation,
+                        disturbance=disturbance)
 
 
 def _delta_bound(mb, k3) -> np.ndarray:
     """D_j = rest_j + sum_{i != j} beta_ji k3_i (rigorous upper bounds, rounded up)."""
     out = []
     for j in range(len(k3)):
+        row = [float(mb.delta_rest[j])] + [float(mb.coupling[j][i]) for i in range(len(k3)) if i != j]
+        if not all(np.isfinite(row)):
+            out.append(np.inf)
+            continue
         total = Fraction(float(mb.delta_rest[j])) + sum((Fraction(float(mb.coupling[j][i])) * Fraction(float(k3[i]))
                                                        for i in range(len(k3)) if i != j), Fraction(0))
         f = float(total)
@@ -77,18 +86,20 @@ def _caps(mb0, k3, factor, scale):
 
 def _prove_one(controller, g, delta_cap, b_range, family, coupled: bool, budget):
     """(JointProof or None, search, pair): certificate search and proof of one joint."""
-    js = search_joint(controller, g, delta_cap, b_range, family)
+    js = search_joint(controller, g, delta_cap, b_range, family, coupled)
     if not js.found:
         return None, js, None
     if not coupled:
-        return prove_joint(controller, g, js.terms, js.coefficients, b_range, delta_cap, 0, 0, budget), js, (0, 0)
-    pair = capacity_pair(controller, g, delta_cap, b_range, js.terms, js.coefficients)
+        return prove_joint(controller, g, js.terms, js.coefficients, b_range, delta_cap, 0, 0, budget,
+                           js.section), js, (0, 0)
+    pair = capacity_pair(controller, g, delta_cap, b_range, js.terms, js.coefficients, js.section)
     if pair is None:
         return None, js, None
     res = None
     for back_a, back_e in BACKOFF:
         alpha, eta = Fraction(pair[0] * back_a), Fraction(pair[1] * back_e)
-        res = prove_joint(controller, g, js.terms, js.coefficients, b_range, delta_cap, alpha, eta, budget)
+        res = prove_joint(controller, g, js.terms, js.coefficients, b_range, delta_cap, alpha, eta, budget,
+                          js.section)
         if res.proven:
             return res, js, (alpha, eta)
     return res, js, None
@@ -110,29 +121,32 @@ def _scalings(sg, pairs, m):
 class _Check:
     """check(c): do the model bounds on the region of W <= c stay within the capacities?"""
 
-    def __init__(self, model, scenario, scale, compensation, gset, D, lam_s, v_min, m, caps):
-        self.args = (model, scenario, scale, compensation)
-        self.gset, self.D, self.lam_s, self.v_min, self.m = gset, D, lam_s, v_min, m
+    def __init__(self, model, scenario, scale, compensation, gset, sections, lam_s, v_min, m, caps, disturbance=True):
+        self.args = (model, scenario, scale, compensation, disturbance)
+        self.gset, self.sections, self.lam_s, self.v_min, self.m = gset, sections, lam_s, v_min, m
         self.b_cap, self.beta_cap, self.delta_cap = caps
         self.last_ok, self.last_fail = None, None
 
     def __call__(self, c) -> bool:
         from .model_bounds import ModelRegion as Region
 
-        model, scenario, scale, comp = self.args
+        model, scenario, scale, comp, dist = self.args
         rho = rho_of_level(c, self.lam_s, self.v_min, self.m)
-        box = box_from_rho(self.gset.controller, [self.gset.joint(j) for j in range(self.gset.n_joints)], self.D, rho)
-        mb = _bounds(model, scenario, Region(box.e1_max, box.e2_max, box.e3_max, box.u0_max), scale, comp)
+        box = box_from_rho(self.gset.controller, [self.gset.joint(j) for j in range(self.gset.n_joints)],
+                           self.sections, rho)
+        mb = _bounds(model, scenario, Region(box.e1_max, box.e2_max, box.e3_max, box.u0_max), scale, comp, dist)
         D = _delta_bound(mb, self.gset.gains["k3"])
         problems = []
         for j in range(len(D)):
             if not (self.b_cap[0][j] <= mb.b_lo[j] and mb.b_hi[j] <= self.b_cap[1][j]):
                 problems.append(f"joint {j + 1}: b in [{mb.b_lo[j]:.4g}, {mb.b_hi[j]:.4g}] leaves the proven "
                                 f"[{self.b_cap[0][j]:.4g}, {self.b_cap[1][j]:.4g}]")
-            if D[j] > self.delta_cap[j]:
+            if not D[j] <= self.delta_cap[j]:
                 problems.append(f"joint {j + 1}: |delta| bound {D[j]:.4g} > the proven {self.delta_cap[j]:.4g} "
                                 f"(ratio {D[j] / self.delta_cap[j]:.3g})")
-        over = np.asarray(mb.coupling, float) > self.beta_cap
+        if not mb.established:
+            problems.append("the model bounds could not be established on this region (a matrix inverse failed)")
+        over = ~(np.asarray(mb.coupling, float) <= self.beta_cap)
         if np.any(over):
             j, i = np.argwhere(over)[0]
             problems.append(f"|B_{j + 1}{i + 1}| bound {mb.coupling[j][i]:.3g} > the small-gain's "
@@ -147,7 +161,8 @@ class _Check:
 
 def verify_robot(model, gainset, scenario="tracking", uncertainty_scale: float = 1.0, compensation: bool = False,
                  family: str = "auto", budget: ProofBudget = ProofBudget(),
-                 say: Optional[Callable[[str], None]] = None, witness: bool = True) -> RobotReport:
+                 say: Optional[Callable[[str], None]] = None, witness: bool = True,
+                 disturbance: bool = True) -> RobotReport:
     """The robot-level verdict of ``gainset`` (3-STA or DIC) on ``model`` for one uncertainty scale."""
     say = say or (lambda msg: None)
     t0 = time.perf_counter()
@@ -160,9 +175,10 @@ def verify_robot(model, gainset, scenario="tracking", uncertainty_scale: float =
     k3 = np.asarray(gainset.gains["k3"], float)
     joints = [RobotJoint(j + 1) for j in range(n)]
     rep = RobotReport(controller, sc.name, float(uncertainty_scale), bool(compensation), "not certified", "", joints)
+    rep.disturbance = bool(disturbance)
     say(f"scale {uncertainty_scale:g}: model bounds along the desired trajectory")
     tb = time.perf_counter()
-    mb0 = _bounds(model, sc, _zero_region(n), uncertainty_scale, compensation)
+    mb0 = _bounds(model, sc, _zero_region(n), uncertainty_scale, compensation, disturbance)
     rep.seconds["bounds"] = time.perf_counter() - tb
     coupled = uncertainty_scale != 0 and float(np.max(np.asarray(mb0.coupling, float))) > 0
     families = FAMILIES_AUTO if family == "auto" else (family,)
@@ -189,10 +205,10 @@ def verify_robot(model, gainset, scenario="tracking", uncertainty_scale: float =
     rep.lam, rep.small_gain_eps, rep.beta_cap = sg.lam, sg.eps, caps[1]
     tf = time.perf_counter()
     say(f"scale {uncertainty_scale:g}: fixed point of the region and the bounds")
-    D = [float(p.delta) for p in proofs]
     # W = sum (lambda_j s_j) V_j: lam_s carries the scalings, so the unscaled v_min of V_j goes here
-    check = _Check(model, sc, uncertainty_scale, compensation, gainset, D, lam_s, [p.v_min for p in proofs], m, caps)
-    c_small = min(float(ls) * p.v_min for ls, p in zip(lam_s, proofs)) * 1e-12
+    check = _Check(model, sc, uncertainty_scale, compensation, gainset, [p.section for p in proofs], lam_s,
+                   [p.v_min for p in proofs], m, caps, disturbance)
+    c_small = min(float(ls) * p.v_min for ls, p in zip(lam_s, proofs)) * SMALL_RHO ** m   # section norms <= SMALL_RHO
     c_ok, c_bad = largest_level(check, c_small)
     rep.seconds["fixed_point"] = time.perf_counter() - tf
     rep.level, rep.level_refused = c_ok, c_bad
@@ -278,17 +294,30 @@ def _proven(rep, check, proofs, lam_s, s, sg, m, c, gainset):
 
 
 def _initial_box(rep, proofs, lam_s, m, c, gainset):
-    """A section-shaped box of initial errors inside W <= c (each joint gets c / n), rounded down."""
+    """The region of attraction reported: per joint the box |e1| <= E1, |x2| <= X2, |e3| <= E3 whose
+    signed-root radii are t (D^(1/3), D^(1/2), E3_SHARE D) (D the section scale), with the largest t
+    (bisection) for which the interval bound of lambda_j s_j V_j on the box stays below c / n; the
+    whole box then lies in W <= c.  For 3-STA the e2 range is the psi range less k2 E1^(2/3)."""
     n = len(proofs)
     out = {"e1_max": [], "e2_max": [], "e3_max": []}
-    for j, (p, ls) in enumerate(zip(proofs, lam_s)):
-        r = (c / (n * float(ls) * p.v_max)) ** (1.0 / m) * (1 - 1e-9)
-        d = float(p.delta) * (1 - 1e-9)
-        e1, x2, e3 = d * r ** 3, d * r ** 2, d * r
-        if rep.controller == "3sta":   # |e2| + k2 |e1|^(2/3) <= |psi| bound keeps the (e1, e2) box inside
+    for j, (jr, p, ls) in enumerate(zip(rep.joints, proofs, lam_s)):
+        shape = np.array(p.section, float) * np.array([1.0, 1.0, E3_SHARE])
+        share = Fraction(c) / (n * Fraction(ls))
+        good, bad = 0.0, 1.0
+        while v_upper_on_box(rep.controller, gainset.joint(j), jr.terms, jr.coefficients, bad * shape) <= share:
+            good, bad = bad, 2 * bad
+        for _ in range(BOX_STEPS):
+            mid = 0.5 * (good + bad)
+            if v_upper_on_box(rep.controller, gainset.joint(j), jr.terms, jr.coefficients, mid * shape) <= share:
+                good = mid
+            else:
+                bad = mid
+        x = good * shape * (1 - 1e-12)
+        e1, x2, e3 = x[0] ** 3, x[1] ** 2, x[2]
+        if rep.controller == "3sta":   # |e2| + k2 |e1|^(2/3) <= |psi| keeps the (e1, e2) box inside
             x2 = max(0.0, x2 - gainset.joint(j)["k2"] * e1 ** (2.0 / 3.0) * (1 + 1e-9))
-        out["e1_max"].append(e1)
-        out["e2_max"].append(x2)
+        out["e1_max"].append(e1 * (1 - 1e-12))
+        out["e2_max"].append(x2 * (1 - 1e-12))
         out["e3_max"].append(e3)
     return out
 
@@ -298,7 +327,7 @@ def _finish(rep, gainset, model, sc, witness, t0, say):
         from .witness import find_witness
 
         say(f"scale {rep.uncertainty_scale:g}: looking for a diverging closed-loop simulation (a witness)")
-        w = find_witness(model, gainset, sc, rep.uncertainty_scale, rep.compensation)
+        w = find_witness(model, gainset, sc, rep.uncertainty_scale, rep.compensation, rep.disturbance)
         rep.witness = w
         if w.get("diverged"):
             rep.verdict = "refuted"

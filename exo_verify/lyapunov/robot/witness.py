@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 #: sample period (s) and length (s) of the witness runs; sampled plants tried besides the nominal one
-WITNESS_H, WITNESS_DURATION, WITNESS_PLANTS = 1e-4, 10.0, 4
+WITNESS_H, WITNESS_DURATION, WITNESS_PLANTS = 1e-4, 9.99, 4   # < 10^5 steps: CasADi builds it fast
 
 
 def _plant(model, scale: float, seed: int):
@@ -32,12 +32,12 @@ def _diverged(r) -> bool:
     return float(np.max(np.abs(e[tail]))) > max(1.0, 2.0 * e0)
 
 
-def find_witness(model, gainset, scenario, scale: float, compensation: bool = False,
+def find_witness(model, gainset, scenario, scale: float, compensation: bool = False, disturbance: bool = True,
                  plants: int = WITNESS_PLANTS) -> dict:
     """{"diverged": bool, "summary": str, ...}: the first diverging run, or the runs tried."""
     from ...simulate.loop import LoopOptions, simulate
 
-    opts = LoopOptions(h=WITNESS_H, compensation=compensation)
+    opts = LoopOptions(h=WITNESS_H, compensation=compensation, disturbance=disturbance)
     tried = []
     for seed in [-1] + list(range(plants if scale > 0 else 0)):
         p, desc = _plant(model, scale, seed)
