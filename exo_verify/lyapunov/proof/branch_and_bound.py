@@ -158,8 +158,8 @@ def section(delta: float) -> tuple:
 class BoxSearch:
     """State of one branch and bound: the stack of undecided boxes and the bounds proven so far."""
 
-    def __init__(self, ev: Evaluator, boxes, budget: ProofBudget, min_width: float):
-        self.ev, self.budget, self.min_width = ev, budget, min_width
+    def __init__(self, ev: Evaluator, boxes, budget: ProofBudget, min_width: float, on_proven=None):
+        self.ev, self.budget, self.min_width, self.on_proven = ev, budget, min_width, on_proven
         self.stack = [boxes]
         self.v_min, self.w_max, self.n_boxes = math.inf, -math.inf, 0
         self.t0 = time.perf_counter()
@@ -179,6 +179,8 @@ class BoxSearch:
         if ok.any():
             self.v_min = min(self.v_min, float(vlo[ok].min()))
             self.w_max = max(self.w_max, float(wup[ok].max()))
+            if self.on_proven is not None:
+                self.on_proven(lo[ok], hi[ok], sg[ok], vlo[ok], wup[ok])
         bad = np.nonzero(~ok)[0]
         return lo[bad], hi[bad], sg[bad], vlo[bad], wup[bad]
 
@@ -245,11 +247,11 @@ class SectionOutcome:
     box: Optional[list] = None
 
 
-def search_section(ev, d, even: bool, sec, budget: ProofBudget) -> SectionOutcome:
+def search_section(ev, d, even: bool, sec, budget: ProofBudget, on_proven=None) -> SectionOutcome:
     """Branch and bound of ``ev`` (lower(V) > 0 and upper(W) < 0 on every box) over the section
     box ``sec``; ``ev`` has ``bounds`` and ``point_values`` as :class:`Evaluator`, ``d`` the
-    coordinates (``d.coords``)."""
-    run = BoxSearch(ev, initial_boxes(half=even, section_box=sec), budget, budget.min_width * min(sec))
+    coordinates (``d.coords``); ``on_proven(lo, hi, signs, vlo, wup)`` sees every proven box."""
+    run = BoxSearch(ev, initial_boxes(half=even, section_box=sec), budget, budget.min_width * min(sec), on_proven)
     while run.stack:
         lo, hi, sg, vlo, wup = run.bound(*run.pop())
         if lo.shape[0] == 0:
