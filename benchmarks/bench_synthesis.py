@@ -32,7 +32,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     from exo_verify.synthesis.gain_search import grid_candidates, synthesise
-    from exo_verify.synthesis.parallel import default_workers
+    from exo_verify.parallel import default_workers
     from exo_verify.synthesis.region_map import region_map
 
     deltas = [1.0, 2.0, 3.0, 2.0, 1.0]
@@ -49,7 +49,7 @@ def main(argv=None) -> int:
         scaled = [scale_gains("dic", c, deltas[1]) for c in cands]
         t0 = time.perf_counter()
         from exo_verify.synthesis.gain_search import certify_job
-        from exo_verify.synthesis.parallel import run_jobs
+        from exo_verify.parallel import run_jobs
         run_jobs(certify_job, [("dic", c["k1"], c["k2"], c["k3"], deltas[1], "auto", "proof", False) for c in scaled])
         t_one = time.perf_counter() - t0
         print(f"baseline: certifying the {len(cands)}-point grid at one joint's own Delta: {t_one:.1f} s; "

@@ -5,7 +5,7 @@
     rmap = region_map("dic", delta=1.0, k3=2.0, k1_range=(0.5, 40), k2_range=(0.3, 15), n1=40, n2=40)
 
 Modules: :mod:`.gain_search` (search and its outputs), :mod:`.region_map` (maps and their
-PNG), :mod:`.report` (the Markdown report), :mod:`.parallel` (local pool or any
+PNG), :mod:`.report` (the Markdown report); jobs run through :mod:`exo_verify.parallel` (local pool or any
 ``concurrent.futures.Executor``, e.g. Dask or Ray).
 """
 

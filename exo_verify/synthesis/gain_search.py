@@ -33,7 +33,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..lyapunov import scaling
-from .parallel import run_jobs
+from ..parallel import run_jobs
 
 #: coarse grid of normalised gains (Delta = 1)
 GRID = {

@@ -5,7 +5,7 @@ family in the order given (smallest first); a point takes the verdict level of t
 family that certifies it ("proven", or "numerically verified" when the proof fails or is
 switched off), else "not certified" -- or "refuted" when the adversarial simulation is
 requested (``refute=True``) and shows divergence.  Points are independent jobs
-(:mod:`.parallel`).
+(:mod:`exo_verify.parallel`).
 
 The paper's Table 1 points are drawn where the exact scaling law puts them: a paper joint
 (k1, k2, k3) is equivalent to the map's plane when its Delta is ``Delta_p = k3 * Delta /
@@ -23,7 +23,7 @@ from typing import List, Optional, Sequence
 import numpy as np
 
 from ..lyapunov import scaling
-from .parallel import run_jobs
+from ..parallel import run_jobs
 
 def _fast_proof(controller: str, gains: dict, delta: float, family: str) -> str:
     """First LP of the search, rounded to exact coefficients, then straight to the interval proof.

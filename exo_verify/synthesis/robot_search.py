@@ -30,7 +30,7 @@ ROBOT_GRID = {
     "3sta": [(6.0, 2.0, 1.5), (12.0, 2.0, 3.0), (12.0, 4.0, 3.0), (24.0, 2.0, 6.0)],
 }
 #: margin mu of the scaling above the trajectory bound
-MARGIN = 0.5
+MARGIN = 1.0
 
 
 @dataclass

@@ -71,6 +71,8 @@ from ...errors import InputError
 from ...simulate.scenarios import Scenario, get_scenario
 from ...symbolic_model.interval_eval import IntervalFunction
 from . import model_enclosure as me
+from . import model_leaves as ml
+from . import taylor_forms as tf
 
 #: Default work budget: time boxes evaluated to choose the slices (the proof-style budget: work, not time).
 DEFAULT_BUDGET = 256
@@ -146,8 +148,9 @@ class ModelBounds:
 
 @dataclass
 class _Plan:
-    """Time slices and region-independent references of every box (preconditioner r, Neumann
-    weights v_d of the inverse and v of B, midpoints mid of the E_k)."""
+    """Time slices and region-independent data of every box: the references (preconditioner r,
+    Neumann weights v_d of the inverse and v of B, midpoints mid of the E_k, the matmul midpoints
+    mids) and ``cache``, the leaves at the slice centres (values and gradients at e = 0)."""
 
     t_lo: np.ndarray
     t_hi: np.ndarray
@@ -157,6 +160,7 @@ class _Plan:
     v: np.ndarray
     mids: list
     evaluated: int
+    cache: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -171,14 +175,14 @@ class _Context:
     trajectory: IntervalFunction
     leaves: dict
     sample: ca.Function
+    layout: tf.Layout
     plans: dict = field(default_factory=dict)
 
 
 _CONTEXTS: list = []
-_LEAVES = ("nominal", "jacobian", "second", "uncertain", "mass", "mass_second", "mass_hessian")
 _NOMINAL = ("Mn", "Mnd", "g0", "gs0", "gv0")
 _UNCERTAIN = ("JMd", "Jg", "Jgs", "Jgv")
-_REFS = ("t_lo", "t_hi", "r", "v_d", "mid", "v")
+_REFS = ("t_lo", "t_hi", "r", "v_d", "mid", "v", "mids", "cache")
 
 
 def model_bounds(model, scenario, region: ModelRegion, uncertainty_scale: float = 1.0, compensation: bool = False,
@@ -232,10 +236,10 @@ def _context(model, scenario, compensation: bool, disturbance: bool) -> _Context
     if isinstance(scenario, str):
         scenario = get_scenario(scenario, model.n)
     shared = (scenario.period == 2 * math.pi) or not disturbance
-    leaves = me.leaf_functions(model, compensation, disturbance, shared)
-    ctx = _Context(model, scenario, key, shared, IntervalFunction(me.trajectory_function(scenario)),
-                   {k: IntervalFunction(f) for k, f in zip(_LEAVES, leaves)},
-                   me.sample_function(model, scenario, compensation, disturbance, shared))
+    leaves = ml.leaf_functions(model, compensation, disturbance, shared)
+    ctx = _Context(model, scenario, key, shared, IntervalFunction(ml.trajectory_function(scenario)),
+                   {k: IntervalFunction(f) for k, f in leaves.items()},
+                   ml.sample_function(model, scenario, compensation, disturbance, shared), tf.Layout(1 + 2 * model.n))
     _CONTEXTS.append(ctx)
     del _CONTEXTS[:-8]
     return ctx
@@ -244,53 +248,72 @@ def _context(model, scenario, compensation: bool, disturbance: bool) -> _Context
 def _evaluate(ctx: _Context, boxes, region, s: float, refs, seconds=None) -> tuple:
     """Per box: |B - I| <= y (N, n, n) and |delta_rest| <= delta (N, n); with refs None, the refs.
 
-    Leaves as forms (:mod:`.model_enclosure`): X(t, e) = X(t_c, e) + D X(t_c, e) tau +
-    D^2 X(xi, e) tau^2 / 2 (Taylor in time with Lagrange remainder, e fixed; D X is continuous, D^2 X
-    bounded and enclosed on both sides of a knot of the rehabilitation trajectories), and
-    X(t_c, e) = X(t_c, 0) + sum_e dX/de(t_c, xi) e: c = [X(t_c, 0)] + [D^2 X / 2](box)[0, r_t^2],
-    g = ([D X], [dX/de])(t_c, error box).  ddq_d, dddq_d: their intervals on the slice.
+    Nominal leaves as second-order forms in (tau, e1, e2) (Taylor with the integral remainder,
+    module docstring): c = X(t_c, 0), g = (D X, dX/de)(t_c, 0) (region-independent, kept in the
+    plan's cache), h = the Hessian over the box (diagonal halved).  dM/du: c = [dM/du](t_c, E),
+    g_tau = [D dM/du](t_c, E), h_tautau = [D^2 dM/du / 2](box).  ddq_d: ddq_d(t_c) + [dddq_d] tau;
+    dddq_d and the u-Jacobians (mean value in u): their intervals on the box.
     """
     e1, e2, e3, u0 = region
-    n, t_lo, t_hi, lv = ctx.model.n, boxes.t_lo, boxes.t_hi, ctx.leaves
+    n, t_lo, t_hi, lv, lay = ctx.model.n, boxes.t_lo, boxes.t_hi, ctx.leaves, ctx.layout
     tick = time.perf_counter()
     t_c = 0.5 * (t_lo + t_hi)
     rad = np.column_stack([np.maximum(iv.up_cheap(t_c - t_lo), iv.up_cheap(t_hi - t_c)),
                            np.broadcast_to(np.concatenate([e1, e2]), (len(t_c), 2 * n))])
+    w = lay.weights(rad)
     wide_td = (np.full_like(t_c, -1e-15), np.full_like(t_c, 2 * math.pi))
     traj_c = [(x[0][..., 0], x[1][..., 0]) for x in ctx.trajectory((t_c, t_c))]
     traj = [(x[0][..., 0], x[1][..., 0]) for x in ctx.trajectory((t_lo, t_hi))]
     centre_args = (*traj_c, (t_c, t_c) if ctx.shared_time else wide_td)
     box = (*traj, (t_lo, t_hi) if ctx.shared_time else wide_td, (-e1, e1), (-e2, e2))
     zero, u_zero = (np.zeros(n), np.zeros(n)), (np.zeros(3 * n), np.zeros(3 * n))
-    u_box = (np.full(3 * n, -s), np.full(3 * n, s))
-    nom = {k: (iv.add_cheap(c, me.times_square(_half(h), rad)), _gradient(g, c[0].shape))
-           for k, c, g, h in zip(_NOMINAL, lv["nominal"](*centre_args, zero, zero),
-                                 lv["jacobian"](*centre_args, (-e1, e1), (-e2, e2)), lv["second"](*box))}
-    nom.update(ddq_d=((traj[2][0][..., None], traj[2][1][..., None]), None),
-               dddq_d=((traj[3][0][..., None], traj[3][1][..., None]), None))
-    unc = dict(zip(_UNCERTAIN, lv["uncertain"](*box, u_box)))
-    jm_c, jm_t = lv["mass"](*centre_args, (-e1, e1), (-e2, e2), u_zero)
-    jm = (iv.add_cheap(jm_c, me.times_square(_half(lv["mass_second"](*box, u_zero)[0]), rad)),
-          (jm_t[0][:, None], jm_t[1][:, None]))
-    hess = lv["mass_hessian"](*box, u_box)[0]
+    cache = _centre_leaves(ctx, centre_args) if refs is None else refs.cache
+    halve = np.where(np.isin(lay.full[lay.V:], lay.diag), 0.5, 1.0)[None, :, None, None]
+    nom = {}
+    for k, c, g, h in zip(_NOMINAL, cache["c"], cache["g"], lv["hessian"](*box)):
+        h = tuple(x * halve for x in _gradient(h, c[0].shape))
+        nom[k] = tf.Form(c, lay.full, tuple(np.concatenate([a, b], axis=1) for a, b in zip(g, h)))
+    nom["ddq_d"] = tf.Form((traj_c[2][0][..., None], traj_c[2][1][..., None]), np.array([0]),
+                           (traj[3][0][:, None, :, None], traj[3][1][:, None, :, None]))
+    nom["dddq_d"] = tf.constant((traj[3][0][..., None], traj[3][1][..., None]))
+    unc = None
+    if s > 0:
+        u_box = (np.full(3 * n, -s), np.full(3 * n, s))
+        unc = dict(zip(_UNCERTAIN, lv["uncertain"](*box, u_box)))
+        jm_c, jm_t = lv["mass"](*centre_args, (-e1, e1), (-e2, e2), u_zero)
+        jm_h = _half(lv["mass_second"](*box, u_zero)[0])
+        jm = tf.Form(jm_c, np.array([0, lay.diag[0]]), tuple(np.stack(x, axis=1) for x in zip(jm_t, jm_h)))
+        hess = lv["mass_hessian"](*box, u_box)[0]
     mid_tick = time.perf_counter()
     mids = iv.Mids(None if refs is None else refs.mids)
-    r = np.linalg.inv(0.5 * (nom["Mn"][0][0] + nom["Mn"][0][1])) if refs is None else refs.r
-    v_d = me.perron_weights(me.inverse_defect(nom["Mn"], r, rad)) if refs is None else refs.v_d
-    p = me.form_inverse(nom["Mn"], r, v_d, rad, mids)
-    first, widening = me.mass_coefficients(p, jm, hess, s, rad, mids)
-    unc["E"] = iv.widen(first, widening)
-    e_first, e_wide = me.blocks(first, n), me.blocks(widening, n)
-    if refs is None:
+    r = np.linalg.inv(0.5 * (nom["Mn"].c[0] + nom["Mn"].c[1])) if refs is None else refs.r
+    v_d = me.perron_weights(tf.inverse_defect(nom["Mn"], r, lay, w, iv.Mids())[1]) if refs is None else refs.v_d
+    p = tf.inverse(nom["Mn"], r, v_d, lay, w, mids)
+    if s > 0:
+        first, widening = me.mass_coefficients(p, jm, hess, s, lay, w, mids)
+        unc["E"] = iv.widen(first, widening)
+        e_first, e_wide = me.blocks(first, n), me.blocks(widening, n)
         mid = np.where(np.isfinite(e_first[0] + e_first[1]), 0.5 * (e_first[0] + e_first[1]), 0.0)
         v = me.perron_weights(iv.sum_up(iv.mul_up_nonneg(iv.mag(me.blocks(unc["E"], n)), s), axis=1))
-        refs = _Plan(t_lo, t_hi, r, v_d, mid, v, mids.stored, len(t_lo))
-    y = me.b_bound(e_first, e_wide, s, refs.mid, refs.v)
-    delta = me.delta_bound(nom, unc, p, y, s, e3, u0, rad, mids)
+    else:
+        mid, v = np.zeros((len(t_c), 3 * n, n, n)), np.ones((len(t_c), n))
+    if refs is None:
+        refs = _Plan(t_lo, t_hi, r, v_d, mid, v, mids.stored, len(t_lo), cache)
+    y = me.b_bound(e_first, e_wide, s, refs.mid, refs.v) if s > 0 else np.zeros((len(t_c), n, n))
+    delta = me.delta_bound(nom, unc, p, y, s, e3, u0, lay, w, mids)
     if seconds is not None:
         seconds["leaves"] += mid_tick - tick
         seconds["algebra"] += time.perf_counter() - mid_tick
     return y, delta, refs
+
+
+def _centre_leaves(ctx: _Context, centre_args) -> dict:
+    """The nominal leaves and their gradients at the slice centres and e = 0 (region-independent)."""
+    n = ctx.model.n
+    zero = (np.zeros(n), np.zeros(n))
+    values = ctx.leaves["nominal"](*centre_args, zero, zero)
+    grads = ctx.leaves["jacobian"](*centre_args, zero, zero)
+    return {"c": values, "g": [_gradient(g, c[0].shape) for g, c in zip(grads, values)]}
 
 
 def _half(a):
@@ -343,9 +366,8 @@ def _plan(ctx: _Context, s: float, budget: int) -> _Plan:
                          *(None,) * 5, 0)
         cy, cd, child = _evaluate(ctx, children, zero, s, None)
         keep = np.setdiff1d(np.arange(len(plan.t_lo)), split)
-        merged = [np.concatenate([getattr(plan, a)[keep], getattr(child, a)]) for a in _REFS]
-        mids = [np.concatenate([m[keep], c]) for m, c in zip(plan.mids, child.mids)]
-        plan = _Plan(*merged, mids, plan.evaluated + len(children.t_lo))
+        merged = [_merge(getattr(plan, a), getattr(child, a), keep) for a in _REFS]
+        plan = _Plan(*merged[:-1], plan.evaluated + len(children.t_lo), merged[-1])
         unbounded = (~np.isfinite(values)).sum(axis=0)
         values = np.concatenate([values[keep], _quantities(cy, cd)])
         new_best = values.max(axis=0)
@@ -355,6 +377,16 @@ def _plan(ctx: _Context, s: float, budget: int) -> _Plan:
         best = new_best
     ctx.plans[key] = plan
     return plan
+
+
+def _merge(old, new, keep):
+    """The per-box data of the kept boxes of ``old`` followed by ``new`` (arrays with the box axis
+    first, nested in lists, tuples and dicts)."""
+    if isinstance(old, dict):
+        return {k: _merge(old[k], new[k], keep) for k in old}
+    if isinstance(old, (list, tuple)):
+        return type(old)(_merge(a, b, keep) for a, b in zip(old, new))
+    return np.concatenate([old[keep], new])
 
 
 def _samples(ctx: _Context, region, s: float, count: int, seed: int) -> tuple:

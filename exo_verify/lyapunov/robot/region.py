@@ -19,7 +19,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 #: checks of :func:`largest_level` after the first (each a model-bound evaluation), and its growth factor
-LEVEL_STEPS, LEVEL_GROWTH = 20, 1e4
+LEVEL_STEPS, LEVEL_GROWTH = 16, 1e4
 
 
 def root_upper(x, m: int) -> float:

@@ -1,0 +1,227 @@
+"""Second-order Taylor forms with interval coefficients: the algebra of :mod:`.model_enclosure`.
+
+**Forms.**  On N boxes, each with radii r_v >= 0 in V directions (|d_v| <= r_v; in
+:mod:`.model_bounds` v = 0 is the time offset tau, then e1_1..e1_n, e2_1..e2_n), a quantity X
+(matrices (N, a, b)) is enclosed as
+
+    X(x) = c + sum_v g_v d_v + sum_{v <= w} h_vw d_v d_w           (F)
+
+for every point x of the box with some coefficients c in [c], g_v in [g_v], h_vw in [h_vw]
+(they may depend on x; only their intervals are known).  The coefficients are stored in slots:
+slot v < V is g_v, slot V + p is h_vw for the p-th pair v <= w (row-major); a form stores only
+the slots it uses (a constant has none).  Leaves come from Taylor's theorem with the integral
+remainder, which gives (F) with c, g at the centre and h = the Hessian over the box, halved on
+the diagonal (:mod:`.model_bounds`).
+
+**Range** (:func:`enclose`).  sum_v (g_v d_v + h_vv d_v^2) + sum_{v < w} h_vw d_v d_w + c.  Per
+direction, sup_{|d| <= r} (g d + h d^2) <= S(|g|, sup h, r) with S(G, h, r) = G r + h r^2 for
+h >= 0 and min(G r, G^2 / (4 |h|)) for h < 0 (the vertex of the parabola); the infimum is
+-S(|g|, -inf h, r).  A mixed term lies in +- |h_vw| r_v r_w.  S is non-decreasing in G, h, r,
+and so is every rounded quantity here: the range is isotone in the coefficients and radii.
+
+**Product** (:func:`mul`).  For A = a + L_A + Q_A and B = b + L_B + Q_B (L linear, Q quadratic
+in d): AB = ab + (a L_B + L_A b) + (a Q_B + Q_A b + L_A L_B) + R, R = L_A Q_B + Q_A L_B + Q_A Q_B.
+L_A L_B = sum_{v, w} a_v b_w d_v d_w goes to the pair slots (a_v b_w + a_w b_v for v < w,
+a_v b_v for v = w): the second-order terms of a composition stay signed, so they cancel where
+the exact quantity's do.  |R| <= Lam_A Th_B + Th_A Lam_B + Th_A Th_B elementwise, with
+Lam = sum_v |g_v| r_v, Th = sum_p |h_p| r_v r_w (magnitude products rounded up), added to c
+as +- R.  Interval products are midpoint-radius (``intervals.matmul``) with midpoints recorded
+on a reference evaluation and replayed (:class:`~exo_verify.intervals.Mids`), so every product
+is isotone in its operands.
+
+**Inverse** (:func:`inverse`).  For a form m of a square matrix and a float matrix R (the
+inverse of its centre on the reference evaluation): G = R m - I is a form, and
+(I + G)^-1 = I - G + G^2 - G^2 G (I + G)^-1.  With Gh >= |G| over the box (its range) and
+X >= sum_k Gh^k (``intervals.neumann_upper`` with fixed weights; it proves rho(Gh) < 1, hence
+that R m is invertible on the box), |G^2 G (I + G)^-1| <= |G^2| Gh X, |G^2| from the range of
+the product form G G.  So Z = (R m)^-1 is the form I - G + G G widened by |G^2| Gh X, and
+m^-1 Y = Z (R Y) (:func:`solve`): the remainders act on the well-scaled R Y.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ... import intervals as iv
+
+
+class Layout:
+    """Slots of forms in V directions: v < V the linear ones, V + p the pair (pv[p], pw[p])."""
+
+    def __init__(self, n_dir: int):
+        self.V = n_dir
+        self.pv, self.pw = np.triu_indices(n_dir)
+        self.P = len(self.pv)
+        self.pair = np.empty((n_dir, n_dir), dtype=np.intp)
+        self.pair[self.pv, self.pw] = n_dir + np.arange(self.P)
+        self.pair[self.pw, self.pv] = n_dir + np.arange(self.P)
+        self.diag = self.pair[np.arange(n_dir), np.arange(n_dir)]
+        self.full = np.arange(n_dir + self.P)
+
+    def weights(self, rad: np.ndarray) -> np.ndarray:
+        """(N, V + P): r_v for the linear slots, r_v r_w (rounded up) for the pair slots."""
+        return np.concatenate([rad, iv.mul_up_nonneg(rad[:, self.pv], rad[:, self.pw])], axis=1)
+
+
+@dataclass
+class Form:
+    """c + sum over ``slots`` of d_s x (monomial of slot s); d None for a constant."""
+
+    c: tuple
+    slots: np.ndarray
+    d: tuple | None = None
+
+
+def constant(c) -> Form:
+    """The form of an interval (no slots)."""
+    return Form(c, np.zeros(0, dtype=np.intp), None)
+
+
+def _take(x, idx):
+    return x[0][:, idx], x[1][:, idx]
+
+
+def _accumulate(c, parts) -> Form:
+    """c plus parts [(slots, interval (N, k, a, b))], slots possibly repeated: sums per slot."""
+    parts = [(np.asarray(s, dtype=np.intp), v) for s, v in parts if len(s)]
+    if not parts:
+        return constant(c)
+    slots = np.unique(np.concatenate([s for s, _ in parts]))
+    shape = (c[0].shape[0], len(slots)) + c[0].shape[1:]
+    lo, hi = np.zeros(shape), np.zeros(shape)
+    for s, (vlo, vhi) in parts:
+        pos, rows = np.searchsorted(slots, s), np.arange(len(s))
+        while rows.size:
+            first, at = np.unique(pos[rows], return_index=True)
+            take = rows[at]
+            lo[:, first] = iv.down_cheap(lo[:, first] + vlo[:, take])
+            hi[:, first] = iv.up_cheap(hi[:, first] + vhi[:, take])
+            rows = np.delete(rows, at)
+    return Form(c, slots, (lo, hi))
+
+
+def add(a: Form, b: Form) -> Form:
+    return _accumulate(iv.add_cheap(a.c, b.c), [(f.slots, f.d) for f in (a, b) if f.d is not None])
+
+
+def neg(a: Form) -> Form:
+    return Form(iv.neg(a.c), a.slots, None if a.d is None else iv.neg(a.d))
+
+
+def sub(a: Form, b: Form) -> Form:
+    return add(a, neg(b))
+
+
+def identity_plus(a: Form) -> Form:
+    """I + a for a square form."""
+    eye = iv.eye_like(a.c[0])
+    return Form(iv.add_cheap((eye, eye), a.c), a.slots, a.d)
+
+
+def widen(a: Form, half: np.ndarray) -> Form:
+    """a + [-half, half] in the constant coefficient."""
+    return Form(iv.widen(a.c, half), a.slots, a.d)
+
+
+def left(r: np.ndarray, f: Form, mids: iv.Mids) -> Form:
+    """R f for a float matrix R (N, m, a)."""
+    c = iv.matmul((r, r), f.c, mids)
+    return Form(c, f.slots, None if f.d is None else iv.matmul((r[:, None], r[:, None]), f.d, mids))
+
+
+def _spreads(f: Form, lay: Layout, w: np.ndarray) -> tuple:
+    """(Lam, Th): sum |g_v| r_v and sum |h_p| r_v r_w of f (N, a, b), zeros where absent."""
+    zero = np.zeros(f.c[0].shape)
+    if f.d is None:
+        return zero, zero
+    m = iv.mul_up_nonneg(iv.mag(f.d), w[:, f.slots, None, None])
+    linear = f.slots < lay.V
+    return (iv.sum_up(m[:, linear], axis=1) if linear.any() else zero,
+            iv.sum_up(m[:, ~linear], axis=1) if (~linear).any() else zero)
+
+
+def mul(a: Form, b: Form, lay: Layout, w: np.ndarray, mids: iv.Mids) -> Form:
+    """The product form of a (N, r, k) and b (N, k, m) (module docstring)."""
+    c = iv.matmul(a.c, b.c, mids)
+    parts = []
+    if b.d is not None:
+        parts.append((b.slots, iv.matmul((a.c[0][:, None], a.c[1][:, None]), b.d, mids)))
+    if a.d is not None:
+        parts.append((a.slots, iv.matmul(a.d, (b.c[0][:, None], b.c[1][:, None]), mids)))
+    if a.d is not None and b.d is not None:
+        ia, ib = np.flatnonzero(a.slots < lay.V), np.flatnonzero(b.slots < lay.V)
+        if ia.size and ib.size:
+            x, y = _take(a.d, ia), _take(b.d, ib)
+            q = iv.matmul((x[0][:, :, None], x[1][:, :, None]), (y[0][:, None], y[1][:, None]), mids)
+            q = tuple(v.reshape((v.shape[0], -1) + v.shape[3:]) for v in q)
+            parts.append((lay.pair[a.slots[ia][:, None], b.slots[ib][None, :]].ravel(), q))
+        lam_a, th_a = _spreads(a, lay, w)
+        lam_b, th_b = _spreads(b, lay, w)
+        rem = iv.add_up_nonneg(iv.add_up_nonneg(iv.matmul_up(lam_a, th_b), iv.matmul_up(th_a, lam_b)),
+                               iv.matmul_up(th_a, th_b))
+        c = iv.widen(c, rem)
+    return _accumulate(c, parts)
+
+
+def _parabola_sup(g: np.ndarray, h: np.ndarray, r: np.ndarray, r2: np.ndarray) -> np.ndarray:
+    """Upper bound of sup_{|d| <= r} (G |d| + h d^2) for G >= 0 (module docstring), isotone."""
+    gr = iv.mul_up_nonneg(g, r)
+    pos = iv.add_up_nonneg(gr, iv.mul_up_nonneg(np.maximum(h, 0.0), r2))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        vertex = np.where(g == 0, 0.0, iv.up_cheap(iv.mul_up_nonneg(g, g) / iv.down_cheap(4.0 * -h)))
+    return np.where(h >= 0, pos, np.minimum(gr, np.where(np.isnan(vertex), np.inf, vertex)))
+
+
+def enclose(f: Form, lay: Layout, w: np.ndarray):
+    """Interval enclosure (N, a, b) of the values of f on the box (module docstring)."""
+    if f.d is None:
+        return f.c
+    lo_sum = hi_sum = np.zeros(f.c[0].shape)
+    mixed = (f.slots >= lay.V) & ~np.isin(f.slots, lay.diag)
+    if mixed.any():
+        m = iv.sum_up(iv.mul_up_nonneg(iv.mag(_take(f.d, mixed)), w[:, f.slots[mixed], None, None]), axis=1)
+        lo_sum = hi_sum = m
+    for v in range(lay.V):
+        gi, hi_ = np.flatnonzero(f.slots == v), np.flatnonzero(f.slots == lay.diag[v])
+        if not gi.size and not hi_.size:
+            continue
+        g = iv.mag(_take(f.d, gi))[:, 0] if gi.size else np.zeros(f.c[0].shape)
+        h = _take(f.d, hi_) if hi_.size else (np.zeros(f.c[0].shape)[:, None],) * 2
+        r, r2 = w[:, v, None, None], w[:, lay.diag[v], None, None]
+        hi_sum = iv.add_up_nonneg(hi_sum, _parabola_sup(g, h[1][:, 0], r, r2))
+        lo_sum = iv.add_up_nonneg(lo_sum, _parabola_sup(g, -h[0][:, 0], r, r2))
+    lo = iv.down_cheap(f.c[0] - lo_sum)
+    hi = iv.up_cheap(f.c[1] + hi_sum)
+    return np.where(np.isnan(lo), -np.inf, lo), np.where(np.isnan(hi), np.inf, hi)
+
+
+def magnitude(f: Form, lay: Layout, w: np.ndarray) -> np.ndarray:
+    """Upper bound of |X| over the box (elementwise)."""
+    return iv.mag(enclose(f, lay, w))
+
+
+def inverse_defect(m: Form, r: np.ndarray, lay: Layout, w: np.ndarray, mids: iv.Mids) -> tuple:
+    """(G, Gh): the form G = R m - I and Gh >= |G| over the box."""
+    eye = iv.eye_like(r)
+    g = left(r, m, mids)
+    g = Form(iv.sub(g.c, (eye, eye)), g.slots, g.d)
+    return g, magnitude(g, lay, w)
+
+
+def inverse(m: Form, r: np.ndarray, v: np.ndarray, lay: Layout, w: np.ndarray, mids: iv.Mids) -> tuple:
+    """(Z, R) with m^-1 = Z R on the box (module docstring); v: Neumann weights (N, n).  Where
+    rho(Gh) < 1 is not shown, Z has infinite ends."""
+    g, gh = inverse_defect(m, r, lay, w, mids)
+    gg = mul(g, g, lay, w, mids)
+    x = iv.neumann_upper(gh, v)
+    rem = iv.matmul_up(iv.matmul_up(magnitude(gg, lay, w), gh), x)
+    z = identity_plus(sub(gg, g))
+    return widen(z, np.where(np.isnan(rem), np.inf, rem)), r
+
+
+def solve(pinv: tuple, y: Form, lay: Layout, w: np.ndarray, mids: iv.Mids) -> Form:
+    """m^-1 y = Z (R y) for the (Z, R) of :func:`inverse`."""
+    z, r = pinv
+    return mul(z, left(r, y, mids), lay, w, mids)
