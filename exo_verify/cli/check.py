@@ -59,6 +59,8 @@ def _check_robot(args, obj, budget) -> int:
 
     joints, robot = read_robot_certificate(obj, args.certificate)
     res = check_robot(joints, robot, budget)
+    if not res["joints"]:
+        print("NOT PROVEN before any joint proof:")
     for j in res["joints"]:
         print(f"joint {j['joint']}: {'PROVEN' if j['proven'] else 'NOT PROVEN'} ({j['n_boxes']} boxes): {j['reason']}")
     for prob in res["problems"]:

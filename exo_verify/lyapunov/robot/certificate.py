@@ -154,16 +154,7 @@ def check_robot(joints, robot, budget=None) -> dict:
 
     budget = budget or ProofBudget()
     m, problems, out = int(robot["degree"]), [], []
-    proofs = []
-    for ent in joints:
-        p = prove_joint(ent["controller"], ent["gains"], ent["terms"], ent["coefficients"], ent["b_range"],
-                        ent["delta"], ent["alpha"], ent["eta"], budget, ent["section"])
-        proofs.append(p)
-        out.append({"joint": ent["joint"], "proven": p.proven, "reason": p.reason, "n_boxes": p.n_boxes})
-        if not p.proven:
-            problems.append(f"joint {ent['joint']}: {p.reason}")
-    if problems:
-        return {"proven": False, "problems": problems, "joints": out}
+    # the exact small-gain check first: it is cheap, and it decides without any proof
     beta = [[Fraction(v) for v in row] for row in robot["beta_cap"]]
     alpha, eta = exact_constants(beta, robot["lam"], robot["eps_exact"], m)
     for j, ent in enumerate(joints):
@@ -172,6 +163,16 @@ def check_robot(joints, robot, budget=None) -> dict:
         if alpha[j] ** (m - 2) * s > ent["alpha"] ** (m - 2) or eta[j] > s * ent["eta"]:
             problems.append(f"joint {ent['joint']}: the small-gain constants (alpha {float(alpha[j]):.4g}, eta "
                             f"{float(eta[j]):.4g}) are not covered by the proven pair and scaling (exact check)")
+    if problems:
+        return {"proven": False, "problems": problems, "joints": out}
+    proofs = []
+    for ent in joints:
+        p = prove_joint(ent["controller"], ent["gains"], ent["terms"], ent["coefficients"], ent["b_range"],
+                        ent["delta"], ent["alpha"], ent["eta"], budget, ent["section"])
+        proofs.append(p)
+        out.append({"joint": ent["joint"], "proven": p.proven, "reason": p.reason, "n_boxes": p.n_boxes})
+        if not p.proven:
+            problems.append(f"joint {ent['joint']}: {p.reason}")
     if problems:
         return {"proven": False, "problems": problems, "joints": out}
     model = build_model(robot.get("robot_file"))

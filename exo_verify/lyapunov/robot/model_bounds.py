@@ -286,9 +286,13 @@ def _evaluate(ctx: _Context, boxes, region, s: float, refs, seconds=None) -> tup
         hess = lv["mass_hessian"](*box, u_box)[0]
     mid_tick = time.perf_counter()
     mids = iv.Mids(None if refs is None else refs.mids)
-    r = np.linalg.inv(0.5 * (nom["Mn"].c[0] + nom["Mn"].c[1])) if refs is None else refs.r
-    v_d = me.perron_weights(tf.inverse_defect(nom["Mn"], r, lay, w, iv.Mids())[1]) if refs is None else refs.v_d
-    p = tf.inverse(nom["Mn"], r, v_d, lay, w, mids)
+    if refs is None:
+        r0 = np.linalg.inv(0.5 * (nom["Mn"].c[0] + nom["Mn"].c[1]))
+        r = (r0, tf.preconditioner(r0, nom["Mn"], lay))
+        v_d = me.perron_weights(tf.inverse_defect(nom["Mn"], *r, lay, w, iv.Mids())[1])
+    else:
+        r, v_d = refs.r, refs.v_d
+    p = tf.inverse(nom["Mn"], *r, v_d, lay, w, mids)
     if s > 0:
         first, widening = me.mass_coefficients(p, jm, hess, s, lay, w, mids)
         unc["E"] = iv.widen(first, widening)

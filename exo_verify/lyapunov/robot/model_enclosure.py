@@ -104,12 +104,15 @@ def quadratic_bracket(mid: np.ndarray, rad: np.ndarray) -> np.ndarray:
 
 def mass_coefficients(p, jm: tf.Form, hess, s: float, lay: tf.Layout, w: np.ndarray, mids: iv.Mids) -> tuple:
     """(first, widening), both (N, n, K n): M_nom^-1 dM/du_k(xi) lies in first_k +- widening_k
-    with first_k = M_nom^-1 dM/du_k(0) and widening_k = |Z| sum_l |R H_kl| s.  jm: form of dM/du
+    with first_k = M_nom^-1 dM/du_k(0) and widening_k = |Z| sum_l |R(d) H_kl| s, where
+    |R(d) H| <= |R0 H| + (sum_v |R_v| r_v) |H|.  jm: form of dM/du
     at u = 0; hess: interval (N, n, K K n) of H_kl = d2M/du_k du_l over the box and |u| <= s."""
     n, k = jm.c[0].shape[1], jm.c[0].shape[2] // jm.c[0].shape[1]
     z, r = p
     first = tf.enclose(tf.solve(p, jm, lay, w, mids), lay, w)
-    rh = iv.mag(iv.matmul((r, r), hess, mids)).reshape(len(r), n, k, k * n)
+    r0, r_lin = r.c[0], tf.spread(r, w)
+    rh = iv.add_up_nonneg(iv.mag(iv.matmul((r0, r0), hess, mids)), iv.matmul_up(r_lin, iv.mag(hess)))
+    rh = rh.reshape(len(r0), n, k, k * n)
     return first, iv.matmul_up(tf.magnitude(z, lay, w), iv.sum_up(iv.mul_up_nonneg(rh, s), axis=2))
 
 

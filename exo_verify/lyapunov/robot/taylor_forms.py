@@ -29,13 +29,17 @@ as +- R.  Interval products are midpoint-radius (``intervals.matmul``) with midp
 on a reference evaluation and replayed (:class:`~exo_verify.intervals.Mids`), so every product
 is isotone in its operands.
 
-**Inverse** (:func:`inverse`).  For a form m of a square matrix and a float matrix R (the
-inverse of its centre on the reference evaluation): G = R m - I is a form, and
+**Inverse** (:func:`inverse`).  For a form m of a square matrix, R0 a float inverse of its
+centre and R_v = -R0 m_v R0 (floats, from the midpoints of the centre gradient on the reference
+evaluation; :func:`preconditioner`), R(d) = R0 + sum_v R_v d_v is a form (the first-order
+Taylor polynomial of m^-1), so G = R(d) m - I is a form whose linear part is zero up to rounding
+and the intervals' widths: over a time slice where R0 m varies by O(1) (rows of joints with a
+small inertia coupled to heavy ones), G stays second-order small.
 (I + G)^-1 = I - G + G^2 - G^2 G (I + G)^-1.  With Gh >= |G| over the box (its range) and
 X >= sum_k Gh^k (``intervals.neumann_upper`` with fixed weights; it proves rho(Gh) < 1, hence
 that R m is invertible on the box), |G^2 G (I + G)^-1| <= |G^2| Gh X, |G^2| from the range of
-the product form G G.  So Z = (R m)^-1 is the form I - G + G G widened by |G^2| Gh X, and
-m^-1 Y = Z (R Y) (:func:`solve`): the remainders act on the well-scaled R Y.
+the product form G G.  So Z = (R(d) m)^-1 is the form I - G + G G widened by |G^2| Gh X, and
+m^-1 Y = Z (R(d) Y) (:func:`solve`): the remainders act on the well-scaled R(d) Y.
 """
 
 from __future__ import annotations
@@ -142,6 +146,13 @@ def _spreads(f: Form, lay: Layout, w: np.ndarray) -> tuple:
             iv.sum_up(m[:, ~linear], axis=1) if (~linear).any() else zero)
 
 
+def spread(f: Form, w: np.ndarray) -> np.ndarray:
+    """sum_s |d_s| w_s (N, a, b): |f - c| <= this over the box (zeros for a constant)."""
+    if f.d is None:
+        return np.zeros(f.c[0].shape)
+    return iv.sum_up(iv.mul_up_nonneg(iv.mag(f.d), w[:, f.slots, None, None]), axis=1)
+
+
 def mul(a: Form, b: Form, lay: Layout, w: np.ndarray, mids: iv.Mids) -> Form:
     """The product form of a (N, r, k) and b (N, k, m) (module docstring)."""
     c = iv.matmul(a.c, b.c, mids)
@@ -202,26 +213,41 @@ def magnitude(f: Form, lay: Layout, w: np.ndarray) -> np.ndarray:
     return iv.mag(enclose(f, lay, w))
 
 
-def inverse_defect(m: Form, r: np.ndarray, lay: Layout, w: np.ndarray, mids: iv.Mids) -> tuple:
-    """(G, Gh): the form G = R m - I and Gh >= |G| over the box."""
-    eye = iv.eye_like(r)
-    g = left(r, m, mids)
+def preconditioner(r0: np.ndarray, m: Form, lay: Layout) -> np.ndarray:
+    """Float coefficients (N, V, n, n) R_v = -R0 mid(m_v) R0 of the affine approximate inverse
+    R(d) = R0 + sum_v R_v d_v of m (its first-order Taylor polynomial at the centre)."""
+    lin = np.flatnonzero(m.slots < lay.V)
+    rv = np.zeros((r0.shape[0], lay.V) + r0.shape[1:])
+    mv = 0.5 * m.d[0][:, lin] + 0.5 * m.d[1][:, lin]
+    rv[:, m.slots[lin]] = -(r0[:, None] @ np.where(np.isfinite(mv), mv, 0.0) @ r0[:, None])
+    return rv
+
+
+def _affine(r0: np.ndarray, rv: np.ndarray) -> Form:
+    return Form((r0, r0), np.arange(rv.shape[1]), (rv, rv))
+
+
+def inverse_defect(m: Form, r0: np.ndarray, rv: np.ndarray, lay: Layout, w: np.ndarray, mids: iv.Mids) -> tuple:
+    """(G, Gh): the form G = R(d) m - I and Gh >= |G| over the box."""
+    eye = iv.eye_like(r0)
+    g = mul(_affine(r0, rv), m, lay, w, mids)
     g = Form(iv.sub(g.c, (eye, eye)), g.slots, g.d)
     return g, magnitude(g, lay, w)
 
 
-def inverse(m: Form, r: np.ndarray, v: np.ndarray, lay: Layout, w: np.ndarray, mids: iv.Mids) -> tuple:
-    """(Z, R) with m^-1 = Z R on the box (module docstring); v: Neumann weights (N, n).  Where
+def inverse(m: Form, r0: np.ndarray, rv: np.ndarray, v: np.ndarray, lay: Layout, w: np.ndarray,
+            mids: iv.Mids) -> tuple:
+    """(Z, R) with m^-1 = Z R(d) on the box (module docstring); v: Neumann weights (N, n).  Where
     rho(Gh) < 1 is not shown, Z has infinite ends."""
-    g, gh = inverse_defect(m, r, lay, w, mids)
+    g, gh = inverse_defect(m, r0, rv, lay, w, mids)
     gg = mul(g, g, lay, w, mids)
     x = iv.neumann_upper(gh, v)
     rem = iv.matmul_up(iv.matmul_up(magnitude(gg, lay, w), gh), x)
     z = identity_plus(sub(gg, g))
-    return widen(z, np.where(np.isnan(rem), np.inf, rem)), r
+    return widen(z, np.where(np.isnan(rem), np.inf, rem)), _affine(r0, rv)
 
 
 def solve(pinv: tuple, y: Form, lay: Layout, w: np.ndarray, mids: iv.Mids) -> Form:
-    """m^-1 y = Z (R y) for the (Z, R) of :func:`inverse`."""
+    """m^-1 y = Z (R(d) y) for the (Z, R(d)) of :func:`inverse`."""
     z, r = pinv
-    return mul(z, left(r, y, mids), lay, w, mids)
+    return mul(z, mul(r, y, lay, w, mids), lay, w, mids)

@@ -1,0 +1,139 @@
+"""The robot-level verdict end to end: exo-verify robot, its certificate and exo-verify check.
+
+A two-joint robot (the shipped exoskeleton's elbow and wrist links) keeps the default run short;
+the five-joint ladder runs in the slow tests.
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from exo_verify.cli.main import main
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT = ROOT / "exo_verify" / "data" / "exo5.yaml"
+
+
+@pytest.fixture(scope="module")
+def two_joint(tmp_path_factory):
+    """Elbow and wrist of the shipped robot as a 2-joint robot, with gains scaled from (8, 8, 2)."""
+    d = tmp_path_factory.mktemp("robot2")
+    data = yaml.safe_load(DEFAULT.read_text())
+    data["links"] = data["links"][3:5]
+    data["name"] = "elbow-wrist"
+    robot = d / "robot2.yaml"
+    robot.write_text(yaml.safe_dump(data))
+    from exo_verify.lyapunov.robot.model_bounds import ModelRegion, model_bounds
+    from exo_verify.simulate.scenarios import get_scenario
+    from exo_verify.symbolic_model import build_model
+    from exo_verify.synthesis.robot_search import scaled_gains
+
+    model = build_model(str(robot))
+    z = np.zeros(2)
+    mb = model_bounds(model, get_scenario("tracking", 2), ModelRegion(z, z, z, z), uncertainty_scale=0.1)
+    g, _ = scaled_gains("dic", (8.0, 8.0, 2.0), mb.delta_rest, mb.coupling)
+    gains = d / "gains2.yaml"
+    gains.write_text(yaml.safe_dump({"controller": "dic", "gains": {k: [float(x) for x in v] for k, v in g.items()}}))
+    return robot, gains, d
+
+
+def _run(argv, capsys):
+    status = main([str(a) for a in argv])
+    out = capsys.readouterr()
+    return status, out.out, out.err
+
+
+def test_exact_model_is_proven_with_region_and_settling_time(two_joint, capsys):
+    robot, gains, d = two_joint
+    cert = d / "cert0.json"
+    status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", "0", "--json",
+                             "--certificate", cert, "--no-witness"], capsys)
+    rep = json.loads(out)
+    assert status == 0 and rep["verdict"] == "proven", rep["reason"]
+    assert rep["settling_time_bound"] > 0 and np.isfinite(rep["settling_time_bound"])
+    for key in ("e1_max", "e2_max", "e3_max"):
+        assert len(rep["region"][key]) == 2 and all(v > 0 for v in rep["region"][key])
+    for j in rep["joints"]:
+        assert j["verdict"] == "proven"
+        assert j["b_range"] == [1.0, 1.0] and j["b_bounds"] == [1.0, 1.0]     # exact model: b = 1 exactly
+        assert all(v == 0 for v in j["coupling"])                              # and no coupling
+        assert j["delta_bound"] >= j["delta_sampled"]
+    status, out, err = _run(["check", cert], capsys)
+    assert status == 0 and "PROVEN" in out
+    obj = json.loads(cert.read_text())
+    obj["robot"]["level"] *= 1e6                    # claims a region the model bounds do not keep
+    cert.write_text(json.dumps(obj))
+    status, out, err = _run(["check", cert], capsys)
+    assert status == 1 and "NOT PROVEN" in out
+
+
+@pytest.mark.slow
+def test_uncertain_rung_is_proven_and_its_certificate_survives_only_untampered(two_joint, capsys):
+    robot, gains, d = two_joint
+    cert = d / "cert1.json"
+    status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", "0.1", "--json",
+                             "--certificate", cert, "--no-witness"], capsys)
+    rep = json.loads(out)
+    assert status == 0 and rep["verdict"] == "proven", rep["reason"]
+    for j in rep["joints"]:
+        lo, hi = j["b_bounds"]
+        assert j["b_range"][0] <= lo <= j["b_sampled"][0] <= j["b_sampled"][1] <= hi <= j["b_range"][1]
+        assert all(c >= s for c, s in zip(j["coupling"], j["coupling_sampled"]))
+        assert 0 < j["small_gain_ratio"] <= 1
+    original = json.loads(cert.read_text())
+    tampered = [("a larger level", lambda c: c["robot"].__setitem__("level", c["robot"]["level"] * 1e6)),
+                ("a smaller eps", lambda c: c["robot"]["eps"][0].__setitem__(1, "1/1000000000000")),
+                ("a coefficient", lambda c: c["joints"][0]["coefficients"].__setitem__(
+                    0, str(2 * __import__("fractions").Fraction(c["joints"][0]["coefficients"][0])))),
+                ("a narrower b range", lambda c: c["joints"][1]["b_range"].__setitem__(0, "1"))]
+    for what, change in tampered:
+        obj = json.loads(json.dumps(original))
+        change(obj)
+        path = d / "tampered.json"
+        path.write_text(json.dumps(obj))
+        status, out, err = _run(["check", path], capsys)
+        assert status == 1 and "NOT PROVEN" in out, what
+
+
+def test_a_region_larger_than_the_fixed_point_is_refused(two_joint, capsys):
+    robot, gains, d = two_joint
+    status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", "0",
+                             "--initial-errors", "0.1", "1.0", "--no-witness"], capsys)
+    assert status == 1 and "refused" in out
+
+
+@pytest.mark.parametrize("extra,message", [
+    (["--initial-errors", "0", "1"], "empty region"),
+    (["--scenario", "marathon"], "unknown scenario"),
+    (["--uncertainty-scale", "3"], "must be in [0, 1]"),
+    (["--family", "paper"], "degree >= 3"),
+])
+def test_bad_input_is_one_line_and_exit_2(two_joint, capsys, extra, message):
+    robot, gains, d = two_joint
+    status, out, err = _run(["robot", "--gains", gains, "--robot", robot, *extra], capsys)
+    assert status == 2 and message in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_a_robot_without_uncertainty_block_is_unusable_for_uncertain_rungs(two_joint, capsys):
+    robot, gains, d = two_joint
+    data = yaml.safe_load(Path(robot).read_text())
+    for link in data["links"]:
+        link["uncertainty"] = {"mass": 0.0, "com": 0.0, "inertia": 0.0}
+    exact = d / "exact.yaml"
+    exact.write_text(yaml.safe_dump(data))
+    status, out, err = _run(["robot", "--gains", gains, "--robot", exact], capsys)
+    assert status == 2 and "no uncertainty block" in err
+
+
+def test_paper_gains_are_not_certified_with_the_failing_condition(capsys):
+    """Table 1 DIC: k3 = 2..28 against a perturbation bound of hundreds of rad/s^3."""
+    status, out, err = _run(["robot", "--gains", ROOT / "examples" / "gains" / "table1_dic.yaml",
+                             "--uncertainty-scale", "0", "--no-witness", "--json"], capsys)
+    rep = json.loads(out)
+    assert status == 1 and rep["verdict"] == "not certified"
+    assert "k3 does not dominate" in rep["reason"]
+    assert all("ratio" in j["failing"] for j in rep["joints"] if j["failing"])
