@@ -347,7 +347,7 @@ def n_steps_for(duration: float, h: float) -> int:
 
 
 def simulate(model, scenario: Scenario, controller: str, gains: dict, p_true=None,
-             duration: float = 10.0, options: LoopOptions = LoopOptions()) -> Rollout:
+             duration: float = 10.0, options: LoopOptions = LoopOptions(), x0=None) -> Rollout:
     """Run one closed-loop rollout.
 
     Parameters
@@ -359,6 +359,7 @@ def simulate(model, scenario: Scenario, controller: str, gains: dict, p_true=Non
     p_true : ndarray (n_p,), optional   true plant parameters (default: nominal = exact model)
     duration : float   simulated time (s)
     options : LoopOptions
+    x0 : ndarray (3n,), optional   initial (q, dq, L) (default: the scenario's q0, dq0 and L = 0)
     """
     options.check()
     n = model.n
@@ -366,7 +367,7 @@ def simulate(model, scenario: Scenario, controller: str, gains: dict, p_true=Non
     f, build = compiled_rollout(model, scenario, controller, N, options)
     p = model.p_nominal if p_true is None else np.asarray(p_true, dtype=float)
     t = np.arange(N + 1) * options.h
-    x0 = np.concatenate([scenario.q0, scenario.dq0, np.zeros(n)])
+    x0 = np.concatenate([scenario.q0, scenario.dq0, np.zeros(n)]) if x0 is None else np.asarray(x0, float)
     args = rollout_args(model, scenario, controller, gains, N, options)
     t0 = time.perf_counter()
     xs, taus = f(x0, t[:-1].reshape(1, -1), p, args["gains"], args["cfg"], args["noise"])

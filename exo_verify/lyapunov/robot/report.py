@@ -40,6 +40,7 @@ class RobotJoint:
     b_bounds: Optional[tuple] = None
     b_sampled: Optional[tuple] = None
     delta_bound: Optional[float] = None
+    delta_rest: Optional[float] = None      # bound of |(B' L + a' - dddq_d)_j|, the part without the k3 coupling
     delta_sampled: Optional[float] = None
     delta_cap: Optional[float] = None
     coupling: Optional[list] = None
@@ -60,7 +61,8 @@ class RobotJoint:
                 "b_range": None if self.b_range is None else [_num(b) for b in self.b_range],
                 "b_bounds": None if self.b_bounds is None else [_num(b) for b in self.b_bounds],
                 "b_sampled": None if self.b_sampled is None else [_num(b) for b in self.b_sampled],
-                "delta_bound": _num(self.delta_bound), "delta_sampled": _num(self.delta_sampled),
+                "delta_bound": _num(self.delta_bound), "delta_rest": _num(self.delta_rest),
+                "delta_sampled": _num(self.delta_sampled),
                 "delta_cap": _num(self.delta_cap),
                 "coupling": None if self.coupling is None else [_num(v) for v in self.coupling],
                 "coupling_sampled": None if self.coupling_sampled is None else [_num(v) for v in self.coupling_sampled],

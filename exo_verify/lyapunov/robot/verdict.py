@@ -313,6 +313,7 @@ def _proven(rep, check, proofs, lam_s, s, sg, m, c, gainset):
         jr.b_bounds = (float(mb.b_lo[j]), float(mb.b_hi[j]))
         jr.b_sampled = (float(mb.sampled_b_lo[j]), float(mb.sampled_b_hi[j]))
         jr.delta_bound = float(D[j])
+        jr.delta_rest = float(mb.delta_rest[j])
         jr.delta_sampled = float(mb.sampled_delta_rest[j])
         jr.coupling = [float(v) for v in mb.coupling[j]]
         jr.coupling_sampled = [float(v) for v in mb.sampled_coupling[j]]
