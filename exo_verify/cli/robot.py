@@ -1,7 +1,7 @@
 """``exo-verify robot``: the robot-level verdict of a gains file (docs/robot_level.md).
 
     exo-verify robot --controller dic --gains G.yaml [--robot FILE] [--scenario tracking] [--compensation]
-                     [--uncertainty-scale S] [--json] [--certificate OUT.json]
+                     [--no-disturbance] [--uncertainty-scale S] [--json] [--certificate OUT.json]
 
 Without ``--uncertainty-scale`` the ladder runs: the exact model (scale 0), a tenth of the robot
 file's uncertainty block (0.1), then the block itself (1); each rung is reported before the next,
@@ -26,6 +26,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--scenario", default="tracking", help="desired trajectory: tracking (default), "
                                                              "shoulder-rotation or reaching")
     parser.add_argument("--compensation", action="store_true", help="torque M_nom u + C_nom dq + G_nom")
+    parser.add_argument("--no-disturbance", action="store_true", help="switch off the disturbance of eq. 31")
     parser.add_argument("--uncertainty-scale", type=float, default=None, metavar="S",
                         help="one rung: the robot file's uncertainty block times S (default: the ladder 0, 0.1, 1)")
     parser.add_argument("--initial-errors", type=float, nargs=2, metavar=("E1", "E2"), default=None,
@@ -87,7 +88,7 @@ def run(args) -> int:
     reports = []
     for scale in rungs:
         rep = verify_robot(model, gs, scenario, scale, args.compensation, args.family, budget, say,
-                           witness=not args.no_witness)
+                           witness=not args.no_witness, disturbance=not args.no_disturbance)
         reports.append(rep)
         if not args.json:
             print(format_report(rep))
