@@ -63,7 +63,7 @@ def _jsonable(obj):
     if isinstance(obj, (list, tuple)):
         return [_jsonable(v) for v in obj]
     if isinstance(obj, Fraction):
-        return _fraction_str(obj)
+        return fraction_str(obj)
     if hasattr(obj, "tolist") and not isinstance(obj, (str, bytes)):
         return _jsonable(obj.tolist())
     if isinstance(obj, bool) or obj is None or isinstance(obj, (int, str)):
@@ -73,7 +73,7 @@ def _jsonable(obj):
     return str(obj)
 
 
-def _fraction_str(c) -> str:
+def fraction_str(c) -> str:
     c = Fraction(c)
     return str(c.numerator) if c.denominator == 1 else f"{c.numerator}/{c.denominator}"
 
@@ -100,7 +100,7 @@ def certificate_json(entries) -> dict:
             "family": str(ent["family"]),
             "coordinates": list(coords),
             "terms": [t.to_json(coords) for t in ent["terms"]],
-            "coefficients": [_fraction_str(c) for c in ent["coefficients"]],
+            "coefficients": [fraction_str(c) for c in ent["coefficients"]],
             "proof": _proof_json(ent.get("proof")),
             "evidence": _jsonable(dict(ent.get("evidence") or {})),
         })
@@ -137,7 +137,7 @@ def _number(x, where: str, positive: bool = True) -> float:
     return x
 
 
-def _rational(x, where: str) -> Fraction:
+def parse_rational(x, where: str) -> Fraction:
     if not isinstance(x, str) or not _RATIONAL.match(x.strip()):
         raise InputError(f"{where}: expected an exact rational string \"p/q\", got {x!r}")
     if len(x) > 4000:  # Python refuses to parse longer integers (int max str digits)
@@ -219,7 +219,7 @@ def _read_joint(obj, i: int) -> dict:
     terms = [Term.from_json(t, coords, where=f"{where}.terms[{k}]") for k, t in enumerate(terms)]
     if len(set(terms)) != len(terms):
         raise InputError(f"{where}.terms: a term is listed twice")
-    coeffs = [_rational(c, f"{where}.coefficients[{k}]") for k, c in enumerate(coeffs)]
+    coeffs = [parse_rational(c, f"{where}.coefficients[{k}]") for k, c in enumerate(coeffs)]
     evidence = obj.get("evidence", {})
     if evidence is None:
         evidence = {}

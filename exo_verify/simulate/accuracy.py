@@ -203,7 +203,7 @@ class AccuracyResult:
                f"(the scenario's period is {self.period:.4g} s); settled = finite and within a factor "
                f"{SETTLED_FACTOR:g} of the max over [{w0:.4g}, {self.settle_after:.4g}) s",
                f"  theory: {self.theory()}",
-               f"  fit: least squares of log|e| = log C + p log h; joints not settled at every h are not fitted",
+               "  fit: least squares of log|e| = log C + p log h; joints not settled at every h are not fitted",
                f"  spread: the steady |e1| of settled joints differs from the period before by up to "
                f"{_pct(self.period_variation())}"]
         ic = self.integration

@@ -22,14 +22,14 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import InputError
-from ..certificate import _fraction_str, _rational
+from ..certificate import fraction_str, parse_rational
 from ..terms import COORDINATES, Term
 
 FORMAT2 = "exo-verify-certificate/2"
 
 
 def _f(x) -> str:
-    return _fraction_str(Fraction(x))
+    return fraction_str(Fraction(x))
 
 
 def robot_certificate_json(rep, gainset, model, scenario) -> dict:
@@ -94,13 +94,13 @@ def _joint_entry(obj, i: int) -> dict:
             isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in g.values()):
         raise InputError(f"{where}.gains: expected positive k1, k2, k3")
     terms = [Term.from_json(t, coords, f"{where}.terms[{k}]") for k, t in enumerate(obj["terms"])]
-    coeffs = [_rational(c, f"{where}.coefficients[{k}]") for k, c in enumerate(obj["coefficients"])]
+    coeffs = [parse_rational(c, f"{where}.coefficients[{k}]") for k, c in enumerate(obj["coefficients"])]
     if len(terms) != len(coeffs) or not terms:
         raise InputError(f"{where}: {len(terms)} terms for {len(coeffs)} coefficients")
-    b_range = [_rational(b, f"{where}.b_range") for b in obj["b_range"]]
+    b_range = [parse_rational(b, f"{where}.b_range") for b in obj["b_range"]]
     if len(b_range) != 2 or not 0 < b_range[0] <= b_range[1]:
         raise InputError(f"{where}.b_range: expected [b-, b+] with 0 < b- <= b+")
-    vals = {k: _rational(obj[k], f"{where}.{k}") for k in ("delta", "alpha", "eta", "scale")}
+    vals = {k: parse_rational(obj[k], f"{where}.{k}") for k in ("delta", "alpha", "eta", "scale")}
     sec = obj["section"]
     if not (isinstance(sec, list) and len(sec) == 3 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
                                                              and v > 0 for v in sec)):
@@ -133,8 +133,8 @@ def read_robot_certificate(obj, path) -> tuple:
         n = len(joints)
         if n == 0 or len(robot["lambda"]) != n or len(robot["eps"]) != n or len(robot["beta_cap"]) != n:
             raise InputError(f"robot: lambda, eps and beta_cap need one entry per joint ({n})")
-        robot = dict(robot, lam=[_rational(v, "robot.lambda") for v in robot["lambda"]],
-                     eps_exact=[[None if e is None else _rational(e, "robot.eps") for e in row] for row in robot["eps"]])
+        robot = dict(robot, lam=[parse_rational(v, "robot.lambda") for v in robot["lambda"]],
+                     eps_exact=[[None if e is None else parse_rational(e, "robot.eps") for e in row] for row in robot["eps"]])
     except (KeyError, TypeError, ValueError) as exc:
         raise InputError(f"certificate {path}: malformed robot certificate ({exc})") from None
     except InputError as exc:
@@ -150,7 +150,7 @@ def check_robot(joints, robot, budget=None) -> dict:
     from ..proof import ProofBudget
     from .joint_proof import prove_joint
     from .small_gain import exact_constants
-    from .verdict import _Check
+    from .verdict import RegionCheck
 
     budget = budget or ProofBudget()
     m, problems, out = int(robot["degree"]), [], []
@@ -183,7 +183,7 @@ def check_robot(joints, robot, budget=None) -> dict:
     caps = ([float(e["b_range"][0]) for e in joints], [float(e["b_range"][1]) for e in joints])
     caps = (np.array(caps[0]), np.array(caps[1])), np.array(robot["beta_cap"], float), \
         np.array([float(e["delta"]) for e in joints])
-    chk = _Check(model, get_scenario(robot["scenario"], model.n), float(robot["uncertainty_scale"]),
+    chk = RegionCheck(model, get_scenario(robot["scenario"], model.n), float(robot["uncertainty_scale"]),
                  bool(robot["compensation"]), gs, [e["section"] for e in joints], lam_s,
                  [p.v_min for p in proofs], m, caps)
     if not chk(float(robot["level"])):

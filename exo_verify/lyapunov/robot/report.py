@@ -142,7 +142,7 @@ def format_report(rep: RobotReport) -> str:
         if j.failing:
             lines.append(f"  joint {j.joint}: {j.failing}")
     if rep.proven:
-        lines.append(f"  region of attraction (initial errors): " + _box_text(rep.initial_box))
+        lines.append("  region of attraction (initial errors): " + _box_text(rep.initial_box))
         lines.append(f"  settling time bound T <= {_fmt(rep.settling_time_bound, '.4g')} s (continuous-time loop; "
                      f"the 1 kHz hold is measured by `exo-verify simulate --accuracy`)")
     if rep.rests_on:

@@ -26,21 +26,13 @@ from typing import Callable, Optional
 import numpy as np
 
 from ...errors import InputError
-from ...parallel import run_jobs
 from ..proof import ProofBudget
-from .joint_proof import prove_joint, v_upper_on_box
-from .joint_search import capacity_pair, search_joint
+from .joint_certificates import FAMILIES_AUTO, delta_bound, joint_certificates, scalings
+from .joint_proof import v_upper_on_box
 from .region import box_from_rho, largest_level, rho_of_level, root_upper
 from .report import RobotJoint, RobotReport, region_json
 from .small_gain import small_gain
 
-#: D_j capacities tried, as multiples of the bound along the trajectory (largest first)
-DELTA_MARGINS = (2.0, 1.3, 1.05)
-#: widening of the b range and of the coupling bounds beyond their values along the trajectory
-B_MARGIN, BETA_MARGIN = 0.25, 0.25
-#: back-off factors (alpha, eta) of the sampled capacity pair, tried in turn until the proof holds
-BACKOFF = ((0.9, 0.5), (0.5, 0.2), (0.1, 0.05))
-FAMILIES_AUTO = ("gf6", "gf5", "gf4")
 #: section norm of the smallest level tried by the fixed point
 SMALL_RHO = 1e-6
 #: the reported region of attraction: e3 radius as a share of D, and bisection steps of its scale
@@ -61,70 +53,7 @@ def _bounds(model, scenario, region, scale, compensation, disturbance=True):
                         disturbance=disturbance)
 
 
-def _delta_bound(mb, k3) -> np.ndarray:
-    """D_j = rest_j + sum_{i != j} beta_ji k3_i (rigorous upper bounds, rounded up)."""
-    out = []
-    for j in range(len(k3)):
-        row = [float(mb.delta_rest[j])] + [float(mb.coupling[j][i]) for i in range(len(k3)) if i != j]
-        if not all(np.isfinite(row)):
-            out.append(np.inf)
-            continue
-        total = Fraction(float(mb.delta_rest[j])) + sum((Fraction(float(mb.coupling[j][i])) * Fraction(float(k3[i]))
-                                                       for i in range(len(k3)) if i != j), Fraction(0))
-        f = float(total)
-        out.append(f if Fraction(f) >= total else float(np.nextafter(f, np.inf)))
-    return np.array(out)
-
-
-def _caps(mb0, k3, factor, scale):
-    lo, hi = np.asarray(mb0.b_lo, float), np.asarray(mb0.b_hi, float)
-    width = hi - lo
-    b_cap = (lo - B_MARGIN * width, hi + B_MARGIN * width)
-    beta = np.asarray(mb0.coupling, float)
-    beta_cap = np.zeros_like(beta) if scale == 0 else beta * (1 + BETA_MARGIN) + 1e-12 * (beta > 0)
-    return b_cap, beta_cap, _delta_bound(mb0, k3) * factor
-
-
-def _search_one(controller, g, delta_cap, b_range, family, coupled):
-    """(JointSearch, sampled capacity pair or None)."""
-    js = search_joint(controller, g, delta_cap, b_range, family, coupled)
-    if not js.found or not coupled:
-        return js, None
-    return js, capacity_pair(controller, g, delta_cap, b_range, js.terms, js.coefficients, js.section)
-
-
-def _prove_one(controller, g, js, delta_cap, b_range, pair, needed: float, budget):
-    """(JointProof, proven pair): the proof at the sampled pair backed off towards the share of the
-    capacity the small-gain condition needs (``needed``, a fraction of the sampled Gamma)."""
-    if pair is None:
-        res = prove_joint(controller, g, js.terms, js.coefficients, b_range, delta_cap, 0, 0, budget, js.section)
-        return res, (Fraction(0), Fraction(0))
-    m = int(js.terms[0].degree)
-    res = None
-    for target in (min(0.5, 3 * needed), min(0.5, 1.2 * needed)):
-        share = max(target, needed * 1.01) ** (1.0 / (m - 1))       # alpha and eta backed off alike
-        alpha, eta = Fraction(pair[0] * share), Fraction(pair[1] * share)
-        res = prove_joint(controller, g, js.terms, js.coefficients, b_range, delta_cap, alpha, eta, budget,
-                          js.section)
-        if res.proven:
-            return res, (alpha, eta)
-    return res, None
-
-
-def _scalings(sg, pairs, m):
-    """s_j = (alpha^_j / alpha_j)^(m-2) (alpha_j = 0: s_j from eta alone, or 1)."""
-    out = []
-    for (a_hat, e_hat), a, e in zip(pairs, sg.alpha, sg.eta):
-        if a > 0:
-            out.append((Fraction(a_hat) / a) ** (m - 2))
-        elif e > 0 and e_hat > 0:
-            out.append(e / Fraction(e_hat))
-        else:
-            out.append(Fraction(1))
-    return out
-
-
-class _Check:
+class RegionCheck:
     """check(c): do the model bounds on the region of W <= c stay within the capacities?"""
 
     def __init__(self, model, scenario, scale, compensation, gset, sections, lam_s, v_min, m, caps, disturbance=True):
@@ -141,7 +70,7 @@ class _Check:
         box = box_from_rho(self.gset.controller, [self.gset.joint(j) for j in range(self.gset.n_joints)],
                            self.sections, rho)
         mb = _bounds(model, scenario, Region(box.e1_max, box.e2_max, box.e3_max, box.u0_max), scale, comp, dist)
-        D = _delta_bound(mb, self.gset.gains["k3"])
+        D = delta_bound(mb, self.gset.gains["k3"])
         problems = []
         for j in range(len(D)):
             if not (self.b_cap[0][j] <= mb.b_lo[j] and mb.b_hi[j] <= self.b_cap[1][j]):
@@ -178,7 +107,6 @@ def verify_robot(model, gainset, scenario="tracking", uncertainty_scale: float =
     if n != model.n:
         raise InputError(f"{gainset.source}: {n} joints in the gains file, but the robot '{model.robot.name}' has {model.n}")
     sc = _scenario(scenario, model)
-    k3 = np.asarray(gainset.gains["k3"], float)
     joints = [RobotJoint(j + 1) for j in range(n)]
     rep = RobotReport(controller, sc.name, float(uncertainty_scale), bool(compensation), "not certified", "", joints)
     rep.disturbance = bool(disturbance)
@@ -189,7 +117,7 @@ def verify_robot(model, gainset, scenario="tracking", uncertainty_scale: float =
     coupled = uncertainty_scale != 0 and float(np.max(np.asarray(mb0.coupling, float))) > 0
     families = FAMILIES_AUTO if family == "auto" else (family,)
     tp = time.perf_counter()
-    found = _certificates(rep, model, gainset, mb0, families, coupled, budget, say)
+    found = joint_certificates(rep, model, gainset, mb0, families, coupled, budget, say)
     rep.seconds["proofs"] = time.perf_counter() - tp
     if found is None:
         return _finish(rep, gainset, model, sc, witness, t0, say)
@@ -204,7 +132,7 @@ def verify_robot(model, gainset, scenario="tracking", uncertainty_scale: float =
             if sg.ratios and sg.ratios[j] > 1:
                 jr.failing = f"small gain: alpha^(m-2) eta is {sg.ratios[j]:.3g} x the proven capacity"
         return _finish(rep, gainset, model, sc, witness, t0, say)
-    s = _scalings(sg, pairs, m) if coupled else [Fraction(1)] * n
+    s = scalings(sg, pairs, m) if coupled else [Fraction(1)] * n
     lam_s = [sg.lam[j] * s[j] for j in range(n)]
     for j, jr in enumerate(joints):
         jr.alpha, jr.eta, jr.scale = sg.alpha[j], sg.eta[j], s[j]
@@ -212,7 +140,7 @@ def verify_robot(model, gainset, scenario="tracking", uncertainty_scale: float =
     tf = time.perf_counter()
     say(f"scale {uncertainty_scale:g}: fixed point of the region and the bounds")
     # W = sum (lambda_j s_j) V_j: lam_s carries the scalings, so the unscaled v_min of V_j goes here
-    check = _Check(model, sc, uncertainty_scale, compensation, gainset, [p.section for p in proofs], lam_s,
+    check = RegionCheck(model, sc, uncertainty_scale, compensation, gainset, [p.section for p in proofs], lam_s,
                    [p.v_min for p in proofs], m, caps, disturbance)
     c_small = min(float(ls) * p.v_min for ls, p in zip(lam_s, proofs)) * SMALL_RHO ** m   # section norms <= SMALL_RHO
     c_ok, c_bad = largest_level(check, c_small)
@@ -230,78 +158,6 @@ def _scenario(scenario, model):
     from ...simulate.scenarios import get_scenario
 
     return get_scenario(scenario, model.n) if isinstance(scenario, str) else scenario
-
-
-def _certificates(rep, model, gainset, mb0, families, coupled, budget, say):
-    """Caps, proofs, pairs, family and degree for the first margin and family that prove every joint."""
-    n = gainset.n_joints
-    k3 = np.asarray(gainset.gains["k3"], float)
-    last = None
-    for factor in DELTA_MARGINS:
-        caps = _caps(mb0, k3, factor, rep.uncertainty_scale)
-        short = [j for j in range(n) if k3[j] * caps[0][0][j] <= caps[2][j]]
-        if short and factor == DELTA_MARGINS[-1]:
-            _k3_short(rep, short, k3, caps, mb0)
-            return None
-        if short:
-            continue
-        for fam in families:
-            say(f"scale {rep.uncertainty_scale:g}: joint certificates ({fam}, D = {factor:g} x the trajectory bound)")
-            found = _family_certificates(rep, gainset, caps, fam, coupled, budget)
-            if isinstance(found, str):
-                last = found
-                continue
-            return (caps, *found, fam, int(found[0][0].degree))
-    rep.reason = f"no family proved every joint at the capacities tried (last: {last})"
-    return None
-
-
-def _k3_short(rep, short, k3, caps, mb0) -> None:
-    b_lo, beta = caps[0][0], np.asarray(mb0.coupling, float)
-    rho = float(np.max(np.abs(np.linalg.eigvals(beta / b_lo[:, None])))) if len(b_lo) else 0.0
-    for j in short:
-        rep.joints[j].failing = (f"k3 b- = {k3[j] * b_lo[j]:.4g} <= D = {caps[2][j]:.4g} (ratio "
-                                 f"{caps[2][j] / (k3[j] * b_lo[j]):.3g}): k3 cannot dominate the perturbation bound")
-    rep.reason = (f"k3 does not dominate the proven perturbation bound on joint(s) {', '.join(str(j + 1) for j in short)}"
-                  + (f"; the k3 terms the coupling puts into delta can be dominated by some k3 only if the spectral "
-                     f"radius of |B_ji| / b-_j is < 1, and it is {rho:.3g}" if rho > 0 else ""))
-
-
-def _family_certificates(rep, gainset, caps, fam, coupled, budget):
-    """(proofs, pairs) for one family, or a string saying what failed."""
-    n, controller = gainset.n_joints, gainset.controller
-    b_cap, beta_cap, delta_cap = caps
-    for j, jr in enumerate(rep.joints):
-        jr.family, jr.b_range, jr.delta_cap = fam, (float(b_cap[0][j]), float(b_cap[1][j])), float(delta_cap[j])
-    jobs = [(controller, gainset.joint(j), float(delta_cap[j]), rep.joints[j].b_range, fam, coupled) for j in range(n)]
-    searches = run_jobs(_search_one, jobs)
-    for j, (js, pair) in enumerate(searches):
-        if not js.found or (coupled and pair is None):
-            rep.joints[j].failing = f"no certificate ({js.reason or 'no positive capacity on samples'})"
-            return f"joint {j + 1}, family {fam}: {rep.joints[j].failing}"
-    m = int(searches[0][0].terms[0].degree)
-    needed = [0.0] * n
-    if coupled:
-        est = small_gain(beta_cap, [p[2] for _, p in searches], m)
-        if not est.holds:
-            for j, r in enumerate(est.ratios):
-                rep.joints[j].small_gain_ratio = r
-            rep.reason = f"small-gain condition fails already on the sampled capacities: {est.reason}"
-            return f"family {fam}: {rep.reason}"
-        needed = est.ratios
-    proofs, pairs = [], []
-    jobs = [(controller, gainset.joint(j), js, float(delta_cap[j]), rep.joints[j].b_range, pair, needed[j], budget)
-            for j, (js, pair) in enumerate(searches)]
-    for j, ((js, pair), (res, proven_pair)) in enumerate(zip(searches, run_jobs(_prove_one, jobs))):
-        jr = rep.joints[j]
-        if res is None or not res.proven or proven_pair is None:
-            jr.failing = f"joint proof: {res.reason if res is not None else 'not run'}"
-            return f"joint {j + 1}, family {fam}: {jr.failing}"
-        jr.proof, jr.terms, jr.coefficients, jr.failing = res, js.terms, js.coefficients, ""
-        jr.capacity = proven_pair[0] ** (m - 2) * proven_pair[1] if coupled else None
-        proofs.append(res)
-        pairs.append(proven_pair)
-    return proofs, pairs
 
 
 def _proven(rep, check, proofs, lam_s, s, sg, m, c, gainset):
