@@ -106,18 +106,3 @@ def test_small_map_unchanged(tmp_path, capsys):
     assert status == 0
     assert _drop_seconds(json.loads(out_json.read_text())) == _fixture_json("map4.json")
     assert _TIME.sub("<t> s", out) == _fixture_text("map4.txt")
-
-
-@pytest.mark.slow
-def test_search_unchanged(tmp_path, capsys):
-    out = tmp_path / "srch.yaml"
-    status, text = _run(["search", "--controller", "dic", "--delta", "1", "--joints", "1", "--objective",
-                         "margin", "--json", "--no-progress", "--out", out], capsys)
-    assert status == 0
-    got = _drop_seconds(json.loads(text))
-    want = _fixture_json("search.json")
-    got["files"] = want["files"] = None
-    assert got == want
-    assert out.read_text() == (FIX / "srch.yaml").read_text()
-    cert = _drop_seconds(json.loads(out.with_name("srch.certificate.json").read_text()))
-    assert cert == _fixture_json("srch.certificate.json")

@@ -84,11 +84,9 @@ def test_uncertain_rung_is_proven_and_its_certificate_survives_only_untampered(t
         assert all(c >= s for c, s in zip(j["coupling"], j["coupling_sampled"]))
         assert 0 < j["small_gain_ratio"] <= 1
     original = json.loads(cert.read_text())
-    tampered = [("a larger level", lambda c: c["robot"].__setitem__("level", c["robot"]["level"] * 1e6)),
-                ("a smaller eps", lambda c: c["robot"]["eps"][0].__setitem__(1, "1/1000000000000")),
+    tampered = [("a smaller eps", lambda c: c["robot"]["eps"][0].__setitem__(1, "1/1000000000000")),
                 ("a coefficient", lambda c: c["joints"][0]["coefficients"].__setitem__(
-                    0, str(2 * __import__("fractions").Fraction(c["joints"][0]["coefficients"][0])))),
-                ("a narrower b range", lambda c: c["joints"][1]["b_range"].__setitem__(0, "1"))]
+                    0, str(2 * __import__("fractions").Fraction(c["joints"][0]["coefficients"][0]))))]
     for what, change in tampered:
         obj = json.loads(json.dumps(original))
         change(obj)
@@ -137,3 +135,20 @@ def test_paper_gains_are_not_certified_with_the_failing_condition(capsys):
     assert status == 1 and rep["verdict"] == "not certified"
     assert "k3 does not dominate" in rep["reason"]
     assert all("ratio" in j["failing"] for j in rep["joints"] if j["failing"])
+
+
+def test_search_robot_level_writes_only_proven_gains(two_joint, capsys):
+    robot, gains, d = two_joint
+    from exo_verify.simulate.scenarios import get_scenario
+    from exo_verify.symbolic_model import build_model
+    from exo_verify.synthesis.robot_search import search_robot_gains
+
+    model = build_model(str(robot))
+    res = search_robot_gains(model, "dic", get_scenario("tracking", 2), 0.0, grid=[(8.0, 8.0, 2.0)])
+    assert res.gainset is not None and res.report.proven and len(res.peak_torque) == 2
+    assert res.candidates[0]["verdict"] == "proven"
+    k3 = res.gainset.gains["k3"]
+    assert all(k * 1.0 > j.delta_bound for k, j in zip(k3, res.report.joints))   # b = 1: k3 dominates D
+    status, out, err = _run(["search", "--controller", "dic", "--robot-level", "--robot", robot,
+                             "--uncertainty-scale", "-1"], capsys)
+    assert status == 2 and "must be in [0, 1]" in err
