@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from exo_verify.errors import InputError
-from exo_verify.lyapunov.robot import model_enclosure as me
+from exo_verify.lyapunov.robot import model_leaves as ml
 from exo_verify.lyapunov.robot.model_bounds import ModelBounds, ModelRegion, model_bounds
 from exo_verify.simulate.disturbance import disturbance_expr
 from exo_verify.simulate.scenarios import get_scenario
@@ -28,7 +28,7 @@ def _e3_rate_functions(model, scenario, compensation: bool):
     t, q, dq, L, u0 = ca.SX.sym("t"), ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("L", n), ca.SX.sym("u0", n)
     u = ca.SX.sym("u", 3 * n)
     par, p0, zero = model.parametric, ca.DM(model.p_nominal), ca.DM.zeros(n)
-    p = me.parameter_expr(model.robot, u)
+    p = ml.parameter_expr(model.robot, u)
     M, Mn = par.M(q, p), par.M(q, p0)
     h, hn = par.inverse_dynamics(q, dq, zero, p), par.inverse_dynamics(q, dq, zero, p0)
     F = disturbance_expr(t, q, dq)
@@ -55,7 +55,7 @@ def _e3_rate_functions(model, scenario, compensation: bool):
 def test_delta_rest_identity_against_the_derivative_of_e3(model, compensation):
     sc = get_scenario("tracking")
     e3_f, rate_f, d_f, _ = _e3_rate_functions(model, sc, compensation)
-    printed = me.sample_function(model, sc, compensation, True, True)
+    printed = ml.sample_function(model, sc, compensation, True, True)
     rng = np.random.default_rng(11)
     for _ in range(20):
         t = rng.uniform(0, 2 * np.pi)

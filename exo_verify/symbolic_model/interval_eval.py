@@ -65,8 +65,7 @@ def cos(a):
 
 def _trig(a, sine: bool):
     lo, hi = np.broadcast_arrays(np.asarray(a[0], dtype=float), np.asarray(a[1], dtype=float))
-    shape = lo.shape
-    lo, hi = lo.ravel(), hi.ravel()
+    shape, lo, hi = lo.shape, lo.ravel(), hi.ravel()
     with np.errstate(invalid="ignore"):
         wide = ~(np.isfinite(lo) & np.isfinite(hi)) | ~(hi - lo < _TWO_PI)
     e_lo, e_hi = _arb_end_bounds(np.where(wide, 0.0, lo), sine)
@@ -76,8 +75,7 @@ def _trig(a, sine: bool):
     top, bottom = (math.pi / 2, -math.pi / 2) if sine else (0.0, math.pi)
     r_hi = np.where(~point & _contains_phase(lo, hi, top), 1.0, r_hi)
     r_lo = np.where(~point & _contains_phase(lo, hi, bottom), -1.0, r_lo)
-    r_lo = np.where(point, e_lo, np.maximum(r_lo, -1.0))
-    r_hi = np.where(point, e_hi, np.minimum(r_hi, 1.0))
+    r_lo, r_hi = np.where(point, e_lo, np.maximum(r_lo, -1.0)), np.where(point, e_hi, np.minimum(r_hi, 1.0))
     r_lo, r_hi = np.where(wide, -1.0, r_lo), np.where(wide, 1.0, r_hi)
     return r_lo.reshape(shape), r_hi.reshape(shape)
 
@@ -85,10 +83,8 @@ def _trig(a, sine: bool):
 def _contains_phase(lo, hi, phase: float):
     """Whether [lo, hi] may contain phase + 2 k pi for an integer k (never a false 'no')."""
     with np.errstate(invalid="ignore", over="ignore"):
-        k_lo = (lo - phase) / _TWO_PI
-        k_hi = (hi - phase) / _TWO_PI
-        first = np.ceil(k_lo - 1e-12 * (1.0 + np.abs(k_lo)))
-        last = np.floor(k_hi + 1e-12 * (1.0 + np.abs(k_hi)))
+        k_lo, k_hi = (lo - phase) / _TWO_PI, (hi - phase) / _TWO_PI
+        first, last = np.ceil(k_lo - 1e-12 * (1.0 + np.abs(k_lo))), np.floor(k_hi + 1e-12 * (1.0 + np.abs(k_hi)))
     return last >= first
 
 
@@ -96,13 +92,11 @@ def _arb_end_bounds(x, sine: bool):
     """Float bounds (lo, hi) of sin(x) (or cos(x)) for every float of the array x, from Arb."""
     from flint import arb, ctx
 
-    lo = np.empty(x.shape)
-    hi = np.empty(x.shape)
+    lo, hi = np.empty(x.shape), np.empty(x.shape)
     with ctx.workprec(_ARB_PREC):
         for i, v in enumerate(x.tolist()):
             y = arb(v).sin() if sine else arb(v).cos()
-            lo[i] = float(y.lower())
-            hi[i] = float(y.upper())
+            lo[i], hi[i] = float(y.lower()), float(y.upper())
     return np.maximum(iv.down(lo), -1.0), np.minimum(iv.up(hi), 1.0)
 
 
@@ -125,12 +119,9 @@ def fmod(a, b):
     neg_lo, neg_hi = _fmod_nonneg(np.maximum(-hi, 0.0), np.maximum(-lo, 0.0), yabs)
     rlo = np.where(lo >= 0, pos_lo, np.where(hi <= 0, -neg_hi, np.minimum(-neg_hi, pos_lo)))
     rhi = np.where(lo >= 0, pos_hi, np.where(hi <= 0, -neg_lo, np.maximum(-neg_lo, pos_hi)))
-    glo = np.where(lo >= 0, 0.0, -yabs)
-    ghi = np.where(hi <= 0, 0.0, yabs)
+    glo, ghi = np.where(lo >= 0, 0.0, -yabs), np.where(hi <= 0, 0.0, yabs)
     zero_y = ~((ylo > 0) | (yhi < 0))
-    rlo = np.where(point, rlo, np.where(zero_y, -np.inf, glo))
-    rhi = np.where(point, rhi, np.where(zero_y, np.inf, ghi))
-    return rlo, rhi
+    return np.where(point, rlo, np.where(zero_y, -np.inf, glo)), np.where(point, rhi, np.where(zero_y, np.inf, ghi))
 
 
 def _fmod_nonneg(lo, hi, y):
@@ -157,8 +148,7 @@ def _fmod_pieces(a, b) -> tuple:
     enclosures of fmod on the low piece [lo, m y) (x - (m - 1) y in [lo - (m - 1) y, y]) and on the
     high piece [m y, hi] (x - m y in [0, hi - m y]); the two pieces cover the box (one may be
     empty, its enclosure is then merely superfluous)."""
-    lo, hi = a
-    y = b[0]
+    (lo, hi), y = a, b[0]
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         m = np.floor(hi / y)
         my_lo, my_hi = _product(m, y)
@@ -220,7 +210,7 @@ _SPLITTABLE = (ca.OP_LT, ca.OP_LE, ca.OP_EQ, ca.OP_NE, ca.OP_FMOD)
 #: Nested case splits on undecided comparisons / fmod jumps per box (2^depth evaluations at most).
 SPLIT_DEPTH = 4
 #: Boxes evaluated together (bounds the memory of the work arrays: instructions x boxes floats).
-CHUNK = 256
+CHUNK = 64
 
 
 class IntervalFunction:
@@ -257,9 +247,9 @@ class IntervalFunction:
             node = len(level)
             if op == ca.OP_CONST:
                 consts.append((node, float(f.instruction_constant(k))))
-                level.append(0)
             elif op == ca.OP_INPUT:
                 inputs.append((node, ins[0], ins[1]))
+            if op in (ca.OP_CONST, ca.OP_INPUT):
                 level.append(0)
             else:
                 args = [slot[i] for i in ins]
@@ -269,16 +259,31 @@ class IntervalFunction:
                 if op in _SPLITTABLE:
                     splits.append(((level[-1], key), node, op == ca.OP_FMOD, args[0], args[-1]))
             slot[outs[0]] = node
-        self.n_nodes = len(level)
-        self.consts = (np.array([c[0] for c in consts], dtype=np.intp), np.array([c[1] for c in consts]))
-        self.inputs = inputs
-        self.outputs = outputs
         order = sorted(groups, key=lambda g: g[0])
-        self.schedule = [(key[1], np.array([g[0] for g in groups[key]], dtype=np.intp),
-                          np.array([g[1] for g in groups[key]], dtype=np.intp),
-                          np.array([g[2] for g in groups[key]], dtype=np.intp)) for key in order]
         position = {key: i for i, key in enumerate(order)}
-        self.splits = sorted((position[key], node, is_fmod, a, b) for key, node, is_fmod, a, b in splits)
+        splits = sorted((position[key], node, is_fmod, a, b) for key, node, is_fmod, a, b in splits)
+        row = self._rows(len(level), [[c[0] for c in consts] + [i[0] for i in inputs]] +
+                         [[g[0] for g in groups[key]] for key in order], [[g[1:] for g in groups[key]] for key in order],
+                         [node for node, _, _ in outputs] + [x for sp in splits for x in (sp[1], sp[3], sp[4])])
+        self.consts = (row[[c[0] for c in consts]].astype(np.intp), np.array([c[1] for c in consts]))
+        self.inputs, self.outputs = ([(row[node], i, nz) for node, i, nz in x] for x in (inputs, outputs))
+        self.schedule = [(key[1],) + tuple(row[np.array(col, dtype=np.intp)] for col in zip(*groups[key])) for key in order]
+        self.splits = [(g, row[node], is_fmod, row[a], row[b]) for g, node, is_fmod, a, b in splits]
+
+    def _rows(self, n_nodes: int, written: list, read: list, pinned: list) -> np.ndarray:
+        """Work-array rows (written[0]: constants, inputs; written[g + 1], read[g]: group g's results and operands,
+        gathered before it writes): a row is reused once no later group reads it; ``pinned`` nodes keep theirs."""
+        free_at = np.zeros(n_nodes, dtype=np.intp)
+        for g, pairs in enumerate(read):
+            free_at[np.array(written[g + 1], dtype=np.intp)] = g + 1
+            for a, b in pairs:
+                free_at[a], free_at[b] = max(free_at[a], g), max(free_at[b], g)
+        free_at[np.array(pinned, dtype=np.intp)], row, free, self.n_nodes = len(read), np.full(n_nodes, -1, np.intp), [], 0
+        for g, nodes in enumerate(written):
+            free.extend(row[np.flatnonzero(free_at == g - 1)].tolist() if g else [])
+            for node in nodes:
+                row[node], self.n_nodes = (free.pop(), self.n_nodes) if free else (self.n_nodes, self.n_nodes + 1)
+        return row
 
     @staticmethod
     def _group_key(f: ca.Function, op: int, args: list, consts: list) -> tuple:
@@ -387,9 +392,7 @@ class IntervalFunction:
 
     @staticmethod
     def _shaped(lo, hi, shape):
-        lo = np.where(np.isnan(lo), -np.inf, lo)
-        hi = np.where(np.isnan(hi), np.inf, hi)
-        n, (r, c) = lo.shape[0], shape
+        lo, hi, n, (r, c) = np.where(np.isnan(lo), -np.inf, lo), np.where(np.isnan(hi), np.inf, hi), lo.shape[0], shape
         return lo.reshape(n, c, r).transpose(0, 2, 1), hi.reshape(n, c, r).transpose(0, 2, 1)
 
 

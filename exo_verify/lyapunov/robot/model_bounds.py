@@ -26,30 +26,32 @@ derivative of the composed e3 and against finite differences along a rollout
 
 **Enclosures.**  The leaves are the model's own Functions (``model.parametric``) at
 q = q_d + e1, dq = dq_d + e2 with the scenario's trajectory values (q_d, dq_d, ddq_d, dddq_d) as
-inputs (:func:`.model_enclosure.leaf_functions`), evaluated by
+inputs (:func:`.model_leaves.leaf_functions`), evaluated by
 :class:`~exo_verify.symbolic_model.interval_eval.IntervalFunction`.  On a time slice with centre
-t_c and half-width r_t every nominal leaf X (M_nom, M_nom', (1 - c) h_nom + F and its rates) is a
-first-order form: X(t, e) = X(t_c, e) + DX(t_c, e) tau + D^2X(xi, e) tau^2 / 2 (Taylor with the
-Lagrange remainder in time, D = d/dt along the trajectory by the chain rule; DX is continuous and
-D^2X bounded, enclosed on both sides of a knot of the piecewise trajectories) and
-X(t_c, e) = X(t_c, 0) + sum dX/de(xi) e (mean value in the errors).  The uncertain parts are
+t_c every nominal leaf X (M_nom, M_nom', (1 - c) h_nom + F and its rates) is a second-order
+Taylor form in (tau = t - t_c, e1, e2) with interval coefficients: value and gradient at
+(t_c, 0), the Hessian over the box as the integral remainder (:mod:`.model_plan`), so that the
+errors enter signed to second order -- the first- and second-order terms of a composition (whose
+parts vary much more than the whole: M_nom^-1 turns fast where a light joint is coupled to heavy
+ones) cancel as the exact ones do, and only third-order terms are bounded by magnitudes
+(:mod:`.taylor_forms`).  M_nom^-1 = Z R(d) with R(d) the float first-order inverse, affine in
+(tau, e), so that R(d) M_nom - I is second-order small over the slice.  The uncertain parts are
 mean-value forms in the factors u (p(u) = p_nom (1 + r u), the map of ``parameters.perturbed``,
-|u_k| <= s = the scale): dM/du at u = 0 (a time form) plus the Hessian term, and the intervals of
-dM'/du, dh/du, d(dh/dq dq)/du, d(dh/ddq)/du on the box.  B and (D) are composed in
-:mod:`.model_enclosure` (M_nom^-1 by preconditioning, B = (I + E)^-1 by a weighted Neumann bound);
-each bound is the maximum over the boxes; a box where an inverse is not shown gives +inf (never a
-non-bound; ``established`` is then False).
+|u_k| <= s = the scale): dM/du at u = 0 (a time form) plus the Hessian term, and the u-Jacobians
+dM'/du, dh/du, d(dh/dq dq)/du, d(dh/ddq)/du over the box as first-order forms in time.  B and (D)
+are composed in :mod:`.model_enclosure` (B = (I + E)^-1 by a weighted Neumann bound); e3 and u0
+enter (D) linearly and are bounded by magnitudes; each bound is the maximum over the boxes; a box
+where an inverse is not shown gives +inf (never a non-bound; ``established`` is then False).
 
 **Boxes.**  Time: one variable over [0, 2 pi] when the trajectory period is 2 pi (eq. 30 and
 eq. 31 share it), else the trajectory time over [0, period] and the disturbance time over
 [0, 2 pi] as independent intervals (valid for all t >= 0); the first slice starts at -1e-15 so
 that a full real period is covered despite the rounding of 2 pi.  The slices and the per-box
-references (float preconditioner, Neumann weights, midpoints of the products) are chosen once per
-(model, scenario, flags, scale, budget) on the zero region e = e3 = u0 = 0: the boxes within 5 %
-of a quantity's maximum (worst first) are bisected while that maximum still drops by 0.1 % per
-round, within ``budget`` evaluated boxes.  Since they do not depend on the region and every step
-is inclusion-isotone (up to ties below 2^-79 between Arb's end values of sin/cos), a larger region
-never gives a smaller bound; repeated calls (a fixed-point search) reuse them.
+references are chosen once per (model, scenario, flags, scale, budget) within ``budget``
+evaluated boxes (:func:`.model_plan.plan`: an initial partition narrow where M_nom turns fast,
+then bisections driven by the zero region and a probe region).  Since they do not depend on the
+region and every step is inclusion-isotone, a larger region never gives a smaller bound; repeated
+calls (a fixed-point search) reuse them.
 
 **Samples.**  ``sampled_*``: the same quantities in floats at random points of the region (half
 of the coordinates at box vertices), from the printed formulas (solve, not (D)); they never exceed
@@ -66,18 +68,15 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ... import intervals as iv
 from ...errors import InputError
 from ...simulate.scenarios import Scenario, get_scenario
 from ...symbolic_model.interval_eval import IntervalFunction
-from . import model_enclosure as me
 from . import model_leaves as ml
+from . import model_plan as mp
 from . import taylor_forms as tf
 
 #: Default work budget: time boxes evaluated to choose the slices (the proof-style budget: work, not time).
 DEFAULT_BUDGET = 256
-#: Initial number of time slices.
-INITIAL_SLICES = 64
 #: Default number of random sample points for the ``sampled_*`` fields.
 DEFAULT_SAMPLES = 2000
 
@@ -147,26 +146,10 @@ class ModelBounds:
 
 
 @dataclass
-class _Plan:
-    """Time slices and region-independent data of every box: the references (preconditioner r,
-    Neumann weights v_d of the inverse and v of B, midpoints mid of the E_k, the matmul midpoints
-    mids) and ``cache``, the leaves at the slice centres (values and gradients at e = 0)."""
-
-    t_lo: np.ndarray
-    t_hi: np.ndarray
-    r: np.ndarray
-    v_d: np.ndarray
-    mid: np.ndarray
-    v: np.ndarray
-    mids: list
-    evaluated: int
-    cache: dict = field(default_factory=dict)
-
-
-@dataclass
 class _Context:
     """Functions of one (model, scenario, flags), built once: the trajectory and the leaves as
-    :class:`IntervalFunction` (names of :func:`.model_enclosure.leaf_functions`), the sampler."""
+    :class:`IntervalFunction` (names of :func:`.model_leaves.leaf_functions`), the sampler, the
+    slot layout of the Taylor forms, and the plans (:func:`.model_plan.plan`) per (scale, budget)."""
 
     model: object
     scenario: Scenario
@@ -180,9 +163,6 @@ class _Context:
 
 
 _CONTEXTS: list = []
-_NOMINAL = ("Mn", "Mnd", "g0", "gs0", "gv0")
-_UNCERTAIN = ("JMd", "Jg", "Jgs", "Jgv")
-_REFS = ("t_lo", "t_hi", "r", "v_d", "mid", "v", "mids", "cache")
 
 
 def model_bounds(model, scenario, region: ModelRegion, uncertainty_scale: float = 1.0, compensation: bool = False,
@@ -205,10 +185,10 @@ def model_bounds(model, scenario, region: ModelRegion, uncertainty_scale: float 
         ModelRegion(*region).arrays(model.n)
     ctx = _context(model, scenario, bool(compensation), bool(disturbance))
     built = time.perf_counter()
-    plan = _plan(ctx, scale, budget)
+    plan = mp.plan(ctx, scale, budget)
     planned = time.perf_counter()
     seconds = {"build": built - start, "plan": planned - built, "leaves": 0.0, "algebra": 0.0}
-    y, delta, _ = _evaluate(ctx, plan, region_arrays, scale, plan, seconds)
+    y, delta, _ = mp.evaluate(ctx, plan, region_arrays, scale, plan, seconds)
     sampled_at = time.perf_counter()
     samples = _samples(ctx, region_arrays, scale, n_samples, seed)
     done = time.perf_counter()
@@ -245,154 +225,6 @@ def _context(model, scenario, compensation: bool, disturbance: bool) -> _Context
     return ctx
 
 
-def _evaluate(ctx: _Context, boxes, region, s: float, refs, seconds=None) -> tuple:
-    """Per box: |B - I| <= y (N, n, n) and |delta_rest| <= delta (N, n); with refs None, the refs.
-
-    Nominal leaves as second-order forms in (tau, e1, e2) (Taylor with the integral remainder,
-    module docstring): c = X(t_c, 0), g = (D X, dX/de)(t_c, 0) (region-independent, kept in the
-    plan's cache), h = the Hessian over the box (diagonal halved).  dM/du: c = [dM/du](t_c, E),
-    g_tau = [D dM/du](t_c, E), h_tautau = [D^2 dM/du / 2](box).  ddq_d: ddq_d(t_c) + [dddq_d] tau;
-    dddq_d and the u-Jacobians (mean value in u): their intervals on the box.
-    """
-    e1, e2, e3, u0 = region
-    n, t_lo, t_hi, lv, lay = ctx.model.n, boxes.t_lo, boxes.t_hi, ctx.leaves, ctx.layout
-    tick = time.perf_counter()
-    t_c = 0.5 * (t_lo + t_hi)
-    rad = np.column_stack([np.maximum(iv.up_cheap(t_c - t_lo), iv.up_cheap(t_hi - t_c)),
-                           np.broadcast_to(np.concatenate([e1, e2]), (len(t_c), 2 * n))])
-    w = lay.weights(rad)
-    wide_td = (np.full_like(t_c, -1e-15), np.full_like(t_c, 2 * math.pi))
-    traj_c = [(x[0][..., 0], x[1][..., 0]) for x in ctx.trajectory((t_c, t_c))]
-    traj = [(x[0][..., 0], x[1][..., 0]) for x in ctx.trajectory((t_lo, t_hi))]
-    centre_args = (*traj_c, (t_c, t_c) if ctx.shared_time else wide_td)
-    box = (*traj, (t_lo, t_hi) if ctx.shared_time else wide_td, (-e1, e1), (-e2, e2))
-    zero, u_zero = (np.zeros(n), np.zeros(n)), (np.zeros(3 * n), np.zeros(3 * n))
-    cache = _centre_leaves(ctx, centre_args) if refs is None else refs.cache
-    halve = np.where(np.isin(lay.full[lay.V:], lay.diag), 0.5, 1.0)[None, :, None, None]
-    nom = {}
-    for k, c, g, h in zip(_NOMINAL, cache["c"], cache["g"], lv["hessian"](*box)):
-        h = tuple(x * halve for x in _gradient(h, c[0].shape))
-        nom[k] = tf.Form(c, lay.full, tuple(np.concatenate([a, b], axis=1) for a, b in zip(g, h)))
-    nom["ddq_d"] = tf.Form((traj_c[2][0][..., None], traj_c[2][1][..., None]), np.array([0]),
-                           (traj[3][0][:, None, :, None], traj[3][1][:, None, :, None]))
-    nom["dddq_d"] = tf.constant((traj[3][0][..., None], traj[3][1][..., None]))
-    unc = None
-    if s > 0:
-        u_box = (np.full(3 * n, -s), np.full(3 * n, s))
-        unc = dict(zip(_UNCERTAIN, lv["uncertain"](*box, u_box)))
-        jm_c, jm_t = lv["mass"](*centre_args, (-e1, e1), (-e2, e2), u_zero)
-        jm_h = _half(lv["mass_second"](*box, u_zero)[0])
-        jm = tf.Form(jm_c, np.array([0, lay.diag[0]]), tuple(np.stack(x, axis=1) for x in zip(jm_t, jm_h)))
-        hess = lv["mass_hessian"](*box, u_box)[0]
-    mid_tick = time.perf_counter()
-    mids = iv.Mids(None if refs is None else refs.mids)
-    if refs is None:
-        r0 = np.linalg.inv(0.5 * (nom["Mn"].c[0] + nom["Mn"].c[1]))
-        r = (r0, tf.preconditioner(r0, nom["Mn"], lay))
-        v_d = me.perron_weights(tf.inverse_defect(nom["Mn"], *r, lay, w, iv.Mids())[1])
-    else:
-        r, v_d = refs.r, refs.v_d
-    p = tf.inverse(nom["Mn"], *r, v_d, lay, w, mids)
-    if s > 0:
-        first, widening = me.mass_coefficients(p, jm, hess, s, lay, w, mids)
-        unc["E"] = iv.widen(first, widening)
-        e_first, e_wide = me.blocks(first, n), me.blocks(widening, n)
-        mid = np.where(np.isfinite(e_first[0] + e_first[1]), 0.5 * (e_first[0] + e_first[1]), 0.0)
-        v = me.perron_weights(iv.sum_up(iv.mul_up_nonneg(iv.mag(me.blocks(unc["E"], n)), s), axis=1))
-    else:
-        mid, v = np.zeros((len(t_c), 3 * n, n, n)), np.ones((len(t_c), n))
-    if refs is None:
-        refs = _Plan(t_lo, t_hi, r, v_d, mid, v, mids.stored, len(t_lo), cache)
-    y = me.b_bound(e_first, e_wide, s, refs.mid, refs.v) if s > 0 else np.zeros((len(t_c), n, n))
-    delta = me.delta_bound(nom, unc, p, y, s, e3, u0, lay, w, mids)
-    if seconds is not None:
-        seconds["leaves"] += mid_tick - tick
-        seconds["algebra"] += time.perf_counter() - mid_tick
-    return y, delta, refs
-
-
-def _centre_leaves(ctx: _Context, centre_args) -> dict:
-    """The nominal leaves and their gradients at the slice centres and e = 0 (region-independent)."""
-    n = ctx.model.n
-    zero = (np.zeros(n), np.zeros(n))
-    values = ctx.leaves["nominal"](*centre_args, zero, zero)
-    grads = ctx.leaves["jacobian"](*centre_args, zero, zero)
-    return {"c": values, "g": [_gradient(g, c[0].shape) for g, c in zip(grads, values)]}
-
-
-def _half(a):
-    """a / 2 (exact in binary floating point)."""
-    return 0.5 * a[0], 0.5 * a[1]
-
-
-def _gradient(g, shape):
-    """Jacobian output (N, r c, V) of vec(X) -> gradient (N, V, r, c)."""
-    n_box, (r, c) = shape[0], shape[1:]
-    return tuple(x.transpose(0, 2, 1).reshape(n_box, -1, c, r).transpose(0, 1, 3, 2) for x in g)
-
-
-def _quantities(y: np.ndarray, delta: np.ndarray) -> np.ndarray:
-    """Per box, the quantities whose maxima are the bounds (larger = worse), (N, n + n^2 + n)."""
-    return np.concatenate([np.diagonal(y, axis1=1, axis2=2), y.reshape(len(y), -1), delta], axis=1)
-
-
-def _critical(values: np.ndarray, best: np.ndarray, active: np.ndarray) -> tuple:
-    """(rows x quantities mask, row scores): boxes within 5 % of an active quantity's maximum (or
-    not established), scored by their largest ratio to that maximum (inf: not established)."""
-    with np.errstate(invalid="ignore", divide="ignore"):
-        finite = np.isfinite(best) & (best > 0)
-        near = np.where(finite, values >= best - 0.05 * np.abs(best), ~np.isfinite(values)) & active
-        ratio = np.where(finite, values / np.where(finite, best, 1.0), np.where(np.isfinite(values), 0.0, np.inf))
-    return near, np.where(near, ratio, -np.inf).max(axis=1)
-
-
-def _plan(ctx: _Context, s: float, budget: int) -> _Plan:
-    """Time slices and references for scale s (cached): refinement on the zero region."""
-    key = (s, budget)
-    if key in ctx.plans:
-        return ctx.plans[key]
-    n, period = ctx.model.n, ctx.scenario.period
-    zero = (np.zeros(n),) * 4
-    edges = np.linspace(0.0, period, min(INITIAL_SLICES, budget) + 1)
-    edges[0] = -1e-15
-    y, delta, plan = _evaluate(ctx, _Plan(edges[:-1], edges[1:], *(None,) * 5, 0), zero, s, None)
-    values = _quantities(y, delta)
-    best, active = values.max(axis=0), np.ones(values.shape[1], bool)
-    while plan.evaluated < budget and active.any():
-        near, score = _critical(values, best, active)
-        split = np.flatnonzero(near.any(axis=1))
-        split = np.sort(split[np.argsort(-score[split], kind="stable")][: (budget - plan.evaluated) // 2])
-        if split.size == 0:
-            break
-        complete = ~np.any(near & ~np.isin(np.arange(len(values)), split)[:, None], axis=0)
-        t_mid = 0.5 * (plan.t_lo[split] + plan.t_hi[split])
-        children = _Plan(np.concatenate([plan.t_lo[split], t_mid]), np.concatenate([t_mid, plan.t_hi[split]]),
-                         *(None,) * 5, 0)
-        cy, cd, child = _evaluate(ctx, children, zero, s, None)
-        keep = np.setdiff1d(np.arange(len(plan.t_lo)), split)
-        merged = [_merge(getattr(plan, a), getattr(child, a), keep) for a in _REFS]
-        plan = _Plan(*merged[:-1], plan.evaluated + len(children.t_lo), merged[-1])
-        unbounded = (~np.isfinite(values)).sum(axis=0)
-        values = np.concatenate([values[keep], _quantities(cy, cd)])
-        new_best = values.max(axis=0)
-        with np.errstate(invalid="ignore"):
-            active &= ~complete | np.where(np.isfinite(best), new_best < best - 1e-3 * np.abs(best),
-                                           (~np.isfinite(values)).sum(axis=0) < unbounded)
-        best = new_best
-    ctx.plans[key] = plan
-    return plan
-
-
-def _merge(old, new, keep):
-    """The per-box data of the kept boxes of ``old`` followed by ``new`` (arrays with the box axis
-    first, nested in lists, tuples and dicts)."""
-    if isinstance(old, dict):
-        return {k: _merge(old[k], new[k], keep) for k in old}
-    if isinstance(old, (list, tuple)):
-        return type(old)(_merge(a, b, keep) for a, b in zip(old, new))
-    return np.concatenate([old[keep], new])
-
-
 def _samples(ctx: _Context, region, s: float, count: int, seed: int) -> tuple:
     """B (count, n, n) and delta_rest (count, n) in floats at random points of the region."""
     n = ctx.model.n
@@ -411,7 +243,7 @@ def _samples(ctx: _Context, region, s: float, count: int, seed: int) -> tuple:
     return np.asarray(b).T.reshape(count, n, n).transpose(0, 2, 1), np.asarray(delta).T
 
 
-def _result(y, delta, samples, plan: _Plan, s: float, ctx: _Context, seconds: dict, count: int) -> ModelBounds:
+def _result(y, delta, samples, plan: mp.Plan, s: float, ctx: _Context, seconds: dict, count: int) -> ModelBounds:
     n = ctx.model.n
     diag = np.diagonal(y, axis1=1, axis2=2).max(axis=0)
     b_lo = np.where(diag == 0, 1.0, np.nextafter(1.0 - diag, -np.inf))
@@ -422,9 +254,9 @@ def _result(y, delta, samples, plan: _Plan, s: float, ctx: _Context, seconds: di
     times = ("one time variable over [0, 2 pi]" if ctx.shared_time else
              f"trajectory time over [0, {ctx.scenario.period:g}] s and disturbance time over [0, 2 pi] independent")
     basis = (f"interval evaluation (outward rounding, Arb sin/cos) of the model's CasADi expressions on "
-             f"{len(plan.t_lo)} time boxes ({times}) in first-order mean-value forms; parameter factors "
-             f"|u| <= {s:g} x the file's half-widths in mean-value form; preconditioned inverse of M_nom; "
-             "B = (I + E)^-1 by a weighted Neumann bound"
+             f"{len(plan.t_lo)} time boxes ({times}) in second-order Taylor forms in (time, e1, e2); parameter "
+             f"factors |u| <= {s:g} x the file's half-widths in mean-value form; inverse of M_nom preconditioned "
+             "by its affine Taylor polynomial; B = (I + E)^-1 by a weighted Neumann bound"
              + ("" if finite else "; NOT established on some boxes (+inf)"))
     empty = count == 0
     off = ~np.eye(n, dtype=bool)

@@ -78,7 +78,7 @@ def blocks(a, n: int):
 
 def block_spread(x, s: float, n: int) -> np.ndarray:
     """sum_k |X_k| s (N, n, n), X_k the blocks of x (N, n, K n): half-width of sum_k X_k u_k."""
-    return iv.sum_up(iv.mul_up_nonneg(iv.mag(blocks(x, n)), s), axis=1)
+    return tf.sum_up_fast(iv.mul_up_nonneg(iv.mag(blocks(x, n)), s), axis=1)
 
 
 def quadratic_bracket(mid: np.ndarray, rad: np.ndarray) -> np.ndarray:
@@ -108,12 +108,12 @@ def mass_coefficients(p, jm: tf.Form, hess, s: float, lay: tf.Layout, w: np.ndar
     |R(d) H| <= |R0 H| + (sum_v |R_v| r_v) |H|.  jm: form of dM/du
     at u = 0; hess: interval (N, n, K K n) of H_kl = d2M/du_k du_l over the box and |u| <= s."""
     n, k = jm.c[0].shape[1], jm.c[0].shape[2] // jm.c[0].shape[1]
-    z, r = p
-    first = tf.enclose(tf.solve(p, jm, lay, w, mids), lay, w)
+    z, r, _ = p
+    first = tf.solve_range(p, jm, lay, w, mids)
     r0, r_lin = r.c[0], tf.spread(r, w)
-    rh = iv.add_up_nonneg(iv.mag(iv.matmul((r0, r0), hess, mids)), iv.matmul_up(r_lin, iv.mag(hess)))
+    rh = iv.add_up_nonneg(iv.mag(tf.matmul((r0, r0), hess, mids)), tf.matmul_up_fast(r_lin, iv.mag(hess)))
     rh = rh.reshape(len(r0), n, k, k * n)
-    return first, iv.matmul_up(tf.magnitude(z, lay, w), iv.sum_up(iv.mul_up_nonneg(rh, s), axis=2))
+    return first, tf.matmul_up_fast(tf.magnitude(z, lay, w), tf.sum_up_fast(iv.mul_up_nonneg(rh, s), axis=2))
 
 
 def b_bound(first, widening: np.ndarray, s: float, mid: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -162,11 +162,17 @@ def delta_bound(nom: dict, unc, p, y: np.ndarray, s: float, e3, u0, lay: tf.Layo
     bound = iv.add_up_nonneg(f0, mv(a_mag, iv.add_up_nonneg(e3, u0)))
     if unc is not None:
         q0 = mag(q0)[..., 0]
-        k_part = iv.sub(iv.sub(tf.enclose(mul(mnd, tf.constant(unc["E"])), lay, w), unc["JMd"]), unc["Jgv"])
-        d_ka = block_spread(tf.enclose(inv(tf.constant(k_part)), lay, w), s, n)
-        d_a = block_spread(tf.enclose(inv(tf.constant(unc["Jgv"])), lay, w), s, n)
-        c2 = tf.sub(mul(mnd, inv(tf.constant(unc["Jg"]))), tf.constant(unc["Jgs"]))
-        d_c2 = iv.sum_up(iv.mul_up_nonneg(mag(inv(c2)), s), axis=2)
+        mnd_r = tf.enclose(mnd, lay, w)
+
+        def sr(x):
+            return tf.solve_range(p, x if isinstance(x, tf.Form) else tf.constant(x), lay, w, mids)
+
+        jmd, jgv, jgs = (tf.enclose(unc[k], lay, w) for k in ("JMd", "Jgv", "Jgs"))
+        k_part = iv.sub(iv.sub(tf.matmul(mnd_r, unc["E"], mids), jmd), jgv)
+        d_ka = block_spread(sr(k_part), s, n)
+        d_a = block_spread(sr(unc["Jgv"]), s, n)
+        c2 = iv.sub(tf.matmul(mnd_r, sr(unc["Jg"]), mids), jgs)
+        d_c2 = tf.sum_up_fast(iv.mul_up_nonneg(iv.mag(sr(c2)), s), axis=2)
         w_mag = iv.add_up_nonneg(mag(nom["ddq_d"])[..., 0], e3)
         b_abs = iv.add_up_nonneg(iv.eye_like(y), y)
         first = iv.add_up_nonneg(d_c2, iv.add_up_nonneg(mv(d_ka, w_mag), mv(iv.matmul_up(d_a, b_abs), u0)))
