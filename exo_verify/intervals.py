@@ -63,10 +63,15 @@ def add(a, b):
 
 def mul(a, b):
     """Interval product (general signs)."""
-    p = (a[0] * b[0], a[0] * b[1], a[1] * b[0], a[1] * b[1])
-    lo = np.minimum(np.minimum(p[0], p[1]), np.minimum(p[2], p[3]))
-    hi = np.maximum(np.maximum(p[0], p[1]), np.maximum(p[2], p[3]))
+    lo, hi = _product_hull(a, b)
     return down(lo), up(hi)
+
+
+def _product_hull(a, b):
+    """(min, max) of the four float end products of ``a`` and ``b``, not yet rounded outward."""
+    p = (a[0] * b[0], a[0] * b[1], a[1] * b[0], a[1] * b[1])
+    return (np.minimum(np.minimum(p[0], p[1]), np.minimum(p[2], p[3])),
+            np.maximum(np.maximum(p[0], p[1]), np.maximum(p[2], p[3])))
 
 
 def mul_nonneg(a, b):
@@ -132,9 +137,7 @@ def add_cheap(a, b):
 
 def mul_cheap(a, b):
     """Interval product as :func:`mul`, ends moved outward by :func:`down_cheap` / :func:`up_cheap`."""
-    p = (a[0] * b[0], a[0] * b[1], a[1] * b[0], a[1] * b[1])
-    lo = np.minimum(np.minimum(p[0], p[1]), np.minimum(p[2], p[3]))
-    hi = np.maximum(np.maximum(p[0], p[1]), np.maximum(p[2], p[3]))
+    lo, hi = _product_hull(a, b)
     return down_cheap(lo), up_cheap(hi)
 
 

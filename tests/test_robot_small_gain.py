@@ -72,5 +72,8 @@ def test_rho_of_level_and_largest_level():
         return c <= 3.7
 
     lo, hi = largest_level(check, 1e-6)
-    assert lo <= 3.7 < hi and hi / lo < 1.2 and len(calls) <= 17
+    assert lo <= 3.7 < hi and hi / lo <= 1.1 and len(calls) <= 17
+    assert len(calls) == len(set(calls))
+    fine = largest_level(check, 1e-6, tolerance=1.01)
+    assert fine[0] >= lo and fine[1] <= hi and fine[1] / fine[0] <= 1.01
     assert largest_level(lambda c: False, 1.0) == (None, 1.0)

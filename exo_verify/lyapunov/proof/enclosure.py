@@ -122,23 +122,14 @@ class Evaluator:
 
     def combos(self, s, touch):
         """All (t, sigma) sign assignments a box with side signs s and contact flags must satisfy."""
-        opts = [((-1, 1) if (touch[j] and self.zero_sign[j]) else (s[j],)) for j in range(3)]
-        sw = self.d.sw
-        sig = (-1, 1) if (touch[sw] and self.has_sigma) else (s[sw],)
-        return [(t, sg) for t in product(*opts) for sg in sig]
+        return sign_combos(s, touch, self.zero_sign, self.d.sw, self.has_sigma)
 
     def bounds(self, lo, hi, signs):
         """(lower bound of V, upper bound of worst V-dot) for boxes in u with side signs (N x 3)."""
         n = lo.shape[0]
         vlo = np.empty(n)
         wup = np.empty(n)
-        touch = lo == 0.0
-        code = ((signs > 0).astype(np.int64) * np.array([1, 2, 4])).sum(1) \
-            + (touch.astype(np.int64) * np.array([8, 16, 32])).sum(1)
-        for c in np.unique(code):
-            idx = np.nonzero(code == c)[0]
-            s = tuple(int(x) for x in signs[idx[0]])
-            tch = tuple(bool(x) for x in touch[idx[0]])
+        for idx, s, tch in sign_groups(lo, signs):
             l, h = lo[idx], hi[idx]
             vlo[idx] = self.poly("V", s, s, 1).enclose(l, h)[0]
             best = np.full(idx.size, -np.inf)
@@ -168,3 +159,24 @@ class Evaluator:
     def point_values(self, x, signs):
         """Rigorous (upper bound of V, lower bound of worst V-dot) at points x in u (N x 3), off the planes."""
         return self.side_bounds(x, x, signs, "natural")
+
+
+def sign_combos(s, touch, zero_sign, sw: int, has_sigma: bool) -> list:
+    """The (t, sigma) sign assignments of a box with side signs ``s`` (3,) and contact flags
+    ``touch`` (3,): a coordinate whose box touches 0 takes both signs where a zero power of it
+    carries a sign (``zero_sign``), the switching coordinate ``sw`` both signs of sigma where a term
+    carries sign(s) (``has_sigma``); elsewhere the side sign."""
+    opts = [((-1, 1) if (touch[j] and zero_sign[j]) else (s[j],)) for j in range(3)]
+    sig = (-1, 1) if (touch[sw] and has_sigma) else (s[sw],)
+    return [(t, sg) for t in product(*opts) for sg in sig]
+
+
+def sign_groups(lo, signs):
+    """Yield (indices, side signs, contact flags) of the groups of boxes (lower corners ``lo``,
+    side signs ``signs``, both N x 3) that share side signs and which coordinates touch 0."""
+    touch = lo == 0.0
+    code = ((signs > 0).astype(np.int64) * np.array([1, 2, 4])).sum(1) \
+        + (touch.astype(np.int64) * np.array([8, 16, 32])).sum(1)
+    for c in np.unique(code):
+        idx = np.nonzero(code == c)[0]
+        yield idx, tuple(int(x) for x in signs[idx[0]]), tuple(bool(x) for x in touch[idx[0]])

@@ -18,12 +18,11 @@ Where no candidate is accepted the bound is +inf (resp. 0): never a non-bound.
 from __future__ import annotations
 
 from fractions import Fraction
-from itertools import product
 
 import numpy as np
 
 from ... import intervals as iv
-from ..proof.enclosure import IntervalPoly, fold
+from ..proof.enclosure import IntervalPoly, fold, sign_combos, sign_groups
 from .joint_condition import JointPolynomials
 
 _STEPS = 4
@@ -137,10 +136,8 @@ class JointEvaluator:
         return self._cache[key]
 
     def combos(self, s, touch):
-        opts = [((-1, 1) if (touch[j] and self.zero_sign[j]) else (s[j],)) for j in range(3)]
-        sw = self.d.sw
-        sig = (-1, 1) if (touch[sw] and self.has_sigma) else (s[sw],)
-        return [(t, sg) for t in product(*opts) for sg in sig]
+        """The sign assignments of a box (:func:`..proof.enclosure.sign_combos`)."""
+        return sign_combos(s, touch, self.zero_sign, self.d.sw, self.has_sigma)
 
     def _coupling_upper(self, s, t, sg, l, h, form):
         """Upper bound of alpha |D|^p + eta |u0|^(m-1) (zero when both constants are zero)."""
@@ -181,13 +178,7 @@ class JointEvaluator:
         """(lower bound of V, upper bound of Phi) for boxes in u with side signs (N x 3)."""
         vlo = np.empty(lo.shape[0])
         wup = np.empty(lo.shape[0])
-        touch = lo == 0.0
-        code = ((signs > 0).astype(np.int64) * np.array([1, 2, 4])).sum(1) \
-            + (touch.astype(np.int64) * np.array([8, 16, 32])).sum(1)
-        for c in np.unique(code):
-            idx = np.nonzero(code == c)[0]
-            s = tuple(int(x) for x in signs[idx[0]])
-            tch = tuple(bool(x) for x in touch[idx[0]])
+        for idx, s, tch in sign_groups(lo, signs):
             vlo[idx] = self.poly("V", s, s, 1).enclose(lo[idx], hi[idx])[0]
             wup[idx] = self._phi_upper(s, tch, lo[idx], hi[idx])
         return vlo, wup

@@ -7,7 +7,7 @@ so its section norm rho_j (z = D_rho z~ with z~ on joint j's section, the box of
 integral coordinates and feedback that the model bounds must cover.  Every float in it is an upper bound
 checked in exact rational arithmetic (a region that is too small would void the proof).
 :func:`largest_level` finds the largest c for which a monotone check holds (bisection in log c
-with a fixed number of steps: deterministic).
+until the bracket is within a relative tolerance, at most a fixed number of steps: deterministic).
 """
 
 from __future__ import annotations
@@ -18,8 +18,9 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-#: checks of :func:`largest_level` after the first (each a model-bound evaluation), and its growth factor
-LEVEL_STEPS, LEVEL_GROWTH = 16, 1e4
+#: checks of :func:`largest_level` after the first (each a model-bound evaluation), its growth factor
+#: and the bracket ratio hi / lo at which the bisection stops (1.1 in c is about 1.05 in e1 ~ c^(1/2))
+LEVEL_STEPS, LEVEL_GROWTH, LEVEL_TOLERANCE = 16, 1e4, 1.1
 
 
 def root_upper(x, m: int) -> float:
@@ -80,11 +81,12 @@ def rho_of_level(c, lam_s: Sequence[Fraction], v_min: Sequence[float], m: int) -
 
 
 def largest_level(check: Callable[[float], bool], c_small: float, steps: int = LEVEL_STEPS,
-                  grow: float = LEVEL_GROWTH):
+                  grow: float = LEVEL_GROWTH, tolerance: float = LEVEL_TOLERANCE):
     """(largest c found with check(c) true, smallest c found false or None); check must be monotone.
 
     Starts at c_small (returns (None, c_small) when even that fails), grows by ``grow`` while the
-    check holds, then bisects in log c; at most ``steps`` checks after the first.
+    check holds, then bisects in log c until hi / lo <= ``tolerance``; at most ``steps`` checks after
+    the first.
     """
     if not check(c_small):
         return None, c_small
@@ -96,7 +98,7 @@ def largest_level(check: Callable[[float], bool], c_small: float, steps: int = L
             lo = cand
         else:
             hi = cand
-    while hi is not None and n < steps:
+    while hi is not None and n < steps and hi > tolerance * lo:
         mid = float(np.sqrt(lo * hi))
         n += 1
         if check(mid):
