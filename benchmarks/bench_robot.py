@@ -13,6 +13,7 @@ Prints
    highest rung proven.
 
 Run:  python benchmarks/bench_robot.py [--largest-scale] [--monte-carlo 200]
+      [--gains FILE] [--compensation] [--no-disturbance]   (the loop of exo-verify robot's flags)
 """
 
 from __future__ import annotations
@@ -36,12 +37,13 @@ from exo_verify.symbolic_model import build_model  # noqa: E402
 GAINS = ROOT / "examples" / "gains" / "robot_level_dic.yaml"
 
 
-def ladder(model, gs, sc):
-    print("== 1. the ladder, 5-joint robot, tracking scenario, eq. 31 on, tau = M_nom u ==")
+def ladder(model, gs, sc, compensation=False, disturbance=True):
+    print(f"== 1. the ladder, 5-joint robot, tracking scenario, eq. 31 {'on' if disturbance else 'off'}, "
+          f"tau = M_nom u{' + C_nom dq + G_nom' if compensation else ''} ==")
     reports = []
     for scale in (0.0, 0.1, 1.0):
         t0 = time.perf_counter()
-        rep = verify_robot(model, gs, sc, scale, witness=False)
+        rep = verify_robot(model, gs, sc, scale, compensation, witness=False, disturbance=disturbance)
         wall = time.perf_counter() - t0
         split = ", ".join(f"{k} {v:.1f} s" for k, v in rep.seconds.items())
         print(f"scale {scale:g}: {rep.verdict} in {wall:.1f} s ({split})")
@@ -90,12 +92,15 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--largest-scale", action="store_true")
     ap.add_argument("--monte-carlo", type=int, default=0)
+    ap.add_argument("--gains", default=str(GAINS))
+    ap.add_argument("--compensation", action="store_true")
+    ap.add_argument("--no-disturbance", action="store_true")
     a = ap.parse_args()
     warnings.simplefilter("ignore")
     model, sc = build_model(), get_scenario("tracking")
-    gs = load_gains(GAINS)
+    gs = load_gains(a.gains)
     t0 = time.perf_counter()
-    reports = ladder(model, gs, sc)
+    reports = ladder(model, gs, sc, a.compensation, not a.no_disturbance)
     t_robot = time.perf_counter() - t0
     t_base = baseline(gs)
     print(f"ratio robot-level ladder / per-joint baseline: {t_robot / t_base:.1f}x (the baseline proves less: "
@@ -105,7 +110,11 @@ def main() -> int:
     if a.monte_carlo:
         from exo_verify.lyapunov.robot.evidence import monte_carlo_evidence
 
-        top = [r for r in reports if r.proven][-1]
+        proven = [r for r in reports if r.proven]
+        if not proven:
+            print("\n== 4. Monte Carlo evidence: no rung proven, nothing to test ==")
+            return 0
+        top = proven[-1]
         print(f"\n== 4. Monte Carlo evidence on the highest rung proven (scale {top.uncertainty_scale:g}) ==")
         print(monte_carlo_evidence(model, gs, top, sc, runs=a.monte_carlo).summary())
     return 0

@@ -152,3 +152,70 @@ def test_search_robot_level_writes_only_proven_gains(two_joint, capsys):
     status, out, err = _run(["search", "--controller", "dic", "--robot-level", "--robot", robot,
                              "--uncertainty-scale", "-1"], capsys)
     assert status == 2 and "must be in [0, 1]" in err
+
+
+def test_search_robot_level_with_compensation_and_no_disturbance(two_joint):
+    """The flags reach the bounds, the verdict and the peak-torque simulation: without eq. 31 and with
+    the nominal compensation the perturbation bound is dddq_d alone, so the gains found are smaller."""
+    robot, _, _ = two_joint
+    from exo_verify.simulate.scenarios import get_scenario
+    from exo_verify.symbolic_model import build_model
+    from exo_verify.synthesis.robot_search import search_robot_gains
+
+    model, sc = build_model(str(robot)), get_scenario("tracking", 2)
+    plain = search_robot_gains(model, "dic", sc, 0.0, grid=[(8.0, 8.0, 2.0)])
+    comp = search_robot_gains(model, "dic", sc, 0.0, True, grid=[(8.0, 8.0, 2.0)], disturbance=False)
+    assert comp.report.proven and comp.report.compensation and not comp.report.disturbance
+    assert all(a < b for a, b in zip(comp.gainset.gains["k3"], plain.gainset.gains["k3"]))
+    assert max(comp.peak_torque) < max(plain.peak_torque)
+
+
+def test_gains_far_above_the_bound_get_the_gain_limited_capacity(two_joint):
+    """Without eq. 31 and with compensation the exact model's bound is dddq_d alone, far below what
+    the fixture's gains (scaled for the uncompensated loop) carry: the capacity is then k3 b- / 2.1
+    rather than 2 x the bound, the proof still covers it, and the region is larger than for gains
+    scaled to the bound itself."""
+    robot, gains, _ = two_joint
+    from exo_verify.gains import load_gains
+    from exo_verify.lyapunov.robot.joint_certificates import GAIN_CAP_RATIO
+    from exo_verify.lyapunov.robot.verdict import verify_robot
+    from exo_verify.simulate.scenarios import get_scenario
+    from exo_verify.symbolic_model import build_model
+    from exo_verify.synthesis.robot_search import search_robot_gains
+
+    model, sc = build_model(str(robot)), get_scenario("tracking", 2)
+    big = load_gains(gains)
+    rep = verify_robot(model, big, sc, 0.0, True, witness=False, disturbance=False)
+    assert rep.proven, rep.reason
+    for k3, j in zip(big.gains["k3"], rep.joints):
+        assert j.delta_cap == pytest.approx(k3 * j.b_range[0] / GAIN_CAP_RATIO, rel=1e-12)
+        assert j.delta_bound <= j.delta_cap and j.delta_cap > 10 * j.delta_rest
+    small = search_robot_gains(model, "dic", sc, 0.0, True, grid=[(8.0, 8.0, 2.0)], disturbance=False)
+    assert all(a > b for a, b in zip(rep.initial_box["e1_max"], small.report.initial_box["e1_max"]))
+
+
+def test_monte_carlo_evidence_with_compensation_starts_on_the_asked_e3(two_joint):
+    """L(0) gives the asked e3(0) under each loop's flags (checked against the inverse dynamics), and
+    runs from the boundary of a proven compensated region stay in it, with the measured delta_rest
+    below the bounds."""
+    robot, gains, _ = two_joint
+    from exo_verify.gains import load_gains
+    from exo_verify.lyapunov.robot import evidence as ev
+    from exo_verify.lyapunov.robot.verdict import verify_robot
+    from exo_verify.simulate.disturbance import disturbance_function
+    from exo_verify.simulate.scenarios import get_scenario
+    from exo_verify.symbolic_model import build_model
+
+    model, sc = build_model(str(robot)), get_scenario("tracking", 2)
+    q, dq, ddq = (np.asarray(v).ravel() for v in sc.desired(0.0))
+    e3, p = np.array([0.3, -0.2]), model.p_nominal
+    comp = ev._l0(ev.e3_function(model, sc, True, False), q, dq, p, e3, sc)
+    assert np.allclose(comp, ddq + e3, atol=1e-9)
+    h = np.asarray(model.inverse_dynamics(q, dq, np.zeros(2))).ravel()
+    F = np.asarray(disturbance_function(2)(0.0, q, dq)).ravel()
+    plain = ev._l0(ev.e3_function(model, sc, False, True), q, dq, p, e3, sc)
+    assert np.allclose(plain, ddq + e3 + np.linalg.solve(np.asarray(model.M(q)), h + F), atol=1e-9)
+    rep = verify_robot(model, load_gains(gains), sc, 0.0, True, witness=False, disturbance=False)
+    assert rep.proven, rep.reason
+    out = ev.monte_carlo_evidence(model, load_gains(gains), rep, sc, runs=3)
+    assert out.ok and out.stayed.all() and np.all(out.band < 1e-3), out.summary()

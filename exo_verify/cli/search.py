@@ -28,6 +28,7 @@ def add_arguments(parser):
                         help="with --robot-level: the robot file's uncertainty block times S (default 1)")
     parser.add_argument("--scenario", default="tracking", help="with --robot-level: desired trajectory (default tracking)")
     parser.add_argument("--compensation", action="store_true", help="with --robot-level: torque M_nom u + C_nom dq + G_nom")
+    parser.add_argument("--no-disturbance", action="store_true", help="with --robot-level: switch off the disturbance of eq. 31")
     parser.add_argument("--joints", help="comma list of 1-based joints to synthesise (default all)")
     parser.add_argument("--out", metavar="FILE", help="write the gains file here (certificate beside it)")
     parser.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
@@ -125,7 +126,8 @@ def _robot_level(args) -> int:
     model = build_model(args.robot)
     scenario = get_scenario(args.scenario, model.n)
     say = stage_printer("exo-verify search", args.no_progress, timed=True)
-    res = search_robot_gains(model, args.controller, scenario, args.uncertainty_scale, args.compensation, say=say)
+    res = search_robot_gains(model, args.controller, scenario, args.uncertainty_scale, args.compensation, say=say,
+                             disturbance=not args.no_disturbance)
     result = {"controller": res.controller, "uncertainty_scale": res.uncertainty_scale,
               "candidates": res.candidates, "seconds": res.seconds,
               "gains": None if res.gainset is None else {k: v.tolist() for k, v in res.gainset.gains.items()},

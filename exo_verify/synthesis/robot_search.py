@@ -64,13 +64,15 @@ def scaled_gains(controller: str, normalised, r, beta, mu: float = MARGIN):
 
 def search_robot_gains(model, controller: str, scenario="tracking", uncertainty_scale: float = 1.0,
                        compensation: bool = False, grid=None, say: Optional[Callable[[str], None]] = None,
-                       budget=None) -> RobotSearch:
-    """Search (see the module docstring)."""
+                       budget=None, disturbance: bool = True) -> RobotSearch:
+    """Search (see the module docstring); ``compensation`` and ``disturbance`` (eq. 31) apply to the
+    bounds, the verdicts and the peak-torque simulations alike."""
     from ..gains import GainSet
     from ..lyapunov.proof import ProofBudget
     from ..lyapunov.robot.model_bounds import ModelRegion, model_bounds
     from ..lyapunov.robot.verdict import verify_robot
     from ..simulate.experiments import simulate_gains
+    from ..simulate.loop import LoopOptions
     from ..simulate.scenarios import get_scenario
 
     t0 = time.perf_counter()
@@ -79,7 +81,7 @@ def search_robot_gains(model, controller: str, scenario="tracking", uncertainty_
     sc = get_scenario(scenario, model.n) if isinstance(scenario, str) else scenario
     z = np.zeros(model.n)
     mb = model_bounds(model, sc, ModelRegion(z, z, z, z), uncertainty_scale=uncertainty_scale,
-                      compensation=compensation)
+                      compensation=compensation, disturbance=disturbance)
     out = RobotSearch(controller, float(uncertainty_scale), None, None)
     proven = []
     for cand in (grid or ROBOT_GRID[controller]):
@@ -89,12 +91,14 @@ def search_robot_gains(model, controller: str, scenario="tracking", uncertainty_
             continue
         gs = GainSet(controller, gains, None, f"<robot-level candidate {cand}>")
         say(f"candidate {cand} ({how}): robot-level verdict")
-        rep = verify_robot(model, gs, sc, uncertainty_scale, compensation, budget=budget, say=say, witness=False)
+        rep = verify_robot(model, gs, sc, uncertainty_scale, compensation, budget=budget, say=say, witness=False,
+                           disturbance=disturbance)
         out.candidates.append({"normalised": cand, "verdict": rep.verdict, "reason": rep.reason})
         if rep.proven:
             proven.append((gs, rep))
     for gs, rep in proven:
-        sim = simulate_gains(gs, sc.name, model=model)
+        sim = simulate_gains(gs, sc.name, model=model,
+                             options=LoopOptions(compensation=compensation, disturbance=disturbance))
         peak = sim.metric("max_tau")
         if out.peak_torque is None or float(np.max(peak)) < float(np.max(out.peak_torque)):
             out.gainset, out.report, out.peak_torque = gs, rep, [float(v) for v in peak]

@@ -95,24 +95,22 @@ def _boundary_point(rng, box, j):
     return x
 
 
-def _band(model, gainset, sc, opts):
+def _band(model, gainset, sc, opts, f):
     from ...simulate.loop import simulate
 
+    q, dq = sc.evaluate([0.0])[0][0], sc.evaluate([0.0])[1][0]
     r = simulate(model, sc, gainset.controller, gainset.gains, model.p_nominal, EVIDENCE_DURATION, opts,
-                 np.concatenate([sc.evaluate([0.0])[0][0], sc.evaluate([0.0])[1][0], _l0(model, sc)]))
+                 np.concatenate([q, dq, _l0(f, q, dq, model.p_nominal, np.zeros(model.n), sc)]))
     tail = r.t >= EVIDENCE_DURATION / 2
     return 10 * np.max(np.abs(r.q - r.q_d)[tail], axis=0) + 1e-15
 
 
-def _l0(model, sc):
-    """L(0) that puts the nominal plant exactly on the sliding set at t = 0 (e3(0) = 0)."""
-    q, dq, ddq = (np.asarray(v).ravel() for v in sc.desired(0.0))
-    M = np.asarray(model.M(q))
-    h = np.asarray(model.inverse_dynamics(q, dq, np.zeros(model.n))).ravel()
-    from ...simulate.disturbance import disturbance_function
-
-    F = np.asarray(disturbance_function(model.n)(0.0, q, dq)).ravel()
-    return ddq + np.linalg.solve(M, h + F)
+def _l0(f, q, dq, p, e3, sc):
+    """L(0) that gives e3(0) = ``e3`` on the plant p (e3 = B L + a - ddq_d, from :func:`e3_function`,
+    so the loop's compensation and disturbance flags are those ``f`` was built with)."""
+    _, B, a = (np.asarray(v) for v in f(q, dq, np.zeros(len(q)), 0.0, p))
+    ddq_d = np.asarray(sc.desired(0.0)[2]).ravel()
+    return np.linalg.solve(B, e3 + ddq_d - a.ravel())
 
 
 def monte_carlo_evidence(model, gainset, rep, scenario, runs: int = 200, seed: int = 0) -> Evidence:
@@ -121,7 +119,7 @@ def monte_carlo_evidence(model, gainset, rep, scenario, runs: int = 200, seed: i
 
     opts = LoopOptions(h=EVIDENCE_H, compensation=rep.compensation, disturbance=rep.disturbance)
     f = e3_function(model, scenario, rep.compensation, rep.disturbance)
-    band = _band(model, gainset, scenario, opts)
+    band = _band(model, gainset, scenario, opts, f)
     bound = np.array([j.delta_rest for j in rep.joints])
     rng = np.random.default_rng(seed)
     n = model.n
@@ -132,13 +130,12 @@ def monte_carlo_evidence(model, gainset, rep, scenario, runs: int = 200, seed: i
     u0_fun = ca.Function("u0", [s1, s2], [law.feedback(s1, s2, {g: ca.DM(np.asarray(v, float))
                                                                    for g, v in gainset.gains.items()})])
     inv = {k: np.asarray(rep.region[k]) for k in ("e1_max", "e2_max", "e3_max")}
-    q_d0, dq_d0, ddq_d0 = (np.asarray(v).ravel() for v in scenario.desired(0.0))
+    q_d0, dq_d0, _ = (np.asarray(v).ravel() for v in scenario.desired(0.0))
     for k in range(runs):
         p = model.perturbed_parameters(rng.uniform(-1, 1, 3 * n) * rep.uncertainty_scale)
         x = np.array([_boundary_point(rng, rep.initial_box, j) for j in range(n)])
         q0, dq0 = q_d0 + x[:, 0], dq_d0 + x[:, 1]
-        _, B, a = (np.asarray(v) for v in f(q0, dq0, np.zeros(n), 0.0, p))
-        L0 = np.linalg.solve(B, x[:, 2] + ddq_d0 - a.ravel())
+        L0 = _l0(f, q0, dq0, p, x[:, 2], scenario)
         r = simulate(model, scenario, gainset.controller, gainset.gains, p, EVIDENCE_DURATION, opts,
                      np.concatenate([q0, dq0, L0]))
         inside = np.all(np.abs(r.q - r.q_d) <= band, axis=1)

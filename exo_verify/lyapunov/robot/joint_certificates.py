@@ -21,6 +21,9 @@ from .small_gain import small_gain
 
 #: D_j capacities tried, as multiples of the bound along the trajectory (largest first)
 DELTA_MARGINS = (2.0, 1.3, 1.05)
+#: k3_j b-_j / D_j of the gain-limited capacity, tried first where it exceeds the largest margin
+#: (gains far above the trajectory's bound: the region may then grow until delta reaches it)
+GAIN_CAP_RATIO = 2.1
 #: widening of the b range and of the coupling bounds beyond their values along the trajectory
 B_MARGIN, BETA_MARGIN = 0.25, 0.25
 FAMILIES_AUTO = ("gf6", "gf5", "gf4")
@@ -94,16 +97,16 @@ def joint_certificates(rep, model, gainset, mb0, families, coupled, budget, say)
     n = gainset.n_joints
     k3 = np.asarray(gainset.gains["k3"], float)
     last = None
-    for factor in DELTA_MARGINS:
-        caps = _caps(mb0, k3, factor, rep.uncertainty_scale)
+    attempts = _attempts(mb0, k3, rep.uncertainty_scale)
+    for k, (label, caps) in enumerate(attempts):
         short = [j for j in range(n) if k3[j] * caps[0][0][j] <= caps[2][j]]
-        if short and factor == DELTA_MARGINS[-1]:
+        if short and k == len(attempts) - 1:
             _k3_short(rep, short, k3, caps, mb0)
             return None
         if short:
             continue
         for fam in families:
-            say(f"scale {rep.uncertainty_scale:g}: joint certificates ({fam}, D = {factor:g} x the trajectory bound)")
+            say(f"scale {rep.uncertainty_scale:g}: joint certificates ({fam}, D = {label})")
             found = _family_certificates(rep, gainset, caps, fam, coupled, budget)
             if isinstance(found, str):
                 last = found
@@ -111,6 +114,20 @@ def joint_certificates(rep, model, gainset, mb0, families, coupled, budget, say)
             return (caps, *found, fam, int(found[0][0].degree))
     rep.reason = f"no family proved every joint at the capacities tried (last: {last})"
     return None
+
+
+def _attempts(mb0, k3, scale) -> list:
+    """(label, caps) in the order tried: where the gains allow more than the largest margin, the
+    gain-limited capacity D_j = max(k3_j b-_j / GAIN_CAP_RATIO, DELTA_MARGINS[0] x the trajectory
+    bound) first, then the margins.  Any D_j at least the trajectory bound is valid: the fixed point
+    of the region checks the bounds against the D_j the proofs were made for."""
+    out = [(f"{f:g} x the trajectory bound", _caps(mb0, k3, f, scale)) for f in DELTA_MARGINS]
+    b_cap, beta_cap, widest = out[0][1]
+    gain = np.asarray(k3, float) * b_cap[0] / GAIN_CAP_RATIO
+    if np.all(np.isfinite(widest)) and np.any(gain > widest):
+        out.insert(0, (f"max(k3 b- / {GAIN_CAP_RATIO:g}, {DELTA_MARGINS[0]:g} x the trajectory bound)",
+                       (b_cap, beta_cap, np.maximum(gain, widest))))
+    return out
 
 
 def _k3_short(rep, short, k3, caps, mb0) -> None:
