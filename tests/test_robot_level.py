@@ -209,11 +209,11 @@ def test_monte_carlo_evidence_with_compensation_starts_on_the_asked_e3(two_joint
     model, sc = build_model(str(robot)), get_scenario("tracking", 2)
     q, dq, ddq = (np.asarray(v).ravel() for v in sc.desired(0.0))
     e3, p = np.array([0.3, -0.2]), model.p_nominal
-    comp = ev._l0(ev.e3_function(model, sc, True, False), q, dq, p, e3, sc)
+    comp = ev.initial_integral_state(ev.e3_function(model, sc, True, False), q, dq, p, e3, sc)
     assert np.allclose(comp, ddq + e3, atol=1e-9)
     h = np.asarray(model.inverse_dynamics(q, dq, np.zeros(2))).ravel()
     F = np.asarray(disturbance_function(2)(0.0, q, dq)).ravel()
-    plain = ev._l0(ev.e3_function(model, sc, False, True), q, dq, p, e3, sc)
+    plain = ev.initial_integral_state(ev.e3_function(model, sc, False, True), q, dq, p, e3, sc)
     assert np.allclose(plain, ddq + e3 + np.linalg.solve(np.asarray(model.M(q)), h + F), atol=1e-9)
     rep = verify_robot(model, load_gains(gains), sc, 0.0, True, witness=False, disturbance=False)
     assert rep.proven, rep.reason

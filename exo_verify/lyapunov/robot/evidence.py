@@ -99,13 +99,14 @@ def _band(model, gainset, sc, opts, f):
     from ...simulate.loop import simulate
 
     q, dq = sc.evaluate([0.0])[0][0], sc.evaluate([0.0])[1][0]
+    L0 = initial_integral_state(f, q, dq, model.p_nominal, np.zeros(model.n), sc)
     r = simulate(model, sc, gainset.controller, gainset.gains, model.p_nominal, EVIDENCE_DURATION, opts,
-                 np.concatenate([q, dq, _l0(f, q, dq, model.p_nominal, np.zeros(model.n), sc)]))
+                 np.concatenate([q, dq, L0]))
     tail = r.t >= EVIDENCE_DURATION / 2
     return 10 * np.max(np.abs(r.q - r.q_d)[tail], axis=0) + 1e-15
 
 
-def _l0(f, q, dq, p, e3, sc):
+def initial_integral_state(f, q, dq, p, e3, sc):
     """L(0) that gives e3(0) = ``e3`` on the plant p (e3 = B L + a - ddq_d, from :func:`e3_function`,
     so the loop's compensation and disturbance flags are those ``f`` was built with)."""
     _, B, a = (np.asarray(v) for v in f(q, dq, np.zeros(len(q)), 0.0, p))
@@ -135,7 +136,7 @@ def monte_carlo_evidence(model, gainset, rep, scenario, runs: int = 200, seed: i
         p = model.perturbed_parameters(rng.uniform(-1, 1, 3 * n) * rep.uncertainty_scale)
         x = np.array([_boundary_point(rng, rep.initial_box, j) for j in range(n)])
         q0, dq0 = q_d0 + x[:, 0], dq_d0 + x[:, 1]
-        L0 = _l0(f, q0, dq0, p, x[:, 2], scenario)
+        L0 = initial_integral_state(f, q0, dq0, p, x[:, 2], scenario)
         r = simulate(model, scenario, gainset.controller, gainset.gains, p, EVIDENCE_DURATION, opts,
                      np.concatenate([q0, dq0, L0]))
         inside = np.all(np.abs(r.q - r.q_d) <= band, axis=1)
