@@ -27,7 +27,11 @@ def number(value, where: str) -> float:
             raise InputError(f"{where}: expected a number, got {value!r}") from None
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InputError(f"{where}: expected a number, got {value!r}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:
+        raise InputError(f"{where}: an integer of {value.bit_length()} bits is too large for a "
+                         f"floating-point number") from None
     if not math.isfinite(x):
         raise InputError(f"{where}: must be finite, got {value!r}")
     return x
@@ -46,6 +50,10 @@ def read_yaml(path, kind: str):
         raise InputError(f"{path}: YAML syntax error{where}: {getattr(exc, 'problem', exc)}") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: cannot read the file ({exc})") from None
+    except RecursionError:
+        raise InputError(f"{path}: nested too deeply to read") from None
+    except ValueError as exc:  # e.g. an integer literal longer than Python converts (4300 digits)
+        raise InputError(f"{path}: unreadable value ({str(exc).splitlines()[0]})") from None
 
 
 def _can_create_in(directory: Path) -> bool:

@@ -100,3 +100,42 @@ def test_no_certificate_is_written_when_nothing_is_certified(tmp_path):
     cert = tmp_path / "c.json"
     assert main(["--gains", g, "--certificate", str(cert), "--no-largest-delta"]) == 1
     assert not cert.exists()
+
+
+def _one_error_line(err):
+    lines = [l for l in err.strip().splitlines() if l]
+    return len(lines) == 1 and lines[0].startswith("exo-verify: error:") and "Traceback" not in err
+
+
+@pytest.mark.parametrize("k1", ["1" + "0" * 400, "1" + "0" * 5000])
+def test_integers_too_large_for_a_float_are_unusable_input(tmp_path, capsys, k1):
+    """400 digits overflow float(); 5000 digits exceed what Python converts from text at all."""
+    g = tmp_path / "g.yaml"
+    g.write_text(f"controller: dic\ndelta: 1\ngains:\n  k1: [{k1}]\n  k2: [1.0]\n  k3: [3.0]\n")
+    assert main(["--gains", str(g)]) == 2
+    assert _one_error_line(capsys.readouterr().err)
+
+
+def test_deeply_nested_inputs_are_unusable_input(tmp_path, capsys):
+    deep = 20000
+    g = tmp_path / "g.yaml"
+    g.write_text("controller: dic\ndelta: 1\ngains:\n  k1: " + "[" * deep + "1" + "]" * deep + "\n")
+    assert main(["--gains", str(g)]) == 2
+    assert _one_error_line(capsys.readouterr().err)
+    c = tmp_path / "c.json"
+    c.write_text("[" * deep + "]" * deep)
+    assert main(["check", str(c)]) == 2
+    assert _one_error_line(capsys.readouterr().err)
+
+
+def test_an_unexpected_failure_is_neither_a_verdict_nor_unusable_input(tmp_path, capsys, monkeypatch):
+    """An injected failure inside a stage: exit 3 and one line naming it, never 0, 1 or 2."""
+    import exo_verify.lyapunov as lyapunov
+
+    def broken(*_a, **_k):
+        raise RuntimeError("injected")
+
+    monkeypatch.setattr(lyapunov, "verify_gains", broken)
+    assert main(["--gains", _gains_file(tmp_path / "g.yaml", 5.0)]) == 3
+    err = [l for l in capsys.readouterr().err.strip().splitlines() if not l.startswith("exo-verify [")]
+    assert len(err) == 1 and "internal error (RuntimeError: injected)" in err[0]   # progress lines aside

@@ -62,6 +62,10 @@ def _top_help() -> str:
     return "\n".join(lines)
 
 
+#: exit status of an unexpected failure (0 and 1 are verdicts, 2 unusable input)
+INTERNAL_ERROR = 3
+
+
 def main(argv=None) -> int:
     """Entry point of the ``exo-verify`` console script; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -100,6 +104,12 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("exo-verify: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # noqa: BLE001 -- never 0 or 1: those are verdicts
+        cause = str(exc).splitlines()[0] if str(exc) else ""
+        print(f"exo-verify: internal error ({type(exc).__name__}{': ' + cause if cause else ''}); "
+              f"exit status {INTERNAL_ERROR}, not a verdict -- please report it with the command line",
+              file=sys.stderr)
+        return INTERNAL_ERROR
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -248,6 +248,10 @@ def read_certificate(path) -> list:
     except json.JSONDecodeError as exc:
         raise InputError(f"certificate {path}: invalid JSON at line {exc.lineno} column {exc.colno}: "
                          f"{exc.msg}") from None
+    except RecursionError:
+        raise InputError(f"certificate {path}: nested too deeply to read") from None
+    except ValueError as exc:  # e.g. an integer longer than Python converts (4300 digits)
+        raise InputError(f"certificate {path}: unreadable value ({str(exc).splitlines()[0]})") from None
     if not isinstance(obj, dict):
         raise InputError(f"certificate {path}: expected a JSON object at the top level")
     if obj.get("format") != FORMAT:

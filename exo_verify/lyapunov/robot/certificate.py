@@ -117,7 +117,7 @@ def load_format2(path):
     to :func:`exo_verify.lyapunov.certificate.read_certificate`, which names any problem)."""
     try:
         obj = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError):   # JSONDecodeError is a ValueError
         return None
     return obj if isinstance(obj, dict) and obj.get("format") == FORMAT2 else None
 
