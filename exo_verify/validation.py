@@ -40,6 +40,8 @@ def number(value, where: str) -> float:
 def read_yaml(path, kind: str):
     """Parsed content of a YAML file; ``kind`` names the file in messages ("gains file", ...)."""
     p = Path(path)
+    if p.is_dir():
+        raise InputError(f"{path}: is a directory, expected a {kind}")
     if not p.is_file():
         raise InputError(f"{path}: {kind} not found")
     try:

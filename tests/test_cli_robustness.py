@@ -139,3 +139,19 @@ def test_an_unexpected_failure_is_neither_a_verdict_nor_unusable_input(tmp_path,
     assert main(["--gains", _gains_file(tmp_path / "g.yaml", 5.0)]) == 3
     err = [l for l in capsys.readouterr().err.strip().splitlines() if not l.startswith("exo-verify [")]
     assert len(err) == 1 and "internal error (RuntimeError: injected)" in err[0]   # progress lines aside
+
+
+def test_empty_certificate_path_directory_gains_and_single_error_prefix(tmp_path, capsys):
+    g = _gains_file(tmp_path / "g.yaml", 5.0)
+    for argv in (["--gains", g, "--certificate", ""], ["robot", "--gains", g, "--certificate", ""]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert _one_error_line(err) and "--certificate: empty file name" in err, argv
+    assert main(["--gains", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert _one_error_line(err) and "is a directory" in err
+    assert main([]) == 2
+    err = capsys.readouterr().err
+    assert _one_error_line(err) and err.count("exo-verify") == 1, err
+    assert main(["robot"]) == 2
+    assert capsys.readouterr().err.startswith("exo-verify: error: robot: the following arguments are required")

@@ -38,7 +38,9 @@ class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors become InputError (one line, exit 2)."""
 
     def error(self, message):
-        raise InputError(f"{self.prog}: {message}")
+        # main() prefixes "exo-verify: error:"; only a subcommand's name is added here
+        sub = self.prog[len("exo-verify"):].strip()
+        raise InputError(f"{sub}: {message}" if sub else message)
 
 
 def _module(name: str):

@@ -56,7 +56,7 @@ def _validate(args, model):
     if wants_uncertainty and all(float(max(v)) == 0 for v in model.robot.uncertainty.values()):
         raise InputError(f"{model.robot.source}: the robot has no uncertainty block (every half-width is 0); "
                          f"use --uncertainty-scale 0 or give the file an uncertainty block")
-    if args.certificate:
+    if args.certificate is not None:   # an empty path is refused, not ignored
         from ..validation import check_output_file
 
         check_output_file(args.certificate, "--certificate")

@@ -41,7 +41,7 @@ def _check_options(args):
     options.check_family(args.family)
     options.check_require(args.require)
     budget = options.proof_budget(args)
-    if args.certificate:
+    if args.certificate is not None:   # an empty path is refused, not ignored
         from ..validation import check_output_file
 
         check_output_file(args.certificate, "--certificate")
