@@ -37,6 +37,27 @@ def number(value, where: str) -> float:
     return x
 
 
+class _DuplicateKey(yaml.YAMLError):
+    def __init__(self, key, first, second):
+        super().__init__(f"key '{key}' given twice (lines {first + 1} and {second + 1})")
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing a key given twice in one mapping (PyYAML keeps the last)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            try:
+                if key in seen:
+                    raise _DuplicateKey(key, seen[key], key_node.start_mark.line)
+                seen[key] = key_node.start_mark.line
+            except TypeError:   # an unhashable key: PyYAML's own error names it below
+                continue
+        return super().construct_mapping(node, deep)
+
+
 def read_yaml(path, kind: str):
     """Parsed content of a YAML file; ``kind`` names the file in messages ("gains file", ...)."""
     p = Path(path)
@@ -45,7 +66,9 @@ def read_yaml(path, kind: str):
     if not p.is_file():
         raise InputError(f"{path}: {kind} not found")
     try:
-        return yaml.safe_load(p.read_text())
+        return yaml.load(p.read_text(), Loader=_UniqueKeyLoader)  # noqa: S506 -- a SafeLoader subclass
+    except _DuplicateKey as exc:
+        raise InputError(f"{path}: {exc}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""

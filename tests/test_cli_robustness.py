@@ -155,3 +155,16 @@ def test_empty_certificate_path_directory_gains_and_single_error_prefix(tmp_path
     assert _one_error_line(err) and err.count("exo-verify") == 1, err
     assert main(["robot"]) == 2
     assert capsys.readouterr().err.startswith("exo-verify: error: robot: the following arguments are required")
+
+
+def test_a_key_given_twice_is_refused_with_both_lines(tmp_path, capsys):
+    g = tmp_path / "g.yaml"
+    g.write_text("controller: dic\ndelta: 1\ngains:\n  k1: [5.0]\n  k2: [1.0]\n  k3: [3.0]\n  k1: [6.0]\n")
+    assert main(["--gains", str(g)]) == 2
+    err = capsys.readouterr().err
+    assert _one_error_line(err) and "key 'k1' given twice (lines 4 and 7)" in err
+    robot = tmp_path / "r.yaml"   # the robot file goes through the same reader
+    robot.write_text("name: a\nname: b\n")
+    assert main(["robot", "--gains", _gains_file(tmp_path / "ok.yaml", 5.0), "--robot", str(robot)]) == 2
+    err = capsys.readouterr().err
+    assert _one_error_line(err) and "key 'name' given twice (lines 1 and 2)" in err
