@@ -10,7 +10,8 @@ A gains file is YAML::
       k3: [2.02, 24.8, 25.3, 28.2, 14.7]
 
 Gains of 3-STA and DIC: ``k1, k2, k3``; of NTSMC: ``rho, k1, k2, omega1, omega2``.
-A gain given as a single number applies to every joint.  ``delta`` is the bound on
+A gain given as a single number applies to every joint; a one-value list only when every list has
+one value (next to longer lists it is refused as a likely typo).  ``delta`` is the bound on
 |d f_j/dt| of the lumped perturbation (rad/s^3).  Every problem is reported as an
 :class:`~exo_verify.errors.InputError` naming the file and the field.
 """
@@ -83,11 +84,14 @@ def _vector(value, where: str) -> list:
     return [_number(value, where)]
 
 
-def _broadcast(values: dict, where: str) -> int:
-    lengths = {k: len(v) for k, v in values.items() if len(v) != 1}
+def _broadcast(values: dict, where: str, scalars=()) -> int:
+    """The number of joints: the common length of the lists; a number (``scalars``) applies to every
+    joint, a list of one value only when every list has one (a short list is a likely typo)."""
+    lengths = {k: len(v) for k, v in values.items() if k not in scalars}
     if len(set(lengths.values())) > 1:
         desc = ", ".join(f"{k} has {n}" for k, n in lengths.items())
-        raise InputError(f"{where}: lists of different lengths ({desc})")
+        raise InputError(f"{where}: lists of different lengths ({desc}); give a number, not a list, "
+                         f"for a value that applies to every joint")
     return next(iter(lengths.values()), 1)
 
 
@@ -101,8 +105,11 @@ def parse_delta(value, where: str, n: Optional[int] = None):
         except ValueError:
             raise InputError(f"{where}: expected a number, a list of numbers or 'auto', got {value!r}") from None
     vec = _vector(value, where)
-    if n is not None and len(vec) not in (1, n):
-        raise InputError(f"{where}: {len(vec)} values for {n} joints")
+    scalar = not isinstance(value, (list, tuple))
+    if n is not None and not (scalar or len(vec) == n):
+        plural = "" if len(vec) == 1 else "s"
+        raise InputError(f"{where}: {len(vec)} value{plural} for {n} joints (a number, not a list, applies to "
+                         f"every joint)")
     return np.array(vec if n is None or len(vec) == n else vec * n, dtype=float)
 
 
@@ -134,7 +141,7 @@ def gains_from_dict(data, source: str = "<memory>", controller: Optional[str] = 
         raise InputError(f"{source}: gains: unknown gain(s) {', '.join(unknown)} for controller '{name}' "
                          f"(expected {', '.join(law.gain_names)})")
     values = {g: _vector(raw[g], f"{source}: gains.{g}") for g in law.gain_names}
-    n = _broadcast(values, f"{source}: gains")
+    n = _broadcast(values, f"{source}: gains", [g for g in law.gain_names if not isinstance(raw[g], (list, tuple))])
     gains = {g: np.array(v * n if len(v) == 1 else v, dtype=float) for g, v in values.items()}
     delta = None
     if "delta" in data and data["delta"] is not None:

@@ -168,3 +168,20 @@ def test_a_key_given_twice_is_refused_with_both_lines(tmp_path, capsys):
     assert main(["robot", "--gains", _gains_file(tmp_path / "ok.yaml", 5.0), "--robot", str(robot)]) == 2
     err = capsys.readouterr().err
     assert _one_error_line(err) and "key 'name' given twice (lines 1 and 2)" in err
+
+
+def test_only_a_number_applies_to_every_joint(tmp_path, capsys):
+    """k1: 25.5 next to two-entry lists is every joint; k1: [25.5] is a likely typo and refused."""
+    from exo_verify.gains import gains_from_dict
+
+    both = {"k2": [1.0, 1.1], "k3": [3.0, 3.1]}
+    gs = gains_from_dict({"controller": "dic", "gains": {"k1": 25.5, **both}})
+    assert list(gs.gains["k1"]) == [25.5, 25.5]
+    g = tmp_path / "g.yaml"
+    g.write_text(yaml.safe_dump({"controller": "dic", "gains": {"k1": [25.5], **both}}))
+    assert main(["--gains", str(g)]) == 2
+    err = capsys.readouterr().err
+    assert _one_error_line(err) and "k1 has 1, k2 has 2" in err and "give a number" in err
+    g.write_text(yaml.safe_dump({"controller": "dic", "delta": [2.0], "gains": {"k1": 25.5, **both}}))
+    assert main(["--gains", str(g)]) == 2
+    assert "1 value for 2 joints" in capsys.readouterr().err
