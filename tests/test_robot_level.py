@@ -46,13 +46,19 @@ def _run(argv, capsys):
     return status, out.out, out.err
 
 
-def test_exact_model_is_proven_with_region_and_settling_time(two_joint, capsys):
+def _proven_with_certificate(two_joint, capsys, scale: str, name: str):
+    """(JSON report, certificate path) of `exo-verify robot` at ``scale``, asserted proven."""
     robot, gains, d = two_joint
-    cert = d / "cert0.json"
-    status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", "0", "--json",
+    cert = d / name
+    status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", scale, "--json",
                              "--certificate", cert, "--no-witness"], capsys)
     rep = json.loads(out)
     assert status == 0 and rep["verdict"] == "proven", rep["reason"]
+    return rep, cert
+
+
+def test_exact_model_is_proven_with_region_and_settling_time(two_joint, capsys):
+    rep, cert = _proven_with_certificate(two_joint, capsys, "0", "cert0.json")
     assert rep["settling_time_bound"] > 0 and np.isfinite(rep["settling_time_bound"])
     for key in ("e1_max", "e2_max", "e3_max"):
         assert len(rep["region"][key]) == 2 and all(v > 0 for v in rep["region"][key])
@@ -72,12 +78,7 @@ def test_exact_model_is_proven_with_region_and_settling_time(two_joint, capsys):
 
 @pytest.mark.slow
 def test_uncertain_rung_is_proven_and_its_certificate_survives_only_untampered(two_joint, capsys):
-    robot, gains, d = two_joint
-    cert = d / "cert1.json"
-    status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", "0.1", "--json",
-                             "--certificate", cert, "--no-witness"], capsys)
-    rep = json.loads(out)
-    assert status == 0 and rep["verdict"] == "proven", rep["reason"]
+    rep, cert = _proven_with_certificate(two_joint, capsys, "0.1", "cert1.json")
     for j in rep["joints"]:
         lo, hi = j["b_bounds"]
         assert j["b_range"][0] <= lo <= j["b_sampled"][0] <= j["b_sampled"][1] <= hi <= j["b_range"][1]
@@ -90,7 +91,7 @@ def test_uncertain_rung_is_proven_and_its_certificate_survives_only_untampered(t
     for what, change in tampered:
         obj = json.loads(json.dumps(original))
         change(obj)
-        path = d / "tampered.json"
+        path = cert.parent / "tampered.json"
         path.write_text(json.dumps(obj))
         status, out, err = _run(["check", path], capsys)
         assert status == 1 and "NOT PROVEN" in out, what

@@ -98,7 +98,7 @@ def _boundary_point(rng, box, j):
 def _band(model, gainset, sc, opts, f):
     from ...simulate.loop import simulate
 
-    q, dq = sc.evaluate([0.0])[0][0], sc.evaluate([0.0])[1][0]
+    q, dq, _ = (np.asarray(v).ravel() for v in sc.desired(0.0))
     L0 = initial_integral_state(f, q, dq, model.p_nominal, np.zeros(model.n), sc)
     r = simulate(model, sc, gainset.controller, gainset.gains, model.p_nominal, EVIDENCE_DURATION, opts,
                  np.concatenate([q, dq, L0]))
