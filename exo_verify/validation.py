@@ -118,3 +118,16 @@ def check_output_dir(path, option: str) -> None:
     existing = p if p.exists() else next((a for a in p.resolve().parents if a.exists()), None)
     if existing is None or not existing.is_dir() or not _can_create_in(existing):
         raise InputError(f"{option} {path}: cannot create or write this directory")
+
+
+def json_unique_keys(where: str):
+    """An ``object_pairs_hook`` for :func:`json.loads` refusing a key given twice in one object
+    (the json module keeps the last): InputError naming ``where`` and the key."""
+    def hook(pairs):
+        out = {}
+        for key, value in pairs:
+            if key in out:
+                raise InputError(f"{where}: key {key!r} given twice in one JSON object")
+            out[key] = value
+        return out
+    return hook

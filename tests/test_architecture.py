@@ -95,3 +95,13 @@ def test_no_private_names_cross_a_package():
 @pytest.mark.parametrize("path", _modules(), ids=lambda p: str(p.relative_to(ROOT)))
 def test_modules_stay_small(path):
     assert len(path.read_text().splitlines()) <= 400, f"{path.relative_to(ROOT)}: split it by what it holds"
+
+
+def test_the_independent_checker_imports_nothing_of_the_prover():
+    """exo_verify.lyapunov.independent may import only its own modules (and libraries): not the
+    prover, the controller laws, the exact algebra or the float interval arithmetic."""
+    folder = PACKAGE / "lyapunov" / "independent"
+    for path in sorted(folder.glob("*.py")):
+        for node, mod, _ in _imports(path):
+            assert mod.startswith("exo_verify.lyapunov.independent"), \
+                f"{path.relative_to(ROOT)}:{node.lineno} imports {mod}"

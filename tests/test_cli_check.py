@@ -1,4 +1,7 @@
-"""`exo-verify check OUT.json`: exit 0 all proven, 1 any not (joint and box named), 2 malformed."""
+"""`exo-verify check OUT.json`: exit 0 all proven, 1 any not (joint and box named), 2 malformed.
+
+The certificate is the regression fixture of Table 1 DIC (joint 3 only, a proof of 3,231 recorded
+leaf boxes that the independent checker replays in about half a second)."""
 
 import json
 from fractions import Fraction as F
@@ -8,7 +11,8 @@ import pytest
 
 from exo_verify.cli.main import main
 
-FIXTURE = Path(__file__).parent / "fixtures" / "dic_gf6_certificate.json"
+FIXTURE = Path(__file__).parent / "fixtures" / "regression" / "dic_cert.json"
+STA = Path(__file__).parent / "fixtures" / "sta_gf5_certificate.json"
 
 
 def _write(tmp_path, obj, name="c.json"):
@@ -19,13 +23,16 @@ def _write(tmp_path, obj, name="c.json"):
 
 @pytest.fixture()
 def cert_obj():
-    return json.loads(FIXTURE.read_text())
+    obj = json.loads(FIXTURE.read_text())
+    obj["joints"] = obj["joints"][:1]
+    return obj
 
 
-def test_valid_certificate_exits_0(capsys):
-    assert main(["check", str(FIXTURE)]) == 0
+def test_valid_certificate_exits_0(tmp_path, capsys, cert_obj):
+    assert main(["check", _write(tmp_path, cert_obj)]) == 0
     out = capsys.readouterr().out
-    assert "joint 1: dic" in out and "PROVEN" in out and "1 of 1 joint(s) proven" in out
+    assert "joint 3: dic" in out and "PROVEN by the replay of 3231 recorded boxes" in out
+    assert "1 of 1 joint(s) proven" in out
 
 
 def test_tampered_coefficient_exits_1_naming_joint_and_box(tmp_path, capsys, cert_obj):
@@ -35,7 +42,7 @@ def test_tampered_coefficient_exits_1_naming_joint_and_box(tmp_path, capsys, cer
     assert main(["check", _write(tmp_path, cert_obj)]) == 1
     out = capsys.readouterr().out
     assert "joint 4" in out and "NOT PROVEN" in out
-    assert "joint 4: proof fails on the box e1 in [" in out
+    assert "on a recorded box (root " in out and "x1 in [" in out
 
 
 def test_second_joint_tampered_in_two_joint_file(tmp_path, capsys, cert_obj):
@@ -45,14 +52,18 @@ def test_second_joint_tampered_in_two_joint_file(tmp_path, capsys, cert_obj):
     cert_obj["joints"].append(second)
     assert main(["check", _write(tmp_path, cert_obj)]) == 1
     out = capsys.readouterr().out
-    assert "joint 1: dic" in out and "PROVEN, margin" in out
-    assert "joint 2: proof fails on the box" in out and "1 of 2 joint(s) proven" in out
+    assert "joint 3: dic" in out and "PROVEN by the replay" in out
+    assert "joint 2: dic" in out and "k3=0.9" in out and "NOT PROVEN" in out and "1 of 2 joint(s) proven" in out
 
 
-def test_inflated_recorded_margin_is_not_accepted(tmp_path, capsys, cert_obj):
-    cert_obj["joints"][0]["proof"]["margin"] = 1000.0
-    assert main(["check", _write(tmp_path, cert_obj)]) == 1
-    assert "not reproduced" in capsys.readouterr().out
+def test_recorded_numbers_are_not_used(tmp_path, capsys, cert_obj):
+    """The verdict and the printed bounds come from the replay, not from the recorded numbers."""
+    main(["check", _write(tmp_path, cert_obj)])
+    plain = capsys.readouterr().out
+    proof = cert_obj["joints"][0]["proof"]
+    proof.update(margin=1000.0, v_min=1000.0, vdot_max=-1000.0, n_boxes=1, proven=False, reason="edited")
+    assert main(["check", _write(tmp_path, cert_obj, "edited.json")]) == 0
+    assert capsys.readouterr().out.replace("edited.json", "c.json") == plain
 
 
 @pytest.mark.parametrize("text", ["{broken", json.dumps({"format": "exo-verify-certificate/1", "joints": [{}]})])
@@ -70,7 +81,7 @@ def test_missing_file_exits_2(tmp_path, capsys):
 
 
 def test_two_controller_certificate_exits_0(tmp_path, capsys, cert_obj):
-    sta = json.loads((FIXTURE.parent / "sta_gf5_certificate.json").read_text())["joints"][0]
+    sta = json.loads(STA.read_text())["joints"][0]
     sta["joint"] = 2
     cert_obj["joints"].append(sta)
     assert main(["check", _write(tmp_path, cert_obj)]) == 0

@@ -2,7 +2,9 @@
 
 The fixtures in ``tests/fixtures/regression/`` were written by the command line before the
 pipeline was reorganised into public stages; every verdict, margin, certificate byte and
-printed line must stay the same.  Only wall-clock figures (``seconds`` fields, "1.30 s" in
+printed line must stay the same.  Two changes were made on purpose since: the certificates gained
+the recorded proof tree (``proof.tree``; the files were rewritten after checking that nothing else
+changed), and ``check`` prints the replay of that tree by the independent checker.  Only wall-clock figures (``seconds`` fields, "1.30 s" in
 text) and the location of the examples folder are normalised before comparing.
 """
 

@@ -1,12 +1,14 @@
-"""``exo-verify check OUT.json``: re-verify a certificate file.
+"""``exo-verify check OUT.json``: check a certificate file.
 
-The file's recorded proof fields are not trusted: :func:`exo_verify.lyapunov.check` re-derives
-every joint's V and V-dot from the listed terms and the controller's law and re-runs the
-interval proof on the exact coefficients of the file (the prover's code, not the LP search's).
+A per-joint certificate (format 1) is checked by replaying the proof it records: every leaf box of
+its bisection tree, with the independent checker (:mod:`exo_verify.lyapunov.independent`: its own
+transcription of the error systems, V-dot derived in SymPy, exact rational bounds).  No recorded
+number is trusted and no search is done.  A robot-level certificate (format 2) is re-proven with
+the robot-level prover (which shares the prover's code; see the README).
 
-Exit status: 0 every joint proven; 1 some joint not proven (the joint and a box where the
-proof fails are named), or a recorded margin that the re-run does not reproduce;
-2 unreadable or malformed file.
+Exit status: 0 every joint proven; 1 some joint not proven (the joint, the problem and the recorded
+box where it fails are named); 2 unreadable or malformed file, a family label that does not match
+the terms, Delta or gains outside the supported range.
 """
 
 from __future__ import annotations
@@ -19,38 +21,39 @@ def add_arguments(parser) -> None:
     options.add_proof_budget(parser)
 
 
-def _box(box, coords) -> str:
-    return ", ".join(f"{n} in [{lo:.6g}, {hi:.6g}]" for n, (lo, hi) in zip(coords, box))
+def _exact(x) -> str:
+    """A float as Python's shortest round-trip repr (the exact binary value reads back from it)."""
+    return repr(float(x))
 
 
 def run(args) -> int:
     from ..lyapunov import check, read_certificate
-    from ..lyapunov.terms import COORDINATES
-
-    budget = options.proof_budget(args)
+    from ..lyapunov.checker import family_label, validate_entries
     from ..lyapunov.robot.certificate import load_format2
 
     robot = load_format2(args.certificate)
     if robot is not None:
-        return _check_robot(args, robot, budget)
-    results = check(read_certificate(args.certificate), budget)
+        return _check_robot(args, robot, options.proof_budget(args))
+    entries = read_certificate(args.certificate)
+    validate_entries(entries)
+    results = check(entries)
     status = 0
     for item in results:
         ent, res = item.entry, item.result
         g = ent["gains"]
-        head = (f"joint {ent['joint']}: {ent['controller']} k1={g['k1']:g} k2={g['k2']:g} k3={g['k3']:g} "
-                f"delta={ent['delta']:g} family={ent['family']} ({len(ent['terms'])} terms)")
+        head = (f"joint {ent['joint']}: {ent['controller']} k1={_exact(g['k1'])} k2={_exact(g['k2'])} "
+                f"k3={_exact(g['k3'])} delta={_exact(ent['delta'])} family={family_label(ent)} "
+                f"({len(ent['terms'])} terms, {len(ent['coefficients'])} exact coefficients)")
         if item.ok:
-            print(f"{head}: PROVEN, margin {res.margin:.6g} (V >= {res.v_min:.6g}, worst V-dot <= "
-                  f"{res.vdot_max:.6g}), {res.n_boxes} boxes, {res.seconds:.2f} s")
+            print(f"{head}: PROVEN by the replay of {res.n_leaves} recorded boxes: V >= {float(res.v_min):.6g}, "
+                  f"worst V-dot <= {float(res.vdot_max):.6g} (exact rational bounds)")
             continue
         status = 1
-        print(f"{head}: NOT PROVEN: {item.problem}: {res.reason}")
-        if res.failing_box is not None:
-            print(f"  joint {ent['joint']}: proof fails on the box {_box(res.failing_box, COORDINATES[ent['controller']])}")
+        print(f"{head}: NOT PROVEN: {item.problem}")
     n_ok = sum(1 for item in results if item.ok)
-    print(f"{n_ok} of {len(results)} joint(s) proven; the verdict rests on the interval re-proof "
-          f"of the exact coefficients in {args.certificate}, not on its recorded proof fields")
+    print(f"{n_ok} of {len(results)} joint(s) proven; the verdict rests on the independent replay of the "
+          f"recorded proof trees of {args.certificate} (V-dot re-derived in SymPy, exact rational bounds), "
+          f"not on its recorded numbers")
     return status
 
 

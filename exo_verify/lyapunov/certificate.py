@@ -8,13 +8,19 @@ Layout (format ``exo-verify-certificate/1``)::
                  "terms": [{"e1": ["4/3", "abs"], "e2": ["0", "abs"], "e3": ["0", "abs"]}, ...],
                  "coefficients": ["12345/67108864", ...],
                  "proof": {"proven": true, "margin": 1.2e-06, "v_min": ..., "vdot_max": ...,
-                           "n_boxes": 1234, "seconds": 1.5, "reason": "..."} or null,
+                           "n_boxes": 1234, "seconds": 1.5, "reason": "...",
+                           "tree": {"section": [a1, a2, a3], "half": true,
+                                    "roots": ["0LL", "L", ...]}} or null,
                  "evidence": {...free-form...}}]}
 
 Gains and delta are JSON numbers written with Python's shortest round-trip repr, so the exact
 binary floats that were proven are read back bit for bit.  Coefficients are exact rationals
-"p/q" (or "p").  The ``proof`` block records what the writer proved; ``exo-verify check``
-does not trust it and re-runs the proof (:func:`exo_verify.lyapunov.check.check`).
+"p/q" (or "p").  The ``proof`` block records what the writer proved; its ``tree`` is the proof
+itself: the section's x half-widths, whether only the faces x_k = +a_k are covered, and per
+initial box the bisection tree in pre-order (``0``/``1``/``2`` halve along that coordinate, ``L``
+a leaf; :mod:`exo_verify.lyapunov.proof.tree`).  ``exo-verify check`` trusts none of the numbers
+and replays every leaf box with its own derivation and arithmetic
+(:mod:`exo_verify.lyapunov.independent`).
 
 :func:`read_certificate` validates strictly and raises :class:`InputError` naming the field.
 """
@@ -29,6 +35,7 @@ import tempfile
 from fractions import Fraction
 
 from ..errors import InputError
+from ..validation import json_unique_keys
 from .proof import ProofResult
 from .terms import COORDINATES, Term
 
@@ -39,6 +46,9 @@ _OPTIONAL = {"coordinates", "proof", "evidence"}
 _GAIN_NAMES = ("k1", "k2", "k3")
 _RATIONAL = re.compile(r"^[+-]?\d+(/\d+)?$")
 _PROOF_NUMBERS = ("margin", "v_min", "vdot_max", "seconds")
+_TREE = re.compile(r"^[012L]+$")
+#: largest joint number a certificate may carry (a robot has far fewer joints)
+MAX_JOINT = 1000
 
 
 def _finite_or_none(x):
@@ -52,7 +62,7 @@ def _proof_json(proof: ProofResult | None):
     return {"proven": bool(proof.proven), "margin": _finite_or_none(proof.margin),
             "v_min": _finite_or_none(proof.v_min), "vdot_max": _finite_or_none(proof.vdot_max),
             "n_boxes": int(proof.n_boxes), "seconds": _finite_or_none(proof.seconds),
-            "reason": str(proof.reason)}
+            "reason": str(proof.reason), "tree": proof.tree}
 
 
 def _jsonable(obj):
@@ -131,7 +141,10 @@ def write_certificate(path, entries) -> None:
 def _number(x, where: str, positive: bool = True) -> float:
     if isinstance(x, bool) or not isinstance(x, (int, float)):
         raise InputError(f"{where}: expected a number, got {x!r}")
-    x = float(x)
+    try:
+        x = float(x)
+    except OverflowError:
+        raise InputError(f"{where}: an integer of {len(str(abs(x)))} digits is too large for a float") from None
     if not math.isfinite(x) or (positive and x <= 0):
         raise InputError(f"{where}: expected a finite {'positive ' if positive else ''}number, got {x!r}")
     return x
@@ -156,7 +169,7 @@ def _read_proof(obj, where: str):
     if not isinstance(obj, dict):
         raise InputError(f"{where}: expected an object or null")
     missing = {"proven", "n_boxes", *_PROOF_NUMBERS} - set(obj)
-    extra = set(obj) - {"proven", "n_boxes", "reason", *_PROOF_NUMBERS}
+    extra = set(obj) - {"proven", "n_boxes", "reason", "tree", *_PROOF_NUMBERS}
     if missing:
         raise InputError(f"{where}: missing field(s) {', '.join(sorted(missing))}")
     if extra:
@@ -179,7 +192,24 @@ def _read_proof(obj, where: str):
     if not isinstance(reason, str):
         raise InputError(f"{where}.reason: expected a string")
     return ProofResult(obj["proven"], vals["v_min"], vals["vdot_max"], vals["margin"], n,
-                       vals["seconds"], reason, None)
+                       vals["seconds"], reason, None, _read_tree(obj.get("tree"), f"{where}.tree"))
+
+
+def _read_tree(obj, where: str):
+    if obj is None:
+        return None
+    if not isinstance(obj, dict) or set(obj) != {"section", "half", "roots"}:
+        raise InputError(f"{where}: expected an object with exactly the fields section, half, roots")
+    sec = obj["section"]
+    if not isinstance(sec, list) or len(sec) != 3:
+        raise InputError(f"{where}.section: expected 3 positive numbers")
+    section = [_number(v, f"{where}.section[{i}]") for i, v in enumerate(sec)]
+    if not isinstance(obj["half"], bool):
+        raise InputError(f"{where}.half: expected true or false")
+    roots = obj["roots"]
+    if not isinstance(roots, list) or not all(isinstance(r, str) and _TREE.match(r) for r in roots):
+        raise InputError(f"{where}.roots: expected a list of strings of the characters 0, 1, 2, L")
+    return {"section": section, "half": obj["half"], "roots": roots}
 
 
 def _read_joint(obj, i: int) -> dict:
@@ -193,8 +223,9 @@ def _read_joint(obj, i: int) -> dict:
     if extra:
         raise InputError(f"{where}: unknown field(s) {', '.join(sorted(extra))}")
     joint = obj["joint"]
-    if isinstance(joint, bool) or not isinstance(joint, int) or joint < 1:
-        raise InputError(f"{where}.joint: expected a positive integer (1-based), got {joint!r}")
+    if isinstance(joint, bool) or not isinstance(joint, int) or not 1 <= joint <= MAX_JOINT:
+        shown = joint if not isinstance(joint, int) or abs(joint) < 10 ** 12 else f"an integer of {len(str(joint))} digits"
+        raise InputError(f"{where}.joint: expected a joint number from 1 to {MAX_JOINT}, got {shown!r}")
     controller = obj["controller"]
     if controller not in COORDINATES:
         raise InputError(f"{where}.controller: expected one of {', '.join(COORDINATES)}, got {controller!r}")
@@ -244,7 +275,8 @@ def read_certificate(path) -> list:
         raise InputError(f"certificate {path}: non-finite number {name} is not allowed")
 
     try:
-        obj = json.loads(text, parse_constant=_no_constants)
+        obj = json.loads(text, parse_constant=_no_constants,
+                         object_pairs_hook=json_unique_keys(f"certificate {path}"))
     except json.JSONDecodeError as exc:
         raise InputError(f"certificate {path}: invalid JSON at line {exc.lineno} column {exc.colno}: "
                          f"{exc.msg}") from None

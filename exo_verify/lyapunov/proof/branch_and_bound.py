@@ -34,6 +34,7 @@ from ..closed_loop import CONTROLLERS
 from ..terms import WEIGHTS, Term
 from .enclosure import Evaluator
 from .field import NotProvable, derive
+from .tree import SplitTree
 
 
 @dataclass
@@ -44,7 +45,9 @@ class ProofResult:
     the worst-case V-dot there (both NaN when the proof stopped before bounding); margin =
     min(v_min, -vdot_max) (> 0 iff proven); n_boxes: boxes examined; seconds: wall time;
     reason: what the verdict rests on, or why it failed; failing_box: None or 3 [lo, hi] pairs in
-    the controller's coordinates (DIC: e1, e2, e3; 3-STA: e1, psi, e3).
+    the controller's coordinates (DIC: e1, e2, e3; 3-STA: e1, psi, e3); tree: for a proven result
+    the proof itself, ``{"section": x half-widths (3), "half": only the faces x_k = +a_k,
+    "roots": one :class:`~.tree.SplitTree` string per initial box}``, else None.
     """
 
     proven: bool
@@ -55,6 +58,7 @@ class ProofResult:
     seconds: float
     reason: str
     failing_box: list | None = None
+    tree: dict | None = None
 
 
 @dataclass(frozen=True)
@@ -160,19 +164,22 @@ class BoxSearch:
 
     def __init__(self, ev: Evaluator, boxes, budget: ProofBudget, min_width: float, on_proven=None):
         self.ev, self.budget, self.min_width, self.on_proven = ev, budget, min_width, on_proven
-        self.stack = [boxes]
+        n = boxes[0].shape[0]
+        self.stack = [(*boxes, np.arange(n))]
+        self.tree = SplitTree(n)
         self.v_min, self.w_max, self.n_boxes = math.inf, -math.inf, 0
         self.t0 = time.perf_counter()
 
     def pop(self):
-        lo, hi, sg = self.stack.pop()
+        lo, hi, sg, ids = self.stack.pop()
         if lo.shape[0] > PROOF_BATCH:
-            self.stack.append((lo[PROOF_BATCH:], hi[PROOF_BATCH:], sg[PROOF_BATCH:]))
-            lo, hi, sg = lo[:PROOF_BATCH], hi[:PROOF_BATCH], sg[:PROOF_BATCH]
-        return lo, hi, sg
+            b = PROOF_BATCH
+            self.stack.append((lo[b:], hi[b:], sg[b:], ids[b:]))
+            lo, hi, sg, ids = lo[:b], hi[:b], sg[:b], ids[:b]
+        return lo, hi, sg, ids
 
-    def bound(self, lo, hi, sg):
-        """Bound a batch; returns the undecided boxes with their bounds."""
+    def bound(self, lo, hi, sg, ids):
+        """Bound a batch; returns the undecided boxes (with their node ids) and their bounds."""
         vlo, wup = self.ev.bounds(lo, hi, sg)
         self.n_boxes += lo.shape[0]
         ok = (vlo > 0) & (wup < 0)
@@ -182,7 +189,7 @@ class BoxSearch:
             if self.on_proven is not None:
                 self.on_proven(lo[ok], hi[ok], sg[ok], vlo[ok], wup[ok])
         bad = np.nonzero(~ok)[0]
-        return lo[bad], hi[bad], sg[bad], vlo[bad], wup[bad]
+        return lo[bad], hi[bad], sg[bad], ids[bad], vlo[bad], wup[bad]
 
     def over_budget(self, pending: int) -> Optional[str]:
         """Why the proof stops here (budget spent), or None."""
@@ -196,7 +203,7 @@ class BoxSearch:
                     f"budget alone is deterministic)")
         return None
 
-    def split(self, lo, hi, sg):
+    def split(self, lo, hi, sg, ids):
         width = hi - lo
         j = np.argmax(width, axis=1)
         rows = np.arange(lo.shape[0])
@@ -205,7 +212,9 @@ class BoxSearch:
         hi_a[rows, j] = cut
         lo_b = lo.copy()
         lo_b[rows, j] = cut
-        self.stack.append((np.concatenate([lo, lo_b]), np.concatenate([hi_a, hi]), np.concatenate([sg, sg])))
+        children = self.tree.split(ids, j)
+        self.stack.append((np.concatenate([lo, lo_b]), np.concatenate([hi_a, hi]), np.concatenate([sg, sg]),
+                           children))
 
 
 def counterexample(ev: Evaluator, d, lo, hi, sg):
@@ -245,15 +254,19 @@ class SectionOutcome:
     n_boxes: int
     reason: str = ""
     box: Optional[list] = None
+    tree: Optional[list] = None
 
 
-def search_section(ev, d, even: bool, sec, budget: ProofBudget, on_proven=None) -> SectionOutcome:
+def search_section(ev, d, even: bool, sec, budget: ProofBudget, on_proven=None,
+                   record: bool = False) -> SectionOutcome:
     """Branch and bound of ``ev`` (lower(V) > 0 and upper(W) < 0 on every box) over the section
     box ``sec``; ``ev`` has ``bounds`` and ``point_values`` as :class:`Evaluator`, ``d`` the
-    coordinates (``d.coords``); ``on_proven(lo, hi, signs, vlo, wup)`` sees every proven box."""
+    coordinates (``d.coords``); ``on_proven(lo, hi, signs, vlo, wup)`` sees every proven box; with
+    ``record`` a proven outcome carries the bisection tree (:class:`SplitTree`, one string per initial
+    box of :func:`initial_boxes`)."""
     run = BoxSearch(ev, initial_boxes(half=even, section_box=sec), budget, budget.min_width * min(sec), on_proven)
     while run.stack:
-        lo, hi, sg, vlo, wup = run.bound(*run.pop())
+        lo, hi, sg, ids, vlo, wup = run.bound(*run.pop())
         if lo.shape[0] == 0:
             continue
         v_all, w_all = min(run.v_min, float(vlo.min())), max(run.w_max, float(wup.max()))
@@ -270,8 +283,8 @@ def search_section(ev, d, even: bool, sec, budget: ProofBudget, on_proven=None) 
         if spent is not None:
             i = int(np.argmax(wup))
             return SectionOutcome(False, v_all, w_all, run.n_boxes, spent, to_e_box(lo[i], hi[i], sg[i]))
-        run.split(lo, hi, sg)
-    return SectionOutcome(True, run.v_min, run.w_max, run.n_boxes)
+        run.split(lo, hi, sg, ids)
+    return SectionOutcome(True, run.v_min, run.w_max, run.n_boxes, tree=run.tree.encode() if record else None)
 
 
 def prove(controller: str, gains: Mapping, delta: float, terms: Sequence[Term], coeffs: Sequence,
@@ -296,11 +309,13 @@ def prove(controller: str, gains: Mapping, delta: float, terms: Sequence[Term], 
         return result(False, math.nan, math.nan, 0, f"not provable: {exc}")
     ev = Evaluator(d)
     even, sec = is_even(terms, coeffs), section(delta)
-    out = search_section(ev, d, even, sec, budget)
+    out = search_section(ev, d, even, sec, budget, record=True)
     if not out.proven:
         return result(False, out.v_min, out.w_max, out.n_boxes, out.reason, out.box)
-    return result(True, out.v_min, out.w_max, out.n_boxes,
-                  _proven_reason(d, delta, even, sec, out.n_boxes, out.v_min, out.w_max))
+    res = result(True, out.v_min, out.w_max, out.n_boxes,
+                 _proven_reason(d, delta, even, sec, out.n_boxes, out.v_min, out.w_max))
+    res.tree = {"section": [float(a) for a in sec], "half": bool(even), "roots": out.tree}
+    return res
 
 def enclose_boxes(controller, gains, delta, terms, coeffs, x_lo, x_hi):
     """Rigorous enclosures on boxes given in signed x = (sign(e1)|e1|^(1/3), sign(x2)|x2|^(1/2), e3).

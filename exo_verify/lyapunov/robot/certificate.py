@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import InputError
+from ...validation import json_unique_keys
 from ..certificate import fraction_str, parse_rational
 from ..terms import COORDINATES, Term
 
@@ -116,8 +117,8 @@ def load_format2(path):
     """The parsed object when ``path`` holds a format-2 certificate, else None (other formats are left
     to :func:`exo_verify.lyapunov.certificate.read_certificate`, which names any problem)."""
     try:
-        obj = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError, RecursionError):   # JSONDecodeError is a ValueError
+        obj = json.loads(Path(path).read_text(encoding="utf-8"), object_pairs_hook=json_unique_keys(str(path)))
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError, InputError):  # named by read_certificate
         return None
     return obj if isinstance(obj, dict) and obj.get("format") == FORMAT2 else None
 
@@ -135,7 +136,7 @@ def read_robot_certificate(obj, path) -> tuple:
             raise InputError(f"robot: lambda, eps and beta_cap need one entry per joint ({n})")
         robot = dict(robot, lam=[parse_rational(v, "robot.lambda") for v in robot["lambda"]],
                      eps_exact=[[None if e is None else parse_rational(e, "robot.eps") for e in row] for row in robot["eps"]])
-    except (KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError, ValueError, OverflowError) as exc:
         raise InputError(f"certificate {path}: malformed robot certificate ({exc})") from None
     except InputError as exc:
         raise InputError(f"certificate {path}: {exc}") from None
