@@ -31,6 +31,7 @@ SUBCOMMANDS = {
     "map": ("region_map", "map the certified region in the (k1, k2) plane"),
     "report": ("report", "Delta, synthesised and paper gains, verdicts and metrics in one Markdown report"),
     "robot": ("robot", "robot-level verdict: region of attraction and settling-time bound on the uncertain robot"),
+    "selftest": ("selftest", "IEEE 1788 (ITF1788) test vectors against both interval cores, and the float platform"),
 }
 
 
