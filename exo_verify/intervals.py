@@ -110,6 +110,7 @@ def powers_nonneg(x, max_power: int):
 
 _STEP = 2.0 ** -52
 _TINY = 2.0 ** -1022
+_MAX = float(np.finfo(np.float64).max)
 
 
 def up_cheap(x):
@@ -119,14 +120,18 @@ def up_cheap(x):
     For |x| in [2^k, 2^(k+1)), ulp(x) = 2^(k-52) <= |x| 2^-52 (exact unless it underflows); for
     |x| < 2^-970 the added 2^-1022 (the smallest normal float, chosen so that no subnormal operand
     slows the arithmetic down) is >= ulp(x).  The rounded step is >= ulp(x), and rounding
-    x + step to nearest gives a float >= x + ulp(x) >= succ(x).  Overflow gives inf; -inf gives
-    NaN (no information).
+    x + step to nearest gives a float >= x + ulp(x) >= succ(x).  Overflow gives inf.  An upper end
+    that overflowed to -inf (the exact value is below -MAX) is first replaced by -MAX, a valid
+    upper bound, so finite operands never give a NaN end.
     """
+    x = np.maximum(x, -_MAX)
     return x + (np.abs(x) * _STEP + _TINY)
 
 
 def down_cheap(x):
-    """x - (|x| 2^-52 + 2^-1022): at most the next float below x (mirror of :func:`up_cheap`)."""
+    """x - (|x| 2^-52 + 2^-1022): at most the next float below x (mirror of :func:`up_cheap`; a lower
+    end that overflowed to +inf is first replaced by MAX)."""
+    x = np.minimum(x, _MAX)
     return x - (np.abs(x) * _STEP + _TINY)
 
 
@@ -224,7 +229,7 @@ def pown(a, k: int):
 
 def sqrt(a):
     """Square root on the part of a inside [0, inf) (IEEE sqrt is correctly rounded: one float
-    outward covers it; the lower end is clamped at the true bound 0).  hi < 0 gives NaN ends."""
+    outward covers it; the lower end is clamped at the true bound 0).  hi < 0 gives a NaN upper end."""
     with np.errstate(invalid="ignore"):
         lo = np.maximum(down_cheap(np.sqrt(np.maximum(a[0], 0.0))), 0.0)
         hi = up_cheap(np.sqrt(a[1]))

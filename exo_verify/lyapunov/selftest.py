@@ -14,8 +14,8 @@ lo <= TIGHT.lo and hi >= TIGHT.hi.  The exact core gets the same floats as exact
 exact result, rounded outward to float64 (lo down, hi up), must contain TIGHT.  An empty TIGHT is
 contained in every result.  A NaN end of the float64 core is read as an infinite end (no
 information: the package's convention, :func:`exo_verify.intervals.clean`); such results are
-counted (``nan_ends``), and those from bounded inputs (``nan_from_bounded_inputs``, which the module
-says do not happen) are listed with their vectors.
+counted (``nan_ends``), and one from bounded inputs (``nan_from_bounded_inputs``, which the module
+says cannot happen) fails the vector.
 
 **Skipped** (with a reason): operations a core does not implement, decorated or NaI vectors (the
 cores have no decorations), empty inputs (neither core represents the empty set), unbounded
@@ -159,6 +159,8 @@ def _run_core(name: str, module: str, table: dict, vectors: list, exact: bool) -
                     note = "a NaN end, read as unbounded" if nan else ""
                     tally.nan_ends += nan
                     tally.nan_from_bounded += nan and not unbounded
+                    if nan and not unbounded:
+                        ok, note = False, "a NaN end from bounded inputs"
                     if nan and not unbounded and len(tally.nan_examples) < KEEP_FAILURES:
                         tally.nan_examples.append(f"{vec.where}: {vec.text} -> {_hex_pair(result)}")
             except Skip as why:
