@@ -1,7 +1,8 @@
 """Benchmark of the interval proof (exo_verify.lyapunov.proof) and of `exo-verify check`.
 
 Prints, per proof, the number of boxes and the seconds; then a 5-joint certificate check (the
-fixture joint and four exact homogeneity rescalings of it, L = 64, 1/64, 4096, 1/4096); then the
+fixture joint and four exact homogeneity rescalings of it, L = 64, 1/64, 4096, 1/4096), the
+independent replay against the time the prover took for the same joints; then the
 speed of the vectorised outward-rounded numpy enclosure against the baseline a user would
 otherwise write: a per-box loop with python-flint's arb balls (rigorous as well), measured on
 the same boxes in the same run, with the ratio.
@@ -70,18 +71,26 @@ def main() -> None:
           f"proven={res.proven} boxes={res.n_boxes} seconds={res.seconds:.2f} margin={res.margin:.4g}")
 
     entries = [scaled(entry, L, j + 1) for j, L in enumerate([F(1), F(64), F(1, 64), F(4096), F(1, 4096)])]
+    t_prove = []
+    for ent in entries:
+        t0 = time.perf_counter()
+        ent["proof"] = prove(ent["controller"], ent["gains"], ent["delta"], ent["terms"], ent["coefficients"])
+        t_prove.append(time.perf_counter() - t0)
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "five.json")
         write_certificate(path, entries)
+        size = os.path.getsize(path)
         t0 = time.perf_counter()
         results = check(read_certificate(path))
         total = time.perf_counter() - t0
-    print("== check of a 5-joint certificate (exact rescalings of the fixture joint)")
-    for item in results:
+    print(f"== check of a 5-joint certificate (exact rescalings of the fixture joint; file {size / 1e3:.0f} kB "
+          f"with the proof trees): independent replay against the prover's own proof time")
+    for item, tp in zip(results, t_prove):
         ent, r, problem = item.entry, item.result, item.problem
-        print(f"joint {ent['joint']}: gains {ent['gains']} delta {ent['delta']:g}: proven={r.proven} "
-              f"boxes={r.n_boxes} seconds={r.seconds:.2f}{'' if problem is None else ' ' + problem}")
-    print(f"check total: {total:.2f} s (requirement: <= 60 s)")
+        print(f"joint {ent['joint']}: delta {ent['delta']:g}: replay ok={r.ok} leaves={r.n_leaves}; "
+              f"prove {tp:.2f} s{'' if problem is None else ' ' + problem}")
+    print(f"check total (replay of 5 joints): {total:.2f} s; proving them took {sum(t_prove):.2f} s "
+          f"(ratio replay/prove {total / sum(t_prove):.2f}; requirement: check <= 60 s)")
 
     print("== enclosure speed: vectorised numpy (outward rounding) vs per-box arb loop (baseline)")
     d = derive("dic", entry["gains"], entry["delta"], entry["terms"], entry["coefficients"])

@@ -74,15 +74,15 @@ def test_bounds_contain_casadi_values_inside_recorded_boxes():
     rng = np.random.default_rng(3)
     tree = e["proof"].tree
     checked = 0
-    for (lo, hi, sigma), code in list(zip(roots(tree["section"], tree["half"]), tree["roots"]))[::3]:
+    for (lo, hi, e0, sigma), code in list(zip(roots(tree["section"], tree["half"]), tree["roots"]))[::3]:
         V = ExactPoly(orthant_polys("dic", e["gains"], terms, e["coefficients"], sigma, NAMES)[0])
         Wd = orthant_polys("dic", e["gains"], terms, e["coefficients"], sigma, NAMES)[1]
         for pm in (1, -1):
             W = ExactPoly(restrict(Wd, sigma[0], pm * F(e["delta"])))
-            for blo, bhi in list(leaves(code, lo, hi))[:40]:
-                vl, wu = V.lower(blo, bhi), W.upper(blo, bhi)
+            for blo, bhi, be in list(leaves(code, lo, hi, e0))[:40]:
+                vl, wu = F(*V.lower(blo, bhi, be)), F(*W.upper(blo, bhi, be))
                 for _ in range(3):
-                    u = np.array([float(a) + rng.random() * float(b - a) for a, b in zip(blo, bhi)])
+                    u = np.array([(a + rng.random() * (b - a)) / 2 ** be for a, b in zip(blo, bhi)])
                     z = [sigma[0] * u[0] ** 3, sigma[1] * u[1] ** 2, sigma[2] * u[2]]
                     if min(abs(v) for v in z) == 0:
                         continue
@@ -115,9 +115,17 @@ def test_tree_tampering_is_rejected():
 def test_half_section_needs_an_even_candidate():
     e = _entry(DIC)
     assert e["proof"].tree["half"]
-    odd = type(e["terms"][0])((F(1), F(0), F(0)), ("sgn", "abs", "abs"))   # sgn(e1)|e1|: odd
+    odd = type(e["terms"][0])((F(5, 3), F(0), F(0)), ("sgn", "abs", "abs"))   # sgn(e1)|e1|^(5/3): odd, degree 5
     out = _replay(e, terms=e["terms"] + [odd], coefficients=e["coefficients"] + [F(1, 10 ** 30)])
     assert not out.ok and "V(-z) != V(z)" in out.problem
+
+
+def test_a_candidate_that_is_not_homogeneous_is_not_checkable():
+    """The section argument needs V of one degree: a term of another degree is refused, however small."""
+    e = _entry(DIC)
+    other = type(e["terms"][0])((F(0), F(0), F(4)), ("abs", "abs", "abs"))   # |e3|^4: degree 4, even
+    out = _replay(e, terms=e["terms"] + [other], coefficients=e["coefficients"] + [F(1, 10 ** 30)])
+    assert not out.ok and "not checkable" in out.problem and "degrees [4, 5]" in out.problem
 
 
 def test_edited_claims_are_judged_by_the_boxes(tmp_path, capsys):

@@ -17,8 +17,11 @@ What is verified for one certificate entry (V = sum c_i T_i, gains, Delta, recor
 4. For the half section: V(-z) = V(z) and V-dot(-z; -s, -d) = V-dot(z; s, d) exactly, orthant by
    orthant, so the faces x_k = -a_k carry the same values.
 
+5. Homogeneity, the premise of the section argument: V has one degree m > 0 in x and every V-dot
+   (d = +-Delta fixed, d has weight 0) the degree m - 1, checked on the derived polynomials.
+
 The polynomials come from :mod:`.derivation` (SymPy), the bounds from :mod:`.boxes` (exact
-rationals).  Nothing here imports the prover.
+integers on dyadic boxes).  Nothing here imports the prover.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from fractions import Fraction
 from itertools import product
 from typing import Optional
 
-from .boxes import ExactPoly, fmpq
+from .boxes import ExactPoly, NotHomogeneous, dyadic
 from .derivation import NotCheckable, all_orthants, orthant_polys, restrict
 from .laws import SWITCHING
 
@@ -60,6 +63,8 @@ class _Orthants:
         if sigma not in self.raw:
             self.raw[sigma] = orthant_polys(*self.args, sigma, self.names)
             self.V[sigma] = ExactPoly(self.raw[sigma][0])
+            if self.V[sigma].degree <= 0:
+                raise NotCheckable(f"V has degree {self.V[sigma].degree} in the orthant {sigma}, not > 0")
         return self.raw[sigma]
 
     def v(self, sigma) -> ExactPoly:
@@ -69,47 +74,55 @@ class _Orthants:
     def w(self, sigma, s, d_sign) -> ExactPoly:
         key = (sigma, s, d_sign)
         if key not in self.W:
-            self.W[key] = ExactPoly(restrict(self.polys(sigma)[1], s, d_sign * self.delta))
+            w = ExactPoly(restrict(self.polys(sigma)[1], s, d_sign * self.delta))
+            m = self.V[sigma].degree
+            if w.items and w.degree != m - 1:
+                raise NotCheckable(f"V-dot has degree {w.degree} in the orthant {sigma}, not deg V - 1 = {m - 1}: "
+                                   f"the section argument needs homogeneity")
+            self.W[key] = w
         return self.W[key]
 
 
 def roots(section, half: bool) -> list:
-    """(lo, hi, sigma) of the initial boxes, in the order of the recorded strings: faces k = 0, 1, 2,
-    side signs in the order (+,+,+), (+,+,-), ... (skipping sigma_k < 0 when ``half``)."""
-    a = [fmpq(v) for v in section]
+    """(lo, hi, E, sigma) of the initial boxes [lo, hi] / 2^E (integers), in the order of the recorded
+    strings: faces k = 0, 1, 2, side signs in the order (+,+,+), (+,+,-), ... (skipping sigma_k < 0
+    when ``half``)."""
+    a, e = dyadic(section)
     out = []
     for k in range(3):
         for sigma in product((1, -1), repeat=3):
             if half and sigma[k] < 0:
                 continue
-            lo = [fmpq(0)] * 3
+            lo = [0, 0, 0]
             lo[k] = a[k]
-            out.append((lo, list(a), sigma))
+            out.append((lo, list(a), e, sigma))
     return out
 
 
-def leaves(code: str, lo, hi):
-    """Yield the leaf boxes (lo, hi) of one root's pre-order string; ValueError when malformed."""
-    todo = [(list(lo), list(hi), 0)]
+def leaves(code: str, lo, hi, e: int):
+    """Yield the leaf boxes (lo, hi, E) of one root's pre-order string (a halving doubles the integers
+    and cuts at Lo + Hi, exactly the midpoint); ValueError when malformed."""
+    todo = [(list(lo), list(hi), e, 0)]
     i = 0
     while todo:
         if i >= len(code):
             raise ValueError("the string ends before the tree is complete")
         c = code[i]
         i += 1
-        blo, bhi, depth = todo.pop()
+        blo, bhi, be, depth = todo.pop()
         if c == "L":
-            yield blo, bhi
+            yield blo, bhi, be
             continue
         if c not in "012" or depth >= MAX_DEPTH:
             raise ValueError(f"unexpected {c!r} at position {i}" if c not in "012"
                              else f"deeper than {MAX_DEPTH} halvings")
         j = int(c)
-        cut = (blo[j] + bhi[j]) / 2
-        up_lo, low_hi = list(blo), list(bhi)
+        lo2, hi2 = [2 * v for v in blo], [2 * v for v in bhi]
+        cut = blo[j] + bhi[j]
+        up_lo, low_hi = list(lo2), list(hi2)
         up_lo[j], low_hi[j] = cut, cut
-        todo.append((up_lo, list(bhi), depth + 1))
-        todo.append((list(blo), low_hi, depth + 1))
+        todo.append((up_lo, hi2, be + 1, depth + 1))
+        todo.append((lo2, low_hi, be + 1, depth + 1))
     if i != len(code):
         raise ValueError(f"{len(code) - i} character(s) after the end of the tree")
 
@@ -126,28 +139,38 @@ def _symmetric(orth: _Orthants) -> Optional[str]:
     return None
 
 
+def _less(a, b) -> bool:
+    """a < b for exact pairs (numerator, denominator > 0)."""
+    return a[0] * b[1] < b[0] * a[1]
+
+
 class _Bounds:
     def __init__(self):
         self.v_min, self.w_max, self.n = None, None, 0
 
     def add(self, v, w):
-        self.v_min = v if self.v_min is None else min(self.v_min, v)
-        self.w_max = w if self.w_max is None else max(self.w_max, w)
+        if self.v_min is None or _less(v, self.v_min):
+            self.v_min = v
+        if self.w_max is None or _less(self.w_max, w):
+            self.w_max = w
+
+    def exact(self):
+        return tuple(None if b is None else Fraction(*b) for b in (self.v_min, self.w_max))
 
 
-def _check_leaf(orth, sw, sigma, lo, hi, acc) -> Optional[str]:
-    v = orth.v(sigma).lower(lo, hi)
-    if v <= 0:
+def _check_leaf(orth, sw, sigma, lo, hi, e, acc) -> Optional[str]:
+    v = orth.v(sigma).lower(lo, hi, e)
+    if v[0] <= 0:
         return "V > 0 not shown"
     touch = [lo[j] == 0 for j in range(3)]
     signs = (1, -1) if touch[sw] else (sigma[sw],)
     worst = None
     for s in signs:
         for pm in (1, -1):
-            u = orth.w(sigma, s, pm).upper(lo, hi)
-            if u >= 0:
+            u = orth.w(sigma, s, pm).upper(lo, hi, e)
+            if u[0] >= 0:
                 return f"V-dot < 0 not shown (s = {s:+d}, d = {pm:+d} Delta)"
-            worst = u if worst is None else max(worst, u)
+            worst = u if worst is None or _less(worst, u) else worst
     planes = [j for j in range(3) if touch[j]]
     for flips in product((False, True), repeat=len(planes)):
         if not any(flips):
@@ -160,11 +183,11 @@ def _check_leaf(orth, sw, sigma, lo, hi, acc) -> Optional[str]:
                 fhi[j] = lo[j]
         for s in signs:
             for pm in (1, -1):
-                u = orth.w(tuple(other), s, pm).upper(flo, fhi)
-                if u >= 0:
+                u = orth.w(tuple(other), s, pm).upper(flo, fhi, e)
+                if u[0] >= 0:
                     return f"V-dot < 0 not shown on the face towards the orthant {tuple(other)}"
-                worst = max(worst, u)
-    acc.add(Fraction(int(v.p), int(v.q)), Fraction(int(worst.p), int(worst.q)))
+                worst = u if _less(worst, u) else worst
+    acc.add(v, worst)
     return None
 
 
@@ -186,18 +209,18 @@ def replay(controller, gains, delta, terms, coeffs, names, record) -> Replay:
         if len(boxes) != len(record["roots"]):
             return Replay(False, problem=f"{len(record['roots'])} recorded trees for {len(boxes)} initial boxes")
         acc = _Bounds()
-        for r, ((lo, hi, sigma), code) in enumerate(zip(boxes, record["roots"])):
+        for r, ((lo, hi, e, sigma), code) in enumerate(zip(boxes, record["roots"])):
             try:
-                for blo, bhi in leaves(code, lo, hi):
+                for blo, bhi, be in leaves(code, lo, hi, e):
                     acc.n += 1
-                    bad = _check_leaf(orth, sw, sigma, blo, bhi, acc)
+                    bad = _check_leaf(orth, sw, sigma, blo, bhi, be, acc)
                     if bad is not None:
-                        box = ", ".join(f"x{j + 1} in [{float(a):.6g}, {float(b):.6g}]" for j, (a, b) in
+                        box = ", ".join(f"x{j + 1} in [{a / 2 ** be:.6g}, {b / 2 ** be:.6g}]" for j, (a, b) in
                                         enumerate(zip(blo, bhi)))
-                        return Replay(False, acc.n, acc.v_min, acc.w_max,
+                        return Replay(False, acc.n, *acc.exact(),
                                       f"{bad} on a recorded box (root {r + 1}, orthant {sigma}: {box})")
             except ValueError as exc:
-                return Replay(False, acc.n, acc.v_min, acc.w_max, f"recorded tree {r + 1} is malformed: {exc}")
-    except NotCheckable as exc:
+                return Replay(False, acc.n, *acc.exact(), f"recorded tree {r + 1} is malformed: {exc}")
+    except (NotCheckable, NotHomogeneous) as exc:
         return Replay(False, problem=f"not checkable: {exc}")
-    return Replay(True, acc.n, acc.v_min, acc.w_max)
+    return Replay(True, acc.n, *acc.exact())
