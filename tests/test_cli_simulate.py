@@ -31,7 +31,7 @@ def test_single_controller_json_csv_plots(capsys, tmp_path):
     assert res["metrics"][0]["rmse"] > 0.1   # starts 0.785 rad away
     rows = list(csv.reader(open(csv_path)))
     assert rows[0][:2] == ["t", "q_d1"] and len(rows) == 1 + 501
-    for name in ("tracking.png", "errors.png", "torques.png"):
+    for name in ("tracking_q.png", "tracking_errors.png", "tracking_torques.png"):
         assert (tmp_path / "figs" / name).stat().st_size > 1000
 
 
@@ -49,7 +49,9 @@ def test_rehabilitation_scenario_with_delta_and_monte_carlo(capsys, tmp_path):
                           "--plot", str(tmp_path))
     assert code == 0, err
     assert "Estimated Delta" in out and "Monte Carlo" in out and "4 rollouts" in out
-    assert (tmp_path / "shoulder-rotation.png").exists()
+    for name in ("shoulder-rotation_q.png", "shoulder-rotation_errors.png", "shoulder-rotation_torques.png",
+                 "shoulder-rotation.png"):
+        assert (tmp_path / name).exists()
 
 
 def test_several_gains_files_side_by_side(capsys):

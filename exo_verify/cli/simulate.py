@@ -33,7 +33,8 @@ def add_arguments(parser):
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="simulated time in s (default 10: more than twice the paper's slowest settling time)")
     parser.add_argument("--robot", metavar="FILE", help="robot YAML file (default: the shipped 5-DOF exoskeleton)")
-    parser.add_argument("--plot", metavar="DIR", help="write PNG figures like the paper's Figs. 2-6 into DIR")
+    parser.add_argument("--plot", metavar="DIR", help="write PNG figures like the paper's Figs. 2-6 into DIR, named after the scenario "
+                             "(<scenario>_q.png, _errors.png, _torques.png; <scenario>.png for the exercises)")
     parser.add_argument("--csv", metavar="FILE", help="write the full time series as CSV")
     parser.add_argument("--json", action="store_true", help="print the metrics as JSON instead of tables")
     parser.add_argument("--plant", default="sampled", choices=["sampled", "nominal"],

@@ -127,21 +127,38 @@ def basis_short(r: JointReport) -> str:
     return "no certificate found"
 
 
+#: width of the "paper conditions" column (fits "not evaluable (evaluable part: min margin -0.00563)")
+PAPER_WIDTH = 52
+
+
+def paper_cell(paper) -> str:
+    """The "paper conditions" cell: the status, and the smallest margin at the best coefficients found.
+
+    That margin is over the evaluable conditions only (:mod:`.paper_conditions`); when some conditions
+    are not evaluable the cell says so: "not evaluable (evaluable part: min margin 1.02)".
+    """
+    if paper is None:
+        return "-"
+    pc = {"fail": "fail", "pass": "pass", "not evaluable": "not evaluable"}[paper.status]
+    if np.isfinite(paper.smallest_margin):
+        part = "evaluable part: " if paper.not_evaluable else ""
+        pc += f" ({part}min margin {paper.smallest_margin:.3g})"
+    return pc
+
+
 def _row(r: JointReport) -> str:
-    pc = "-" if r.paper is None else {"fail": "fail", "pass": "pass", "not evaluable": "not evaluable"}[r.paper.status]
-    if r.paper is not None and np.isfinite(r.paper.smallest_margin):
-        pc += f" (min margin {r.paper.smallest_margin:.3g})"
+    pc = paper_cell(r.paper)
     fams = [f for f, d in r.largest_delta_by_family.items() if d is not None and d == r.largest_delta]
     md = "-" if r.largest_delta is None else f"{r.largest_delta:.3g}" + (f" ({fams[0]})" if fams else "")
     g = r.gains
-    return (f"{r.joint:>5}  {g['k1']:>7.4g} {g['k2']:>7.4g} {g['k3']:>7.4g}  {r.delta:>7.4g}  {pc:<34} "
+    return (f"{r.joint:>5}  {g['k1']:>7.4g} {g['k2']:>7.4g} {g['k3']:>7.4g}  {r.delta:>7.4g}  {pc:<{PAPER_WIDTH}} "
             f"{r.verdict:<21} {r.family or '-':<6} {md:>18}  {basis_short(r):<22}")
 
 
 def format_table(reports: List[JointReport]) -> str:
     """Human-readable table, one row per joint, then what each verdict rests on."""
-    head = (f"{'joint':>5}  {'k1':>7} {'k2':>7} {'k3':>7}  {'Delta':>7}  {'paper conditions':<34} {'verdict':<21} "
-            f"{'family':<6} {'max Delta (family)':>18}  {'rests on':<22}")
+    head = (f"{'joint':>5}  {'k1':>7} {'k2':>7} {'k3':>7}  {'Delta':>7}  {'paper conditions':<{PAPER_WIDTH}} "
+            f"{'verdict':<21} {'family':<6} {'max Delta (family)':>18}  {'rests on':<22}")
     lines = [head, "-" * len(head)] + [_row(r) for r in reports] + [""]
     for r in reports:
         lines.append(f"joint {r.joint}: {r.verdict} - {r.rests_on}")

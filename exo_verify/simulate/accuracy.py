@@ -378,6 +378,7 @@ def sampled_accuracy(gainset, scenario: str = "tracking", model=None, periods=DE
         alt = _measure(model, sc, gainset, p, hs, duration, settle_after, check_opts,
                        lambda i: report(len(hs) + i + 1, total))
         check = _integration_check(hs, meas, alt, check_label)
+    loop = f"{replace(options, h=hs[0]).describe(gainset.controller)}; {sc.initial_text()}"
     return AccuracyResult(gainset.controller, gainset.source, sc.name, desc, np.array(hs), duration, settle_after,
-                          sc.period, replace(options, h=hs[0]).describe(), meas, _fits(hs, meas), check,
+                          sc.period, loop, meas, _fits(hs, meas), check,
                           SLIDING_ORDER[gainset.controller], time.perf_counter() - t0)

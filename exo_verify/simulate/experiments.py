@@ -30,8 +30,7 @@ from ..progress import ProgressBar
 from . import metrics as mt
 from .loop import LoopOptions, Rollout, compiled_rollout, n_steps_for, rollout_args, simulate
 from .scenarios import DEFAULT_DURATION, get_scenario
-
-CONTROLLER_LABEL = {"3sta": "3-STA", "dic": "DIC", "ntsmc": "NTSMC"}
+from .torque import CONTROLLER_LABEL
 
 #: The paper's Table 3 (settling time, s) and Table 4 (RMSE rad, max torque N m), joints 1..5.
 PAPER = {
@@ -62,6 +61,7 @@ class SimulationResult:
     plant : str                 which true plant was simulated
     band : float                settling band (rad)
     gains_source : str
+    initial : dict              the scenario's initial state and error (:meth:`.Scenario.initial_json`)
     """
 
     controller: str
@@ -73,6 +73,7 @@ class SimulationResult:
     band: float
     gains_source: str = ""
     extra: dict = field(default_factory=dict)
+    initial: dict = field(default_factory=dict)
 
     def metric(self, name: str) -> np.ndarray:
         """One metric for every joint, shape (n,)."""
@@ -82,7 +83,8 @@ class SimulationResult:
         """Per-joint metrics of this run as a text table."""
         lines = [f"{CONTROLLER_LABEL[self.controller]} in scenario '{self.scenario}' "
                  f"({self.rollout.t[-1]:g} s; plant: {self.plant})",
-                 f"  loop: {self.options.describe()}",
+                 f"  {self.initial.get('text', 'initial state: not recorded')}",
+                 f"  loop: {self.options.describe(self.controller)}",
                  f"  settling time: last time |e| > {self.band:g} rad; chattering: mean |second difference "
                  f"of tau|; energy: sum tau^2 h",
                  f"  {'joint':>5} {'RMSE rad':>10} {'max|tau| Nm':>12} {'settle s':>9} {'chatter Nm':>11} "
@@ -94,7 +96,8 @@ class SimulationResult:
 
     def to_json(self) -> dict:
         return {"controller": self.controller, "scenario": self.scenario, "duration": float(self.rollout.t[-1]),
-                "plant": self.plant, "loop": self.options.describe(), "settling_band": self.band,
+                "plant": self.plant, "initial_state": self.initial, "loop": self.options.describe(self.controller),
+                "settling_band": self.band,
                 "gains": self.gains_source,
                 "metrics": [{k: _json_number(v) for k, v in m.items()} for m in self.metrics],
                 "rollout_seconds": self.rollout.seconds, **self.extra}
@@ -146,7 +149,8 @@ def simulate_gains(gainset, scenario: str = "tracking", model=None, duration: fl
     if not finite:
         desc += "; THE RUN DIVERGED (non-finite states): its metrics are meaningless"
     return SimulationResult(gainset.controller, sc.name, per_joint, r, options, desc, band, gainset.source,
-                            {"build_seconds": r.extra.get("build_seconds", 0.0), "diverged": not finite})
+                            {"build_seconds": r.extra.get("build_seconds", 0.0), "diverged": not finite},
+                            sc.initial_json())
 
 
 def format_comparison(results: list) -> str:
@@ -167,7 +171,8 @@ def format_comparison(results: list) -> str:
 
     w = 19 if with_paper else 16
     out = [f"Scenario '{results[0].scenario}', {results[0].rollout.t[-1]:g} s, plant: {results[0].plant}",
-           f"loop: {results[0].options.describe()}", note, "",
+           results[0].initial.get("text", "initial state: not recorded"),
+           f"loop: {results[0].options.describe([r.controller for r in results])}", note, "",
            f"Table 3 - settling time (s; last time |e| > {results[0].band:g} rad; n.s. = not settled)"
            + ("  ours (paper)" if with_paper else "")]
     out.append(f"{'':8}" + "".join(f"{'Joint ' + str(j + 1):>{w}}" for j in range(n)))
@@ -175,7 +180,7 @@ def format_comparison(results: list) -> str:
         out.append(f"{lab:8}" + "".join(f"{cell(r, 'settling_time', j, '.3f'):>{w}}" for j in range(n)))
     rehab = PAPER_REHAB.get(results[0].scenario)
     if rehab:
-        out.append("paper, section 4.3 (3-STA, its own exercise, model and settling definition): "
+        out.append("paper, section 4.3 (3-STA, its own exercise, initial state, model and settling definition): "
                    + ", ".join(f"joint {j + 1} {v:.3f} s" for j, v in rehab.items()))
     out += ["", "Table 4 - RMSE (rad, eq. 32) and maximum |tau| (N m)" + ("  ours (paper)" if with_paper else "")]
     out.append(f"{'':8}" + "".join(f"{'RMSE ' + lab:>{w}}" for lab in labels)
@@ -285,7 +290,8 @@ def monte_carlo(gainset, n_plants: int = 1000, scenario: str = "tracking", model
         bar(i + m)
     seconds = time.perf_counter() - t0
     desc = (f"Monte Carlo: {CONTROLLER_LABEL[gainset.controller]} in '{sc.name}', {duration:g} s, {n_plants} plants "
-            f"drawn uniformly from the uncertainty set (seed {seed}), {workers} threads; {options.describe()}")
+            f"drawn uniformly from the uncertainty set (seed {seed}), {workers} threads; {sc.initial_text()}; "
+            f"{options.describe(gainset.controller)}")
     return MonteCarloResult(gainset.controller, sc.name, res["rmse"], res["max_tau"], res["settling_time"],
                             seconds, build, desc)
 

@@ -6,12 +6,12 @@ At every sample instant t_k = k h (h = 1 ms by default, the paper's delta of eq.
    of ``quantisation`` rad and noise are both off by default);
 2. controller (:mod:`exo_verify.controllers`, never retyped here):
    e1 = q_m - q_d(t_k), e2 = dq_m - dq_d(t_k), (u, dL/dt) = law.control(e1, e2, L_k, gains);
-3. torque (eq. 7): tau_k = M_nom(q_m) u for 3-STA and DIC, or with ``compensation``
-   tau_k = M_nom(q_m) u + C_nom(q_m, dq_m) dq_m + G_nom(q_m).  NTSMC (ref. [12]) is a
-   model-based law: its u is derived for e2' = u on the nominal model, so its torque is
-   always tau_k = M_nom(q_m) (ddq_d(t_k) + u) + C_nom dq_m + G_nom (the paper does not
-   print it; this is the standard derivation).  Optional saturation |tau| <= torque_limit
-   (off by default);
+3. torque (:mod:`.torque`, which also writes the loop line of every report): tau_k =
+   M_nom(q_m) u for 3-STA and DIC (eq. 7), or with ``compensation`` tau_k = M_nom(q_m) u +
+   C_nom(q_m, dq_m) dq_m + G_nom(q_m).  NTSMC (ref. [12]) is a model-based law: its u is
+   derived for e2' = u on the nominal model, so its torque is always the computed torque
+   tau_k = M_nom(q_m) (ddq_d(t_k) + u) + C_nom dq_m + G_nom (the paper does not print it;
+   this is the standard derivation).  Optional saturation |tau| <= torque_limit (off by default);
 4. the integral state is updated at the sample rate: L_{k+1} = L_k + h dL/dt;
 5. the plant with the true parameters p (eq. 1-2) is integrated over [t_k, t_k + h]
    with tau_k held: ddq = M(q; p)^-1 (tau_k - F_ext(t, q, dq) - C(q, dq; p) dq - G(q; p)),
@@ -43,6 +43,7 @@ from ..controllers import get_law
 from ..errors import InputError
 from .disturbance import disturbance_expr
 from .scenarios import Scenario
+from .torque import describe_torque, torque_law
 
 INTEGRATORS = ("rk4", "cvodes", "idas")
 
@@ -62,7 +63,8 @@ class LoopOptions:
     tol : float
         Relative and absolute tolerance of ``cvodes``/``idas`` (default 1e-10).
     compensation : bool
-        Add the nominal C_nom dq + G_nom to the torque (default False: tau = M_nom u, eq. 7).
+        3-STA/DIC: add the nominal C_nom dq + G_nom to the torque (default False: tau = M_nom u,
+        eq. 7); NTSMC always uses the computed torque (:mod:`.torque`).
     disturbance : bool
         Apply F_ext of eq. 31 (default True).
     torque_limit : float or sequence or None
@@ -102,13 +104,13 @@ class LoopOptions:
             if np.any(~(lim > 0)):
                 raise InputError(f"torque limit must be positive, got {self.torque_limit}")
 
-    def describe(self) -> str:
-        """One line stating every option, for reports."""
+    def describe(self, controllers) -> str:
+        """One line stating every option and the torque law of ``controllers`` (a name or a sequence)."""
         lim = "none" if self.torque_limit is None else f"{self.torque_limit} N m"
         integ = (f"RK4 x{self.substeps} per sample" if self.integrator == "rk4"
                  else f"{self.integrator.upper()} (tol {self.tol:g})")
-        return (f"sampled at {1 / self.h:g} Hz, torque held, {integ}; torque "
-                f"{'M_nom u + C_nom dq + G_nom' if self.compensation else 'M_nom u (eq. 7)'}; "
+        return (f"sampled at {1 / self.h:g} Hz, torque held, {integ}; "
+                f"{describe_torque(controllers, self.compensation)}; "
                 f"disturbance eq. 31 {'on' if self.disturbance else 'off'}; torque limit {lim}; "
                 f"encoder quantisation {self.quantisation:g} rad; measurement noise "
                 f"sigma_q {self.noise_std[0]:g} rad, sigma_dq {self.noise_std[1]:g} rad/s")
@@ -193,12 +195,6 @@ def _integrator(model, n, options: LoopOptions) -> ca.Function:
     return ca.integrator("plant", options.integrator, dae, 0.0, options.h, opts)
 
 
-def model_based(controller: str) -> bool:
-    """True for NTSMC: its law is derived for e2' = u on the nominal model, so its torque is
-    the nominal computed torque tau = M_nom (ddq_d + u) + C_nom dq + G_nom (always)."""
-    return controller == "ntsmc"
-
-
 def step_function(model, scenario: Scenario, controller: str, options: LoopOptions) -> ca.Function:
     """One sample period: ``step(x, t, p, gains, cfg, noise) -> (x_next, tau)``.
 
@@ -224,10 +220,7 @@ def step_function(model, scenario: Scenario, controller: str, options: LoopOptio
     u, dL = law.control(q_meas - q_d, dq_meas - dq_d, L, k)
     M_nom = model.M(q_meas)
     h_nom = model.inverse_dynamics(q_meas, dq_meas, ca.DM.zeros(n))
-    if model_based(controller):
-        tau = ca.mtimes(M_nom, u + ddq_d) + h_nom
-    else:
-        tau = ca.mtimes(M_nom, u) + comp * h_nom
+    tau = torque_law(controller, options.compensation).build(M_nom, u, ddq_d, h_nom, comp)
     tau = ca.fmin(ca.fmax(tau, -lim), lim)
     integ = _integrator(model, n, options)
     xf = integ(x0=ca.vertcat(q, dq), p=ca.vertcat(tau, t, p, dist))["xf"]

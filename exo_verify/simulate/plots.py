@@ -1,8 +1,11 @@
 """PNG figures like the paper's Figs. 2-6 (matplotlib, Agg backend).
 
-* ``tracking.png`` (Fig. 2): q_j and q_d_j per joint, every controller overlaid;
-* ``errors.png`` (Fig. 3): e_j = q_j - q_d_j;
-* ``torques.png`` (Fig. 4): tau_j;
+Every file is named after the scenario it shows (``<scenario>`` = ``tracking``,
+``shoulder-rotation`` or ``reaching``; :func:`figure_names`):
+
+* ``<scenario>_q.png`` (Fig. 2): q_j and q_d_j per joint, every controller overlaid;
+* ``<scenario>_errors.png`` (Fig. 3): e_j = q_j - q_d_j;
+* ``<scenario>_torques.png`` (Fig. 4): tau_j;
 * for the rehabilitation scenarios, ``<scenario>.png`` (Figs. 5-6): tracking, error and
   torque (rows) of the joints the exercise moves (columns).
 
@@ -84,17 +87,23 @@ def _exercise(results, path: Path) -> None:
     _save(fig, path)
 
 
+PER_JOINT = (("q", "tracking", "q (rad)"), ("errors", "errors", "e (rad)"), ("torques", "torques", "tau (N m)"))
+
+
+def figure_names(scenario: str) -> list:
+    """The file names :func:`write_plots` writes for ``scenario``, in order."""
+    names = [f"{scenario}_{suffix}.png" for suffix, _, _ in PER_JOINT]
+    return names + ([f"{scenario}.png"] if scenario != "tracking" else [])
+
+
 def write_plots(results: list, out_dir) -> list:
     """Write the figures of ``results`` (same scenario) into ``out_dir``; returns the paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for what, ylabel in (("tracking", "q (rad)"), ("errors", "e (rad)"), ("torques", "tau (N m)")):
-        p = out / f"{what}.png"
+    names = figure_names(results[0].scenario)
+    paths = [out / name for name in names]
+    for (_, what, ylabel), p in zip(PER_JOINT, paths):
         _per_joint(results, what, p, ylabel)
-        paths.append(p)
-    if results[0].scenario != "tracking":
-        p = out / f"{results[0].scenario}.png"
-        _exercise(results, p)
-        paths.append(p)
+    if len(paths) > len(PER_JOINT):
+        _exercise(results, paths[-1])
     return paths

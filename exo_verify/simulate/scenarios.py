@@ -13,19 +13,24 @@ Joint order (the paper's): 1 shoulder flexion/extension, 2 shoulder abduction/ad
   1 rad (57.3 deg) and therefore leave Table 5's ranges (shoulder abduction below 0 deg,
   elbow below 0 deg): the scenario is the paper's test signal, not an exercise.
 * ``shoulder-rotation`` (section 4.3, Fig. 5): repetitive shoulder internal/external
-  rotation between -60 and +60 deg with the elbow held at 90 deg.
+  rotation between -60 and +60 deg with the elbow held at 90 deg; it starts on its
+  trajectory, q(0) = q_d(0) = [0, 10, -60, 90, 0] deg, dq(0) = dq_d(0) = 0.
 * ``reaching`` (section 4.3, Fig. 6): simultaneous repetitive shoulder flexion (10 to 60
-  deg) and elbow extension (90 to 30 deg), the elbow starting at 90 deg, as when sliding
-  the hand over a table.
+  deg) and elbow extension (90 to 30 deg), as when sliding the hand over a table; it
+  starts on its trajectory with the elbow at 90 deg, q(0) = q_d(0) = [10, 10, 0, 90, 0] deg,
+  dq(0) = dq_d(0) = 0.
 
 The two rehabilitation exercises are built from cubic-polynomial segments
 q(s) = a + (b - a)(3 s^2 - 2 s^3), s = (t - t0)/T, with zero velocity at the knots,
 alternating a -> b -> a.  Because consecutive segments are mirror images, the
 acceleration is continuous at the knots too, so the trajectories are twice
 continuously differentiable (the jerk jumps at the knots; it stays bounded).  They
-stay inside Table 5's ranges.  The paper does not print its exercise amplitudes or
-periods; the values here are this tool's choice.  As in the paper, the initial state
-of the plant is the one of section 4.1 for every scenario.
+stay inside Table 5's ranges, and so do their initial states: each exercise starts on its
+own trajectory (initial error zero, with the integral state at L = 0).  The section 4.1
+initial state is not used for them:
+its shoulder abduction (-36 deg) lies outside Table 5.  The paper does not print its exercise
+amplitudes, periods or initial states; the values here are this tool's choice.
+:meth:`Scenario.initial_text` states the initial state and error in every report.
 """
 
 from __future__ import annotations
@@ -52,7 +57,7 @@ TABLE5_DEG = np.array([
 ])
 TABLE5_RAD = np.deg2rad(TABLE5_DEG)
 
-#: Initial state of section 4.1 (rad), used by every scenario as in the paper.
+#: Initial state of section 4.1 (rad), the ``tracking`` scenario's.
 Q0_PAPER = np.array([-math.pi / 4, -math.pi / 5, math.pi / 6, math.pi / 4, math.pi / 5])
 
 SCENARIOS = ("tracking", "shoulder-rotation", "reaching")
@@ -79,6 +84,8 @@ class Scenario:
         0-based indices of the joints the exercise moves (for plots).
     period : float
         The desired trajectory repeats with this period (s): q_d(t + period) = q_d(t) for all t >= 0.
+    initial_source : str
+        Where ``q0``, ``dq0`` come from, for reports (e.g. "section 4.1"; "" = on the trajectory).
     """
 
     name: str
@@ -90,16 +97,42 @@ class Scenario:
     inside_table5: bool
     moving: tuple = field(default=())
     period: float = 2 * math.pi
+    initial_source: str = ""
 
     @property
     def n(self) -> int:
         return len(self.q0)
+
+    def initial_error(self) -> tuple:
+        """(q(0) - q_d(0) rad, dq(0) - dq_d(0) rad/s), each shape (n,)."""
+        q_d, dq_d, _ = (np.asarray(v, dtype=float).ravel() for v in self.desired(0.0))
+        return self.q0 - q_d, self.dq0 - dq_d
+
+    def initial_text(self) -> str:
+        """The plant's initial state and its error from the trajectory, in degrees, for reports."""
+        e, de = self.initial_error()
+        q, dq = _deg(self.q0), _deg(self.dq0)
+        if not np.any(e) and not np.any(de):
+            return f"initial state on the trajectory: q(0) = q_d(0) = {q} deg, dq(0) = dq_d(0) = {dq} deg/s"
+        src = f" ({self.initial_source})" if self.initial_source else ""
+        return (f"initial state{src}: q(0) = {q} deg, dq(0) = {dq} deg/s; initial error "
+                f"q(0) - q_d(0) = {_deg(e)} deg, dq(0) - dq_d(0) = {_deg(de)} deg/s")
+
+    def initial_json(self) -> dict:
+        """The initial state and error (rad, rad/s) with :meth:`initial_text`, for JSON reports."""
+        e, de = self.initial_error()
+        return {"q": self.q0.tolist(), "dq": self.dq0.tolist(), "error_q": e.tolist(), "error_dq": de.tolist(),
+                "text": self.initial_text()}
 
     def evaluate(self, t) -> tuple:
         """Desired (q_d, dq_d, ddq_d) on the time grid ``t`` (shape (N,)): three ndarrays (N, n)."""
         t = np.asarray(t, dtype=float).reshape(1, -1)
         f = self.desired.map(t.shape[1])
         return tuple(np.asarray(v).T for v in f(t))
+
+
+def _deg(v) -> str:
+    return "[" + ", ".join(f"{x:.4g}" for x in np.degrees(v) + 0.0) + "]"
 
 
 def _function(name: str, t: ca.SX, q: ca.SX) -> tuple:
@@ -132,7 +165,7 @@ def tracking(n: int = 5) -> Scenario:
     q0 = _initial(n)
     return Scenario("tracking", q0, np.zeros(n), desired, jerk,
                     "eq. 30: q_d_j = sin(t + (j-1) pi/5), q(0) of section 4.1 (leaves Table 5's ranges)",
-                    False, tuple(range(n)), 2 * math.pi)
+                    False, tuple(range(n)), 2 * math.pi, "section 4.1")
 
 
 def shoulder_rotation(n: int = 5) -> Scenario:
@@ -142,7 +175,8 @@ def shoulder_rotation(n: int = 5) -> Scenario:
     d = math.radians
     q = ca.vertcat(d(0.0), d(10.0), cubic_oscillation(t, d(-60.0), d(60.0), 2.0), d(90.0), d(0.0))
     desired, jerk = _function("shoulder_rotation", t, q)
-    return Scenario("shoulder-rotation", _initial(n), np.zeros(n), desired, jerk,
+    q0, dq0 = _on_trajectory(desired)
+    return Scenario("shoulder-rotation", q0, dq0, desired, jerk,
                     "shoulder internal/external rotation -60 <-> +60 deg, cubic segments of 2 s; "
                     "elbow held at 90 deg, shoulder flexion 0 deg, abduction 10 deg, wrist 0 deg",
                     True, (2, 3), 4.0)
@@ -156,7 +190,8 @@ def reaching(n: int = 5) -> Scenario:
     q = ca.vertcat(cubic_oscillation(t, d(10.0), d(60.0), 2.5), d(10.0), d(0.0),
                    cubic_oscillation(t, d(90.0), d(30.0), 2.5), d(0.0))
     desired, jerk = _function("reaching", t, q)
-    return Scenario("reaching", _initial(n), np.zeros(n), desired, jerk,
+    q0, dq0 = _on_trajectory(desired)
+    return Scenario("reaching", q0, dq0, desired, jerk,
                     "reaching: shoulder flexion 10 <-> 60 deg with elbow 90 <-> 30 deg (starts at 90), "
                     "cubic segments of 2.5 s; abduction 10 deg, rotation 0 deg, wrist 0 deg",
                     True, (0, 3), 5.0)
@@ -166,6 +201,12 @@ def _initial(n: int) -> np.ndarray:
     if n <= len(Q0_PAPER):
         return Q0_PAPER[:n].copy()
     return np.resize(Q0_PAPER, n)
+
+
+def _on_trajectory(desired: ca.Function) -> tuple:
+    """(q_d(0), dq_d(0)): the initial state of an exercise that starts on its trajectory."""
+    q_d, dq_d, _ = desired(0.0)
+    return np.asarray(q_d, dtype=float).ravel(), np.asarray(dq_d, dtype=float).ravel()
 
 
 def _need5(n: int, name: str) -> None:

@@ -109,8 +109,9 @@ def write_markdown(rep: Report, out_dir) -> Path:
           f"Files: gains `{rep.figures['files']['gains'].name}`, certificate "
           f"`{rep.figures['files']['certificate'].name}` (re-check with `exo-verify check`).", "",
           "## Tracking scenario (section 4.1, eq. 30)", "",
-          f"Plant: {rep.sim_synth.plant}; loop: {rep.sim_synth.options.describe()}; settling band "
-          f"{rep.sim_synth.band:g} rad.", "",
+          f"Plant: {rep.sim_synth.plant}; {rep.sim_synth.initial['text']}; "
+          f"loop: {rep.sim_synth.options.describe(rep.sim_synth.controller)}; settling band {rep.sim_synth.band:g} rad.",
+          "",
           "| joint | RMSE synth (rad) | RMSE paper (rad) | settling synth (s) | settling paper (s) | "
           "max abs tau synth (N m) | max abs tau paper (N m) |",
           "|---|---|---|---|---|---|---|"]
