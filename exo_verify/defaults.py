@@ -24,8 +24,6 @@ PROOF_TIME_LIMIT = None
 #: Largest certifiable Delta: bisection stops at this relative bracket or after this many searches.
 LARGEST_DELTA_REL_TOL = 0.05
 LARGEST_DELTA_MAX_SEARCHES = 8
-#: `check`: a recorded margin larger than the re-proven one by more than this factor is a problem.
-CHECK_MARGIN_RTOL = 1e-6
 
 # --- simulation ------------------------------------------------------------------------------
 #: Sample period of the controller (s): the paper's 1 ms.

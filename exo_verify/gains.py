@@ -27,7 +27,7 @@ import yaml
 
 from .controllers import LAWS
 from .errors import InputError
-from .validation import number, read_yaml
+from .validation import number, read_yaml, unknown_keys
 
 ALLOWED_TOP = ("controller", "delta", "gains")
 
@@ -117,9 +117,9 @@ def gains_from_dict(data, source: str = "<memory>", controller: Optional[str] = 
     """Validate a parsed gains mapping; ``controller`` (from the command line) must agree."""
     if not isinstance(data, dict):
         raise InputError(f"{source}: expected a mapping with keys controller, gains (and optionally delta)")
-    extra = sorted(set(data) - set(ALLOWED_TOP))
+    extra = unknown_keys(data, ALLOWED_TOP)
     if extra:
-        raise InputError(f"{source}: unknown key(s) {', '.join(map(str, extra))}; allowed: {', '.join(ALLOWED_TOP)}")
+        raise InputError(f"{source}: unknown key(s) {', '.join(extra)}; allowed: {', '.join(ALLOWED_TOP)}")
     for key in ("controller", "gains"):
         if key not in data:
             raise InputError(f"{source}: missing key '{key}'")

@@ -37,13 +37,38 @@ def number(value, where: str) -> float:
     return x
 
 
+def unknown_keys(mapping: dict, allowed) -> list:
+    """The keys of ``mapping`` not in ``allowed``, as sorted text.
+
+    YAML keys may be numbers, null or booleans next to strings (``1: x``, ``~: y``): they are
+    compared by their text, never by ``<`` across types.
+    """
+    return sorted(str(k) for k in mapping if k not in allowed)
+
+
 class _DuplicateKey(yaml.YAMLError):
     def __init__(self, key, first, second):
         super().__init__(f"key '{key}' given twice (lines {first + 1} and {second + 1})")
 
 
+class _LoneSurrogate(yaml.YAMLError):
+    def __init__(self, line):
+        super().__init__(f"line {line + 1}: a \\u escape of a lone surrogate (U+D800-U+DFFF) is not text; "
+                         f"write the character itself or a \\U escape")
+
+
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """PyYAML's safe loader, refusing a key given twice in one mapping (PyYAML keeps the last)."""
+    """PyYAML's safe loader, refusing a key given twice in one mapping (PyYAML keeps the last) and text
+    that is not Unicode (a ``"\\ud800"`` escape: it could not be printed or written)."""
+
+    def construct_scalar(self, node):
+        value = super().construct_scalar(node)
+        if isinstance(value, str) and any("\ud800" <= c <= "\udfff" for c in value):
+            try:   # a UTF-16 pair written as two escapes (as JSON writers do) is one character
+                value = value.encode("utf-16", "surrogatepass").decode("utf-16")
+            except UnicodeDecodeError:
+                raise _LoneSurrogate(node.start_mark.line) from None
+        return value
 
     def construct_mapping(self, node, deep=False):
         seen = {}
@@ -58,8 +83,20 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep)
 
 
+def refuse_special_file(path, kind: str) -> None:
+    """InputError for an empty path (``Path("")`` is the current directory), or one that exists but is
+    neither a regular file nor a directory: reading a FIFO (or ``/dev/stdin``) would wait for a writer
+    that never comes."""
+    if str(path) == "":
+        raise InputError(f"empty file name given for the {kind}")
+    p = Path(path)
+    if p.exists() and not p.is_file() and not p.is_dir():
+        raise InputError(f"{path}: not a regular file (a FIFO, device or socket), expected a {kind}")
+
+
 def read_yaml(path, kind: str):
     """Parsed content of a YAML file; ``kind`` names the file in messages ("gains file", ...)."""
+    refuse_special_file(path, kind)
     p = Path(path)
     if p.is_dir():
         raise InputError(f"{path}: is a directory, expected a {kind}")
@@ -67,7 +104,7 @@ def read_yaml(path, kind: str):
         raise InputError(f"{path}: {kind} not found")
     try:
         return yaml.load(p.read_text(), Loader=_UniqueKeyLoader)  # noqa: S506 -- a SafeLoader subclass
-    except _DuplicateKey as exc:
+    except (_DuplicateKey, _LoneSurrogate) as exc:
         raise InputError(f"{path}: {exc}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)

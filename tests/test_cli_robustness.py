@@ -185,3 +185,86 @@ def test_only_a_number_applies_to_every_joint(tmp_path, capsys):
     g.write_text(yaml.safe_dump({"controller": "dic", "delta": [2.0], "gains": {"k1": 25.5, **both}}))
     assert main(["--gains", str(g)]) == 2
     assert "1 value for 2 joints" in capsys.readouterr().err
+
+
+def test_keys_of_mixed_types_are_named_not_compared(tmp_path, capsys):
+    """Found by tests/test_fuzz_inputs.py: `1: x` next to a text key made sorting the unknown keys fail."""
+    g = tmp_path / "g.yaml"
+    g.write_text("controller: dic\ndelta: 1\ngains: {k1: [5.0], k2: [1.0], k3: [3.0]}\n1: x\n~: y\nfoo: z\n")
+    assert main(["--gains", str(g)]) == 2
+    err = capsys.readouterr().err
+    assert _one_error_line(err) and "unknown key(s) 1, None, foo" in err
+    robot = tmp_path / "r.yaml"
+    good = _gains_file(tmp_path / "ok.yaml", 5.0)
+    for text, where in (("name: a\n1: x\nfoo: y\n", "unknown field(s) 1, foo"),
+                        ("name: a\ngravity: [0, 0, -9.81]\nconvention: dh\nlinks:\n  - {name: l, 2: x, foo: y}\n",
+                         "links[0]: unknown field(s) 2, foo")):
+        robot.write_text(text)
+        for argv in (["model", "--robot", str(robot)], ["robot", "--gains", good, "--robot", str(robot)]):
+            assert main(argv) == 2, argv
+            err = capsys.readouterr().err
+            assert _one_error_line(err) and where in err, err
+
+
+def test_lone_surrogate_escapes_are_unusable_input(tmp_path, capsys):
+    """Found by tests/test_fuzz_inputs.py: a robot named "\\ud800" could not be printed or written (exit 3)."""
+    robot = tmp_path / "r.yaml"
+    from exo_verify.symbolic_model.robot import default_robot_path
+
+    text = default_robot_path().read_text()
+    first = next(line for line in text.splitlines() if line.startswith("name:"))
+    robot.write_text(text.replace(first, 'name: "arm \\ud800"', 1))
+    out = tmp_path / "c"
+    for argv in (["model", "--robot", str(robot)], ["codegen", "--out", str(out), "--robot", str(robot)]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert _one_error_line(err) and "lone surrogate" in err, err
+    assert not out.exists()
+    g = tmp_path / "g.yaml"   # a UTF-16 pair written as two escapes is one character, not an error
+    g.write_text('controller: dic\ndelta: 1\ngains: {k1: [5.0], k2: [1.0], k3: [3.0], "\\ud83d\\ude00": 1}\n')
+    assert main(["--gains", str(g)]) == 2
+    assert "unknown gain(s) \U0001F600" in capsys.readouterr().err
+
+
+def test_a_fifo_as_input_is_refused_not_waited_on(tmp_path, capsys):
+    """`exo-verify check FIFO` used to block in the read for ever; gains and robot files said 'not found'."""
+    import os
+
+    fifo = tmp_path / "in.fifo"
+    os.mkfifo(fifo)
+    for argv, kind in ((["check", str(fifo)], "certificate file"), (["--gains", str(fifo)], "gains file"),
+                       (["model", "--robot", str(fifo)], "robot file")):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert _one_error_line(err) and f"not a regular file (a FIFO, device or socket), expected a {kind}" in err
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("controller", ["3sta"], "joints[0].controller: expected one of"),
+    ("proof.margin", 10 ** 400, "joints[0].proof.margin: an integer of 401 digits is too large for a float"),
+])
+def test_malformed_certificate_fields_found_by_fuzzing(tmp_path, capsys, field, value, message):
+    """Found by tests/test_fuzz_inputs.py: a list as controller (unhashable) and a 400-digit recorded
+    margin (OverflowError) were internal errors (exit 3)."""
+    from pathlib import Path
+
+    cert = json.loads((Path(__file__).parent / "fixtures" / "sta_gf5_certificate.json").read_text())
+    *parents, last = ["joints", 0, *field.split(".")]
+    target = cert
+    for key in parents:
+        target = target[key]
+    target[last] = value
+    path = tmp_path / "c.json"
+    path.write_text(json.dumps(cert))
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert _one_error_line(err) and message in err, err
+
+
+def test_an_empty_input_path_is_named_as_such(capsys):
+    """`--gains ""` read as Path("") is the current directory: it said ": is a directory"."""
+    for argv, kind in ((["--gains", ""], "gains file"), (["model", "--robot", ""], "robot file"),
+                       (["check", ""], "certificate file")):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert _one_error_line(err) and f"empty file name given for the {kind}" in err, err

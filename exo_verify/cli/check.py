@@ -30,7 +30,9 @@ def run(args) -> int:
     from ..lyapunov import check, read_certificate
     from ..lyapunov.checker import family_label, validate_entries
     from ..lyapunov.robot.certificate import load_format2
+    from ..validation import refuse_special_file
 
+    refuse_special_file(args.certificate, "certificate file")   # a FIFO would block the read below
     robot = load_format2(args.certificate)
     if robot is not None:
         return _check_robot(args, robot, options.proof_budget(args))

@@ -16,7 +16,7 @@ Stages and results:
   deterministic :class:`ProofBudget`.
 * :func:`largest_delta` -> :class:`LargestDelta`.
 * :func:`verify_joint` -> :class:`JointReport`; :func:`verify_gains` -> :class:`GainsReport`.
-* :func:`check` -> list of :class:`CheckedJoint`: re-proof of a certificate file.
+* :func:`check` -> list of :class:`CheckedJoint`: the independent replay of a certificate's recorded proofs.
 * :func:`refute`, :func:`evaluate_paper_conditions`, :func:`family_terms`, :func:`scale_gains`.
 
 Heavy modules (CasADi, cvxpy) are imported on first use.

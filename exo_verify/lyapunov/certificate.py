@@ -186,8 +186,8 @@ def _read_proof(obj, where: str):
             vals[k] = float("nan")
         elif isinstance(v, bool) or not isinstance(v, (int, float)):
             raise InputError(f"{where}.{k}: expected a number or null")
-        else:
-            vals[k] = float(v)
+        else:   # an integer too large for a float is refused, not an OverflowError
+            vals[k] = _number(v, f"{where}.{k}", positive=False)
     reason = obj.get("reason", "recorded in the certificate")
     if not isinstance(reason, str):
         raise InputError(f"{where}.reason: expected a string")
@@ -227,7 +227,7 @@ def _read_joint(obj, i: int) -> dict:
         shown = joint if not isinstance(joint, int) or abs(joint) < 10 ** 12 else f"an integer of {len(str(joint))} digits"
         raise InputError(f"{where}.joint: expected a joint number from 1 to {MAX_JOINT}, got {shown!r}")
     controller = obj["controller"]
-    if controller not in COORDINATES:
+    if not isinstance(controller, str) or controller not in COORDINATES:   # a list or object is not hashable
         raise InputError(f"{where}.controller: expected one of {', '.join(COORDINATES)}, got {controller!r}")
     coords = COORDINATES[controller]
     if "coordinates" in obj and obj["coordinates"] != list(coords):
@@ -282,6 +282,8 @@ def read_certificate(path) -> list:
                          f"{exc.msg}") from None
     except RecursionError:
         raise InputError(f"certificate {path}: nested too deeply to read") from None
+    except InputError:   # a duplicate key or NaN, already named (InputError is a ValueError)
+        raise
     except ValueError as exc:  # e.g. an integer longer than Python converts (4300 digits)
         raise InputError(f"certificate {path}: unreadable value ({str(exc).splitlines()[0]})") from None
     if not isinstance(obj, dict):

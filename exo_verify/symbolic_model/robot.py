@@ -36,7 +36,7 @@ from typing import Optional
 import numpy as np
 
 from ..errors import InputError
-from ..validation import number, read_yaml
+from ..validation import number, read_yaml, unknown_keys
 
 CONVENTIONS = ("dh",)
 TOP_KEYS = {"name", "gravity", "convention", "links", "description", "sources", "assumptions"}
@@ -129,18 +129,18 @@ def _parse_link(raw, i: int, where: str) -> Link:
     w = f"{where}: links[{i}]"
     if not isinstance(raw, dict):
         raise InputError(f"{w}: expected a mapping")
-    unknown = sorted(set(raw) - LINK_KEYS)
+    unknown = unknown_keys(raw, LINK_KEYS)
     if unknown:
-        raise InputError(f"{w}: unknown field(s) {', '.join(map(str, unknown))}")
+        raise InputError(f"{w}: unknown field(s) {', '.join(unknown)}")
     name = _require(raw, "name", w)
     if not isinstance(name, str) or not name:
         raise InputError(f"{w}.name: expected a non-empty string")
     dh = _require(raw, "dh", w)
     if not isinstance(dh, dict):
         raise InputError(f"{w}.dh: expected a mapping with a, alpha, d, offset")
-    extra = sorted(set(dh) - set(DH_KEYS))
+    extra = unknown_keys(dh, DH_KEYS)
     if extra:
-        raise InputError(f"{w}.dh: unknown field(s) {', '.join(map(str, extra))}")
+        raise InputError(f"{w}.dh: unknown field(s) {', '.join(extra)}")
     a, alpha, d, offset = (_num(_require(dh, k, f"{w}.dh"), f"{w}.dh.{k}") for k in DH_KEYS)
     mass = _num(_require(raw, "mass", w), f"{w}.mass")
     if mass <= 0:
@@ -155,9 +155,9 @@ def _parse_link(raw, i: int, where: str) -> Link:
     unc = _require(raw, "uncertainty", w)
     if not isinstance(unc, dict):
         raise InputError(f"{w}.uncertainty: expected a mapping with mass, com, inertia")
-    extra = sorted(set(unc) - set(UNCERTAINTY_KEYS))
+    extra = unknown_keys(unc, UNCERTAINTY_KEYS)
     if extra:
-        raise InputError(f"{w}.uncertainty: unknown field(s) {', '.join(map(str, extra))}")
+        raise InputError(f"{w}.uncertainty: unknown field(s) {', '.join(extra)}")
     rel = tuple(_num(_require(unc, k, f"{w}.uncertainty"), f"{w}.uncertainty.{k}") for k in UNCERTAINTY_KEYS)
     for k, r in zip(UNCERTAINTY_KEYS, rel):
         if not 0 <= r < 1:
@@ -169,9 +169,9 @@ def robot_from_dict(data, source: str = "<memory>") -> RobotDescription:
     """Validate a parsed robot mapping (see the module docstring for the format)."""
     if not isinstance(data, dict):
         raise InputError(f"{source}: expected a mapping with name, gravity, convention, links")
-    unknown = sorted(set(data) - TOP_KEYS)
+    unknown = unknown_keys(data, TOP_KEYS)
     if unknown:
-        raise InputError(f"{source}: unknown field(s) {', '.join(map(str, unknown))}")
+        raise InputError(f"{source}: unknown field(s) {', '.join(unknown)}")
     name = _require(data, "name", source)
     if not isinstance(name, str) or not name:
         raise InputError(f"{source}: name: expected a non-empty string")
@@ -202,5 +202,5 @@ def load_robot(path: Optional[str] = None) -> RobotDescription:
     InputError
         One line naming the file, the field and what is wrong.
     """
-    p = default_robot_path() if path is None else Path(path)
+    p = default_robot_path() if path is None else path   # not Path(""): that is the current directory
     return robot_from_dict(read_yaml(p, "robot file"), str(p))
