@@ -184,3 +184,15 @@ def test_vectors_and_licence_are_shipped_as_package_data():
     assert {p.name for p in folder.iterdir()} >= {"fi_lib.itl", "libieeep1788_elem.itl", "LICENSE", "NOTICE"}
     pyproject = (Path(__file__).resolve().parents[1] / "pyproject.toml").read_text()
     assert '"data/itf1788/*"' in pyproject
+
+
+def test_an_overflowed_end_never_becomes_nan(tmp_path, monkeypatch):
+    """pown [MAX, MAX] 2 overflows: the result must be [MAX-ish, inf], and a core that turns the
+    overflowed lower end into NaN (the former cheap step, inf - inf) fails the vector."""
+    text = ("testcase overflow {\n    pown [0x1.FFFFFFFFFFFFFp1023,0x1.FFFFFFFFFFFFFp1023] 2 = "
+            "[0x1.FFFFFFFFFFFFFp1023,infinity];\n}\n")
+    path = _write(tmp_path, text)
+    assert run_selftest([path], platform=False).cores[0].operations["pown"].passed == 1
+    monkeypatch.setattr(intervals, "down_cheap", lambda x: x - (np.abs(x) * 2.0 ** -52 + 2.0 ** -1022))
+    report = run_selftest([path], platform=False)
+    assert report.cores[0].operations["pown"].failed == 1 and not report.ok
