@@ -24,9 +24,9 @@ from ..errors import InputError
 SUBCOMMANDS = {
     "verify": ("verify", "verify a gains file (the default action)"),
     "model": ("model", "print the symbolic model summary or its LaTeX"),
-    "codegen": ("codegen", "write C code of the model functions"),
+    "codegen": ("codegen", "write C code of the model functions (with --gains: the controller step too)"),
     "simulate": ("simulate", "closed-loop simulation of the exoskeleton"),
-    "check": ("check", "re-prove a certificate file (its recorded proof fields are not trusted)"),
+    "check": ("check", "check a certificate file: replay its recorded proof with the independent checker"),
     "search": ("search", "synthesise gains certified for a Delta"),
     "map": ("region_map", "map the certified region in the (k1, k2) plane"),
     "report": ("report", "Delta, synthesised and paper gains, verdicts and metrics in one Markdown report"),

@@ -13,6 +13,8 @@ At every sample instant t_k = k h (h = 1 ms by default, the paper's delta of eq.
    tau_k = M_nom(q_m) (ddq_d(t_k) + u) + C_nom dq_m + G_nom (the paper does not print it;
    this is the standard derivation).  Optional saturation |tau| <= torque_limit (off by default);
 4. the integral state is updated at the sample rate: L_{k+1} = L_k + h dL/dt;
+   steps 2-4 are one Function, :func:`.controller_step.controller_step_function`, the one the
+   generated C controller is made of (:mod:`.controller_c`);
 5. the plant with the true parameters p (eq. 1-2) is integrated over [t_k, t_k + h]
    with tau_k held: ddq = M(q; p)^-1 (tau_k - F_ext(t, q, dq) - C(q, dq; p) dq - G(q; p)),
    F_ext of eq. 31 (:mod:`.disturbance`), by a CasADi integrator: ``rk4`` (fixed-step
@@ -41,9 +43,10 @@ import numpy as np
 
 from ..controllers import get_law
 from ..errors import InputError
+from .controller_step import controller_step_function
 from .disturbance import disturbance_expr
 from .scenarios import Scenario
-from .torque import describe_torque, torque_law
+from .torque import describe_torque
 
 INTEGRATORS = ("rk4", "cvodes", "idas")
 
@@ -213,18 +216,14 @@ def step_function(model, scenario: Scenario, controller: str, options: LoopOptio
     noise = sym.sym("noise", 2 * n)
     q, dq, L = x[:n], x[n:2 * n], x[2 * n:]
     comp, dist, res, lim = cfg[0], cfg[1], cfg[2], cfg[3:]
-    k = {name: g[i * n:(i + 1) * n] for i, name in enumerate(law.gain_names)}
     q_meas = ca.if_else(res > 0, ca.floor(q / res + 0.5) * res, q) + noise[:n]
     dq_meas = dq + noise[n:]
     q_d, dq_d, ddq_d = scenario.desired(t)
-    u, dL = law.control(q_meas - q_d, dq_meas - dq_d, L, k)
-    M_nom = model.M(q_meas)
-    h_nom = model.inverse_dynamics(q_meas, dq_meas, ca.DM.zeros(n))
-    tau = torque_law(controller, options.compensation).build(M_nom, u, ddq_d, h_nom, comp)
-    tau = ca.fmin(ca.fmax(tau, -lim), lim)
+    control = controller_step_function(model, controller, options.h, options.compensation, sym)
+    tau, L_next = control(q_meas, dq_meas, q_d, dq_d, ddq_d, L, g, comp, lim)
     integ = _integrator(model, n, options)
     xf = integ(x0=ca.vertcat(q, dq), p=ca.vertcat(tau, t, p, dist))["xf"]
-    x_next = ca.vertcat(xf, L + options.h * dL)
+    x_next = ca.vertcat(xf, L_next)
     return ca.Function("step", [x, t, p, g, cfg, noise], [x_next, tau],
                        ["x", "t", "p", "gains", "cfg", "noise"], ["x_next", "tau"])
 

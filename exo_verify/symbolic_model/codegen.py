@@ -41,6 +41,43 @@ int main(void) {{
 """
 
 
+def model_c_files(model, directory, name: str = "exo_model") -> list:
+    """Generate ``{name}.c``, ``{name}.h`` and ``main.c`` of the nominal model into ``directory``."""
+    directory = Path(directory)
+    functions = model.functions()
+    c_file, h_file = c_source(functions, name, directory)
+    f = next(f for f in functions if f.name() == "forward_dynamics")
+    main = MAIN_C.format(name=name, n=model.n, iw=max(1, f.sz_iw()), w=max(1, f.sz_w()))
+    (directory / "main.c").write_text(main)
+    return [c_file, h_file, directory / "main.c"]
+
+
+def install_files(files, out_dir) -> dict:
+    """Move generated ``files`` into ``out_dir`` (created if needed); returns name -> destination.
+
+    If a move fails, the files already moved and a directory created here are removed again, so
+    the output directory never holds part of a generation.
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out_dir}: exists and is not a directory")
+    created = not out.exists()
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {}
+    try:
+        for src in files:
+            dst = out / Path(src).name
+            shutil.move(str(src), str(dst))
+            paths[dst.name] = dst
+    except BaseException:
+        for dst in paths.values():
+            dst.unlink(missing_ok=True)
+        if created:
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+    return paths
+
+
 def write_model_c(model, out_dir, name: str = "exo_model") -> dict:
     """Write ``{name}.c``, ``{name}.h`` and ``main.c`` for the nominal model into ``out_dir``.
 
@@ -51,20 +88,11 @@ def write_model_c(model, out_dir, name: str = "exo_model") -> dict:
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out_dir}: exists and is not a directory")
-    functions = model.functions()
     with tempfile.TemporaryDirectory() as tmp:
-        tmpdir = Path(tmp)
-        c_file, h_file = c_source(functions, name, tmpdir)
-        f = next(f for f in functions if f.name() == "forward_dynamics")
-        main = MAIN_C.format(name=name, n=model.n, iw=max(1, f.sz_iw()), w=max(1, f.sz_w()))
-        (tmpdir / "main.c").write_text(main)
-        out.mkdir(parents=True, exist_ok=True)
-        paths = {}
-        for src in (c_file, h_file, tmpdir / "main.c"):
-            dst = out / src.name
-            shutil.move(str(src), str(dst))
-            paths[src.name] = dst
-    build = f"gcc {' '.join(STRICT_FLAGS)} {out}/main.c {out}/{name}.c -o {out}/example -lm"
-    return {"files": paths, "build": build}
+        paths = install_files(model_c_files(model, tmp, name), out)
+    return {"files": paths, "build": model_build_command(out, name)}
 
 
+def model_build_command(out, name: str = "exo_model") -> str:
+    """The gcc command line that builds the model's example ``main.c`` in ``out``."""
+    return f"gcc {' '.join(STRICT_FLAGS)} {out}/main.c {out}/{name}.c -o {out}/example -lm"
