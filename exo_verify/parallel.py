@@ -5,7 +5,14 @@ Delta, family) returning plain data, so it runs the same on a local process pool
 default) or on any executor implementing :class:`concurrent.futures.Executor` -- for
 example a Dask cluster (``dask.distributed.Client(...).get_executor()``) or Ray
 (``ray.util.multiprocessing.Pool`` wrapped, or ``ray``'s concurrent.futures executor), when a
-sweep outgrows one machine.  Pass such an executor as ``executor=``.
+sweep outgrows one machine.  Pass such an executor as ``executor=``
+(:mod:`exo_verify.distributed` makes the Dask one for ``--dask``).
+
+A job is retried, not the sweep, when a Dask worker dies: the scheduler re-runs the lost tasks
+elsewhere and the executor's futures complete only when a task has finished or failed for good
+(``KilledWorker`` after ``distributed.scheduler.allowed-failures`` lost workers), so
+:func:`run_jobs` simply waits for every future; the first future that does fail for good cancels
+the others and its exception is raised.
 """
 
 from __future__ import annotations
@@ -28,7 +35,9 @@ def run_jobs(fn: Callable, jobs: Iterable, executor: Optional[Executor] = None,
     """``[fn(*job) for job in jobs]`` evaluated in parallel, results in job order.
 
     ``progress(done, total)`` is called as jobs finish.  With one worker and no executor
-    the jobs run in this process (no pickling, easier debugging).
+    the jobs run in this process (no pickling, easier debugging).  A job that fails (raises,
+    or, on Dask, keeps losing its worker) cancels the jobs not yet finished and its exception
+    is raised.
     """
     jobs = list(jobs)
     total = len(jobs)
@@ -42,13 +51,19 @@ def run_jobs(fn: Callable, jobs: Iterable, executor: Optional[Executor] = None,
         return results
     own = executor is None
     pool = ProcessPoolExecutor(workers) if own else executor
+    futures = {}
     try:
-        futures = {pool.submit(fn, *job): i for i, job in enumerate(jobs)}
+        for i, job in enumerate(jobs):
+            futures[pool.submit(fn, *job)] = i
         for done, fut in enumerate(as_completed(futures), 1):
             results[futures[fut]] = fut.result()
             if progress:
                 progress(done, total)
+    except BaseException:
+        for fut in futures:
+            fut.cancel()
+        raise
     finally:
         if own:
-            pool.shutdown()
+            pool.shutdown(cancel_futures=True)
     return results

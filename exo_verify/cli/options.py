@@ -92,3 +92,41 @@ def check_synthesis_options(args) -> None:
     if args.objective not in OBJECTIVES:
         raise InputError(f"--objective {args.objective}: choose torque, rmse or margin")
     n_steps_for(args.duration, 1e-3)  # the same limits as `exo-verify simulate`
+
+
+def add_dask(parser, what: str = "the jobs") -> None:
+    """``--dask ADDRESS|local`` and ``--dask-timeout S`` (:mod:`exo_verify.distributed`)."""
+    from ..distributed import DEFAULT_TIMEOUT
+
+    parser.add_argument("--dask", metavar="ADDRESS",
+                        help=f"run {what} on a Dask cluster: a scheduler address (tcp://host:8786) or 'local' "
+                             f"(a LocalCluster of worker processes on this machine); needs exo-verify[dask]. "
+                             f"Same results as the local pool; a lost worker costs its jobs a retry")
+    parser.add_argument("--dask-timeout", type=float, default=DEFAULT_TIMEOUT, metavar="S",
+                        help=f"with --dask: seconds to wait for the scheduler (and a first worker) to answer "
+                             f"(default {DEFAULT_TIMEOUT:g}); then exit 2")
+
+
+def check_dask(args) -> None:
+    """Validate ``--dask-timeout`` (the address is checked when connecting)."""
+    from ..distributed import check_timeout
+
+    check_timeout(args.dask_timeout)
+    if args.dask is not None and not args.dask.strip():
+        raise InputError("--dask: expected a scheduler address (tcp://host:port) or 'local'")
+
+
+def dask_pool(args):
+    """Context manager: the :class:`~exo_verify.distributed.DaskPool` of ``--dask``, or None without it.
+
+    Connects (or starts the local cluster) on entry -- call it after every other option and
+    output file has been checked -- and closes the client on exit.
+    """
+    from contextlib import nullcontext
+
+    from ..distributed import dask_pool as connect
+
+    check_dask(args)
+    if args.dask is None:
+        return nullcontext(None)
+    return connect(args.dask, args.dask_timeout)

@@ -26,6 +26,7 @@ def add_arguments(parser):
     parser.add_argument("--out", default="certified_region.png", help="PNG file (default certified_region.png)")
     parser.add_argument("--json", metavar="FILE", help="also write the verdict grid as JSON")
     options.add_progress(parser)
+    options.add_dask(parser, "the grid points")
 
 
 def _range(text, default, name):
@@ -75,14 +76,17 @@ def run(args) -> int:
     check_output_file(out, "--out")
     if args.json:
         check_output_file(args.json, "--json")
+    options.check_dask(args)
     a1, a2, _ = EXPONENTS[args.controller]
     k1r = _range(args.k1_range, (0.5 * args.delta ** a1, 40 * args.delta ** a1), "k1")
     k2r = _range(args.k2_range, (0.3 * args.delta ** a2, 15 * args.delta ** a2), "k2")
     from ..paper import TABLE1
 
     bar = ProgressBar(args.n * args.n + len(TABLE1[args.controller]["k1"]), "map", not args.no_progress)
-    rmap = region_map(args.controller, args.delta, args.k3, k1r, k2r, args.n, args.n, families,
-                      use_proof=not args.no_proof, refute=args.refute, progress=bar)
+    with options.dask_pool(args) as pool:
+        rmap = region_map(args.controller, args.delta, args.k3, k1r, k2r, args.n, args.n, families,
+                          use_proof=not args.no_proof, refute=args.refute, executor=pool and pool.executor,
+                          progress=bar)
     tmp_json = Path(args.json + ".tmp") if args.json else None
     if tmp_json is not None:
         tmp_json.write_text(json.dumps(rmap.to_json(), indent=1))

@@ -33,6 +33,7 @@ def add_arguments(parser):
     parser.add_argument("--out", metavar="FILE", help="write the gains file here (certificate beside it)")
     parser.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
     options.add_synthesis_options(parser)
+    options.add_dask(parser, "the certification jobs")
 
 
 def parse_joints(text, n: int):
@@ -59,7 +60,12 @@ def run(args) -> int:
     from ..synthesis.gain_search import SynthesisFailed, all_certified, describe, synthesise, write_outputs
 
     options.check_synthesis_options(args)
+    options.check_dask(args)
     if args.robot_level:
+        if args.dask is not None:
+            from ..errors import InputError
+
+            raise InputError("--dask: not available with --robot-level (its per-joint jobs run on the local pool)")
         return _robot_level(args)
     if args.delta is None:
         from ..errors import InputError
@@ -78,8 +84,12 @@ def run(args) -> int:
     basis = deltas.basis
     say(f"Delta per joint from {basis}")
     try:
-        result = synthesise(args.controller, deltas.values, joints, args.family, args.objective, args.require, model,
-                            args.duration, say=say, progress_factory=bar_factory(args.no_progress))
+        with options.dask_pool(args) as pool:
+            if pool is not None:
+                say(f"certification jobs run on {pool.where}")
+            result = synthesise(args.controller, deltas.values, joints, args.family, args.objective, args.require,
+                                model, args.duration, executor=pool and pool.executor, say=say,
+                                progress_factory=bar_factory(args.no_progress))
     except SynthesisFailed as exc:
         print(f"exo-verify search: no certified gains: {exc}", file=sys.stderr)
         return 1

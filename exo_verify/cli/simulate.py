@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from . import options
 
 
 def add_arguments(parser):
@@ -64,6 +65,7 @@ def add_arguments(parser):
     parser.add_argument("--sample-periods", type=float, nargs="+", metavar="S", default=None,
                         help="with --accuracy: the sample periods in s (default 0.001 0.0005 0.00025)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    options.add_dask(parser, "the Monte Carlo plants (with --monte-carlo)")
 
 
 def _gainsets(args):
@@ -138,7 +140,7 @@ def _run_accuracy(args) -> int:
     from ..symbolic_model import build_model
 
     clash = [o for o, v in (("--plot", args.plot), ("--csv", args.csv), ("--delta", args.delta),
-                            ("--monte-carlo", args.monte_carlo), ("--band", args.band)) if v]
+                            ("--monte-carlo", args.monte_carlo), ("--band", args.band), ("--dask", args.dask)) if v]
     if clash:
         raise InputError(f"--accuracy cannot be combined with {', '.join(clash)}")
     opts = _options(args, DEFAULT_SUBSTEPS)
@@ -160,10 +162,7 @@ def _run_accuracy(args) -> int:
 
 def run(args) -> int:
     from ..errors import InputError
-    from ..simulate.experiments import (check_joint_count, format_comparison, monte_carlo, results_json,
-                                        simulate_gains, write_csv)
-    from ..simulate.metrics import DEFAULT_BAND
-    from ..simulate.scenarios import DEFAULT_DURATION
+    from ..simulate.experiments import check_joint_count
     from ..symbolic_model import build_model
 
     if args.accuracy:
@@ -172,10 +171,23 @@ def run(args) -> int:
         raise InputError("--sample-periods needs --accuracy")
     opts = _options(args)
     _check_outputs(args)
+    options.check_dask(args)
+    if args.dask is not None and not args.monte_carlo:
+        raise InputError("--dask needs --monte-carlo N (the Monte Carlo plants are the jobs it distributes)")
     gainsets = _gainsets(args)
     model = build_model(args.robot)
     for gs in gainsets:
         check_joint_count(gs, model)
+    with options.dask_pool(args) as pool:  # connect before any work: a bad address fails at once
+        return _simulate(args, opts, gainsets, model, pool)
+
+
+def _simulate(args, opts, gainsets, model, pool) -> int:
+    from ..errors import InputError
+    from ..simulate.experiments import format_comparison, monte_carlo, results_json, simulate_gains, write_csv
+    from ..simulate.metrics import DEFAULT_BAND
+    from ..simulate.scenarios import DEFAULT_DURATION
+
     duration = args.duration or DEFAULT_DURATION
     band = args.band or DEFAULT_BAND
     results = [simulate_gains(gs, args.scenario, model, duration, opts, args.plant, args.seed, band)
@@ -197,8 +209,11 @@ def run(args) -> int:
             lines.append("(the paper's design rule is k3 > Delta; a verdict needs `exo-verify ... --delta auto`)")
         text.append("\n".join(lines))
     if args.monte_carlo:
-        mcs = [monte_carlo(gs, args.monte_carlo, args.scenario, model, duration, opts, args.seed, band,
-                           progress=not args.no_progress and not args.json) for gs in gainsets]
+        # on Dask: about two chunks per worker thread (the local default is chunks of 50 plants)
+        chunk = 50 if pool is None else max(1, min(50, math.ceil(args.monte_carlo / (2 * pool.slots))))
+        mcs = [monte_carlo(gs, args.monte_carlo, args.scenario, model, duration, opts, args.seed, band, chunk=chunk,
+                           progress=not args.no_progress and not args.json, executor=pool and pool.executor)
+               for gs in gainsets]
         extra["monte_carlo"] = [m.to_json() for m in mcs]
         text += ["", *[m.format_table() for m in mcs]]
     if args.plot:

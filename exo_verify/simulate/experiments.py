@@ -28,7 +28,7 @@ import numpy as np
 from ..errors import InputError
 from ..progress import ProgressBar
 from . import metrics as mt
-from .loop import LoopOptions, Rollout, compiled_rollout, n_steps_for, rollout_args, simulate
+from .loop import LoopOptions, Rollout, n_steps_for, simulate
 from .scenarios import DEFAULT_DURATION, get_scenario
 from .torque import CONTROLLER_LABEL
 
@@ -241,15 +241,20 @@ class MonteCarloResult:
 def monte_carlo(gainset, n_plants: int = 1000, scenario: str = "tracking", model=None,
                 duration: float = DEFAULT_DURATION, options: Optional[LoopOptions] = None, seed: int = 0,
                 band: float = mt.DEFAULT_BAND, workers: int = 2, chunk: int = 50,
-                progress: bool = True) -> MonteCarloResult:
+                progress: bool = True, executor=None) -> MonteCarloResult:
     """Roll out ``n_plants`` plants sampled from the uncertainty set (eq. 2) through one compiled rollout.
 
     The metrics rollout (:func:`.loop.metrics_rollout_function`: final state, sum of e^2, peak
     torque, last time outside the band) is mapped over a chunk of plants with
     ``Function.map(chunk, "thread", workers)``; the last sample is added here, with the
-    definitions of :mod:`.metrics`.
+    definitions of :mod:`.metrics` (:func:`.mc_chunks.evaluate_chunk`).  With ``executor`` (a
+    :class:`concurrent.futures.Executor`, e.g. Dask's) every chunk is one job
+    (:func:`.mc_chunks.chunk_job`) that builds the rollout on its worker; the plants are drawn
+    here, so the numbers are the same.
     """
+    from ..parallel import run_jobs
     from ..symbolic_model import build_model
+    from .mc_chunks import chunk_job, evaluate_chunk, prepare
 
     model = build_model() if model is None else model
     options = options or LoopOptions()
@@ -259,38 +264,30 @@ def monte_carlo(gainset, n_plants: int = 1000, scenario: str = "tracking", model
     if options.integrator != "rk4":
         raise InputError("Monte Carlo runs use the compiled rk4 rollout; drop --integrator")
     check_joint_count(gainset, model)
-    n = model.n
+    n, n_plants = model.n, int(n_plants)
     sc = get_scenario(scenario, n)
     N = n_steps_for(duration, options.h)
-    f, build = compiled_rollout(model, sc, gainset.controller, N, options, kind="metrics")
-    args = rollout_args(model, sc, gainset.controller, gainset.gains, N, options)
-    x0 = np.concatenate([sc.q0, sc.dq0, np.zeros(n)])
-    t = np.arange(N + 1) * options.h
-    q_d_end = sc.evaluate(t[-1:])[0][0]
-    plants = model.sample_parameters(np.random.default_rng(seed), int(n_plants))
-    chunk = max(1, min(int(chunk), int(n_plants)))
-    mapped = {}
-    res = {k: np.zeros((int(n_plants), n)) for k in ("rmse", "max_tau", "settling_time")}
-    bar = ProgressBar(int(n_plants), f"Monte Carlo {CONTROLLER_LABEL[gainset.controller]}", progress)
+    plants = model.sample_parameters(np.random.default_rng(seed), n_plants)
+    chunk = max(1, min(int(chunk), n_plants))
+    starts = range(0, n_plants, chunk)
+    bar = ProgressBar(n_plants, f"Monte Carlo {CONTROLLER_LABEL[gainset.controller]}", progress)
+    prep = None if executor is not None else prepare(model, sc, gainset.controller, gainset.gains, N, options)
     t0 = time.perf_counter()
-    for i in range(0, int(n_plants), chunk):
-        block = plants[i:i + chunk]
-        m = len(block)
-        if m not in mapped:
-            # every input but p (index 2) is shared by the plants of a chunk
-            mapped[m] = f.map(f"mc_{m}", "thread", m, [0, 1, 3, 4, 5, 6], [], {"max_num_threads": int(workers)})
-        x_end, s2, mx, t_out = (np.asarray(v) for v in mapped[m](x0, t[:-1].reshape(1, -1), block.T, args["gains"],
-                                                                   args["cfg"], args["noise"], band))
-        e_end = x_end[:n] - q_d_end.reshape(-1, 1)                      # the last sample, k = N
-        with np.errstate(invalid="ignore", over="ignore"):
-            res["rmse"][i:i + m] = mt.rmse_from_sum(s2 + e_end ** 2, N + 1).T
-            res["max_tau"][i:i + m] = mx.T
-            st = np.where(t_out < 0, 0.0, t_out)
-            res["settling_time"][i:i + m] = np.where(np.abs(e_end) <= band, st, np.nan).T
-        bar(i + m)
+    if prep is not None:
+        build, chunks = prep.build_seconds, []
+        for i in starts:
+            chunks.append(evaluate_chunk(prep, plants[i:i + chunk], band, workers))
+            bar(i + len(chunks[-1][0]))
+        where = f"{workers} threads"
+    else:
+        jobs = [(model.robot, sc.name, gainset.controller, gainset.gains, N, options, band, plants[i:i + chunk])
+                for i in starts]
+        chunks = run_jobs(chunk_job, jobs, executor, lambda done, total: bar(min(n_plants, done * chunk)))
+        build, where = 0.0, f"{len(jobs)} jobs of up to {chunk} plants on the executor (rollout built per worker)"
+    res = {k: np.vstack([c[i] for c in chunks]) for i, k in enumerate(("rmse", "max_tau", "settling_time"))}
     seconds = time.perf_counter() - t0
     desc = (f"Monte Carlo: {CONTROLLER_LABEL[gainset.controller]} in '{sc.name}', {duration:g} s, {n_plants} plants "
-            f"drawn uniformly from the uncertainty set (seed {seed}), {workers} threads; {sc.initial_text()}; "
+            f"drawn uniformly from the uncertainty set (seed {seed}), {where}; {sc.initial_text()}; "
             f"{options.describe(gainset.controller)}")
     return MonteCarloResult(gainset.controller, sc.name, res["rmse"], res["max_tau"], res["settling_time"],
                             seconds, build, desc)
