@@ -230,3 +230,18 @@ def test_a_failed_move_leaves_nothing(default_model, tmp_path, monkeypatch):
     with pytest.raises(OSError):
         write_firmware_c(default_model, load_gains(GAINS / "table1_dic.yaml"), tmp_path / "gen")
     assert not (tmp_path / "gen").exists() and len(calls) == 4
+
+
+def test_a_comment_closer_in_the_robot_name_does_not_break_the_c(tmp_path, capsys):
+    """The robot name and the gains path go into a C comment: a ``*/`` in them must not end it."""
+    from exo_verify.symbolic_model.robot import default_robot_path
+
+    robot = tmp_path / "r.yaml"
+    text = default_robot_path().read_text()
+    robot.write_text("\n".join('name: "evil */ robot"' if line.startswith("name:") else line
+                               for line in text.splitlines()) + "\n")
+    out = tmp_path / "gen"
+    assert main(["codegen", "--out", str(out), "--robot", str(robot), "--gains", str(GAINS / "table1_dic.yaml")]) == 0
+    capsys.readouterr()
+    subprocess.run(["gcc", *STRICT_FLAGS, "-c", str(out / "exo_controller.c"), "-o", str(tmp_path / "c.o")],
+                   check=True, capture_output=True)

@@ -90,6 +90,11 @@ def _insert_before_tail(text: str, block: str) -> str:
     return text + block if i < 0 else text[:i] + block + text[i:]
 
 
+def comment_text(text) -> str:
+    """``text`` made safe inside a C block comment (a ``*/`` in a robot name or path would end it)."""
+    return str(text).replace("*/", "* /")
+
+
 def _header_block(model, gainset, options: ControllerCOptions, f: ca.Function) -> str:
     up, n = options.name.upper(), model.n
     gains = "\n".join(f" *   {k} = [{', '.join(repr(float(x)) for x in np.broadcast_to(v, (n,)))}]"
@@ -100,7 +105,7 @@ def _header_block(model, gainset, options: ControllerCOptions, f: ca.Function) -
     torque = torque_law(gainset.controller, options.compensation).text
     return f"""
 /* {options.name}: the {CONTROLLER_LABEL[gainset.controller]} controller step of exo-verify for
- * robot '{model.robot.name}' ({n} joints, nominal parameters), gains file {gainset.source}
+ * robot '{comment_text(model.robot.name)}' ({n} joints, nominal parameters), gains file {comment_text(gainset.source)}
  * (sha256 {digest}), gains fixed in the code:
 {gains}
  * torque: {torque}; torque limit: {lim};
