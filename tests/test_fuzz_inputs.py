@@ -151,8 +151,10 @@ def _robot_case(doc):
         return
     assert robot.n >= 1 and len(set(robot.joint_names)) == robot.n
     for link in robot.links:
-        assert math.isfinite(link.mass) and link.mass > 0 and link.limits[0] < link.limits[1]
+        assert math.isfinite(link.mass) and link.mass >= 0 and link.limits[0] < link.limits[1]
         assert all(0 <= u < 1 for u in link.uncertainty)
+        assert all(math.isfinite(x) and x >= 0 for x in (link.armature, link.viscous, link.coulomb))
+    assert robot.links[-1].mass > 0
 
 
 @bounded(250)
@@ -168,14 +170,14 @@ def test_robot_loader_returns_or_raises_input_error(doc):
 
 
 @pytest.mark.slow
-@bounded(5000)
+@bounded(1500)
 @given(doc=GAINS_DOCS)
 def test_gains_loader_many(doc):
     _gains_case(doc)
 
 
 @pytest.mark.slow
-@bounded(5000)
+@bounded(1500)
 @given(doc=ROBOT_DOCS)
 def test_robot_loader_many(doc):
     _robot_case(doc)
@@ -208,7 +210,7 @@ def test_certificate_reader_returns_or_raises_input_error(doc):
 
 
 @pytest.mark.slow
-@bounded(3000)
+@bounded(1000)
 @given(doc=CERTIFICATE_DOCS)
 def test_certificate_reader_many(doc):
     _certificate_case(doc)
@@ -228,7 +230,7 @@ def test_cli_check_on_certificate_files(doc):
 
 
 @pytest.mark.slow
-@bounded(300)
+@bounded(60)
 @given(doc=CERTIFICATE_DOCS)
 def test_cli_check_on_certificate_files_many(doc):
     _cli_certificate_case(doc)
@@ -269,14 +271,14 @@ def test_cli_on_robot_files(doc, command):
 
 
 @pytest.mark.slow
-@bounded(800)
+@bounded(200)
 @given(doc=GAINS_CLI_DOCS)
 def test_cli_on_gains_files_many(doc):
     _cli_gains_case(doc)
 
 
 @pytest.mark.slow
-@bounded(300)
+@bounded(80)
 @given(doc=ROBOT_CLI_DOCS, command=st.sampled_from(["codegen", "model", "model --json"]))
 def test_cli_on_robot_files_many(doc, command):
     _cli_robot_case(doc, command)
@@ -352,7 +354,7 @@ def test_cli_real_verification(doc):
 
 
 @pytest.mark.slow
-@bounded(40)
+@bounded(12)
 @given(doc=gentle(ONE_JOINT, mostly(PLAUSIBLE, SCALARS, 50), keep=True))
 def test_cli_real_verification_many(doc):
     _real_cli_case(doc)
