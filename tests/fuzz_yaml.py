@@ -66,7 +66,8 @@ def document(node) -> str:
 
 FIELD_NAMES = ["controller", "delta", "gains", "k1", "k2", "k3", "rho", "omega1", "omega2", "name", "gravity",
                "convention", "links", "dh", "a", "alpha", "d", "offset", "mass", "com", "inertia", "limits",
-               "uncertainty", "notes", "description", "sources", "assumptions"]
+               "uncertainty", "notes", "description", "sources", "assumptions", "drive", "friction", "armature",
+               "motor_inertia", "gear_ratio", "viscous", "coulomb", "base", "tool", "xyz", "rpy", "mdh"]
 SPECIAL_NUMBERS = st.sampled_from([
     ".nan", ".NaN", ".inf", "-.inf", "+.inf", "-0.0", "0.0", "0", "-0", "5e-324", "4.9e-324", "1e-310",
     "2.2250738585072014e-308", "1.7976931348623157e+308", "1e309", "1.0e+309", "-1e309", "1e-400", "0x1F",

@@ -7,10 +7,22 @@ import time
 
 
 def add_arguments(parser):
-    parser.add_argument("--robot", metavar="FILE", help="robot YAML file (default: the shipped 5-DOF exoskeleton)")
+    parser.add_argument("--robot", metavar="FILE", help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
     parser.add_argument("--latex", action="store_true", help="print the entries of M, C and G in LaTeX")
     parser.add_argument("--digits", type=int, default=4, help="significant digits of coefficients in --latex (default 4)")
     parser.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
+
+
+def _joint(robot, link) -> dict:
+    out = {"name": link.name, "limits_rad": list(link.limits), "mass_kg": link.mass}
+    if robot.convention in ("dh", "mdh"):
+        out["dh"] = {"a": link.a, "alpha": link.alpha, "d": link.d, "offset": link.offset}
+    else:
+        out["axis"] = list(link.geometry[1])
+    for key in ("armature", "viscous", "coulomb", "coulomb_negative"):
+        if getattr(link, key, None):
+            out[key] = getattr(link, key)
+    return out
 
 
 def _summary(model, seconds: float) -> dict:
@@ -20,9 +32,8 @@ def _summary(model, seconds: float) -> dict:
         "source": robot.source,
         "convention": robot.convention,
         "gravity": list(robot.gravity),
-        "joints": [{"name": link.name, "limits_rad": list(link.limits), "mass_kg": link.mass,
-                    "dh": {"a": link.a, "alpha": link.alpha, "d": link.d, "offset": link.offset}}
-                   for link in robot.links],
+        "joints": [_joint(robot, link) for link in robot.links],
+        "notes": list(robot.notes),
         "n_parameters": int(model.p_nominal.size),
         "instructions": model.instruction_counts(),
         "derivation_seconds": round(seconds, 3),
@@ -40,6 +51,8 @@ def _print_summary(s: dict) -> None:
     for name, count in s["instructions"].items():
         print(f"  {name:18s} {count:7d}")
     print(f"derivation: {s['derivation_seconds']:.2f} s")
+    for note in s["notes"]:
+        print(f"note: {note}")
 
 
 def run(args) -> int:

@@ -41,7 +41,7 @@ def add_proof_budget(parser) -> None:
 
 
 def add_robot(parser) -> None:
-    parser.add_argument("--robot", metavar="FILE", help="robot YAML file (default: the shipped 5-DOF exoskeleton)")
+    parser.add_argument("--robot", metavar="FILE", help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
 
 
 def add_progress(parser) -> None:

@@ -85,6 +85,9 @@ def run(args) -> int:
 
         raise InputError(f"{gs.source}: {gs.n_joints} joints in the gains file, but the robot has {model.n}")
     say = stage_printer("exo-verify robot", args.no_progress, timed=True)
+    if not args.json:
+        for note in model.robot.notes:
+            print(f"note: {note}")
     reports = []
     for scale in rungs:
         rep = verify_robot(model, gs, scenario, scale, args.compensation, args.family, budget, say,
@@ -116,6 +119,7 @@ def run(args) -> int:
         out["ladder"] = [r.to_json() for r in reports]
         out["initial_errors"] = inside
         out["exit_status"] = status
+        out["robot_notes"] = list(model.robot.notes)
         print(json.dumps(out, indent=2, default=str))
     else:
         top = "proven" if status == 0 else ("refuted" if final.verdict == "refuted" else "not certified")

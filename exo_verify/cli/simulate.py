@@ -33,7 +33,7 @@ def add_arguments(parser):
                         help="experiment (default tracking: section 4.1, eq. 30)")
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="simulated time in s (default 10: more than twice the paper's slowest settling time)")
-    parser.add_argument("--robot", metavar="FILE", help="robot YAML file (default: the shipped 5-DOF exoskeleton)")
+    parser.add_argument("--robot", metavar="FILE", help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
     parser.add_argument("--plot", metavar="DIR", help="write PNG figures like the paper's Figs. 2-6 into DIR, named after the scenario "
                              "(<scenario>_q.png, _errors.png, _torques.png; <scenario>.png for the exercises)")
     parser.add_argument("--csv", metavar="FILE", help="write the full time series as CSV")

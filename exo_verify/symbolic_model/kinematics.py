@@ -1,6 +1,7 @@
-"""Denavit-Hartenberg kinematics in CasADi SX.
+"""Kinematics in CasADi SX: standard DH, and the general joint model of :mod:`.joints`.
 
-Standard DH: ``T_i = T_{i-1} Rz(q_i + offset) Tz(d) Tx(a) Rx(alpha)``.
+Standard DH: ``T_i = T_{i-1} Rz(q_i + offset) Tz(d) Tx(a) Rx(alpha)`` (the original, compact
+form, used for plain DH robots); every other robot: ``T_i = T_{i-1} A_i Rot(axis_i, q_i) B_i``.
 Written with CasADi elementwise operations so the same code serves the symbolic
 derivations (SX) and numeric checks (DM).
 """
@@ -8,7 +9,9 @@ derivations (SX) and numeric checks (DM).
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
+from . import joints
 from .robot import Link
 
 
@@ -49,11 +52,38 @@ def local_axis(link: Link):
 
 def forward_kinematics(robot, q):
     """Rotations R_i (3x3) and origins o_i (3x1) of every link frame in the base frame."""
+    return frames_and_axes(robot, q)[0]
+
+
+def frames_and_axes(robot, q):
+    """(frames, axes): the link frames (R_i, o_i) in the base frame and each joint's unit axis there."""
+    if robot.is_plain_dh:
+        R, o = ca.DM.eye(3), ca.DM.zeros(3, 1)
+        frames, axes = [], []
+        for i, link in enumerate(robot.links):
+            axes.append(R[:, 2] if i else ca.DM([0, 0, 1]))
+            theta = q[i] + link.offset
+            o = o + R @ dh_translation(theta, link)
+            R = R @ dh_rotation(theta, link)
+            frames.append((R, o))
+        return frames, axes
     R, o = ca.DM.eye(3), ca.DM.zeros(3, 1)
-    frames = []
-    for i, link in enumerate(robot.links):
-        theta = q[i] + link.offset
-        o = o + R @ dh_translation(theta, link)
-        R = R @ dh_rotation(theta, link)
+    frames, axes = [], []
+    for i, geometry in enumerate(joints.robot_geometry(robot)):
+        (RA, pA), axis, (_, pB) = geometry
+        o = o + R @ ca.DM(pA)
+        axes.append(R @ ca.DM(RA @ axis))
+        Ri = joints.link_rotation(geometry, q[i])
+        o = o + R @ (ca.DM(RA) @ joints.axis_rotation(axis, q[i]) @ ca.DM(pB))
+        R = R @ Ri
         frames.append((R, o))
-    return frames
+    return frames, axes
+
+
+def tool_frame(robot, q):
+    """(R, o) of the tool frame (the last link frame times the tool transform) in the base frame."""
+    R, o = forward_kinematics(robot, q)[-1]
+    if robot.tool is None:
+        return R, o
+    Rt, pt = joints.as_arrays(robot.tool)
+    return R @ ca.DM(Rt), o + R @ ca.DM(np.asarray(pt))

@@ -19,12 +19,11 @@ from __future__ import annotations
 import casadi as ca
 
 from . import parameters
-from .kinematics import forward_kinematics
+from .kinematics import frames_and_axes
 
 
 def _link_states(robot, q, dq, p):
-    frames = forward_kinematics(robot, q)
-    axes = [ca.DM([0, 0, 1])] + [R[:, 2] for R, _ in frames[:-1]]
+    frames, axes = frames_and_axes(robot, q)
     w = ca.DM.zeros(3, 1)
     for i, (R, o) in enumerate(frames):
         w = w + axes[i] * dq[i]
@@ -42,6 +41,9 @@ def energies(robot, q, dq, p):
         v = ca.jtimes(pc, q, dq)
         T = T + 0.5 * m * ca.dot(v, v) + 0.5 * ca.dot(w, R @ I @ R.T @ w)
         P = P - m * ca.dot(g, pc)
+    for i, link in enumerate(robot.links):
+        if link.armature:   # the rotors' kinetic energy, 1/2 Jm G^2 dq^2 (friction is not in T, P)
+            T = T + 0.5 * link.armature * dq[i] ** 2
     return T, P
 
 

@@ -22,6 +22,7 @@ import math
 
 import sympy as sp
 
+from ..errors import InputError
 from . import parameters
 from .kinematics import dh_frame
 
@@ -82,6 +83,9 @@ def _dh(ring: _Ring, i: int, link):
 
 def sympy_model(robot):
     """Unrounded polynomial forms: (M, C, G) as nested lists of sympy.Poly, and the ring."""
+    if not robot.is_plain_dh:
+        raise InputError(f"{robot.source}: the LaTeX form supports standard DH robot files only (this one is "
+                         f"{robot.convention}{' with a base frame' if robot.base is not None else ''})")
     n = robot.n
     ring = _Ring(n)
     p = parameters.nominal(robot)

@@ -6,8 +6,10 @@ generation, verification and simulation are functions of it.
 File format (angles in radians, lengths in metres, masses in kg, inertias in kg m^2)::
 
     name: my-arm
-    gravity: [0, 0, -9.81]          # gravity vector in the base frame, m/s^2
-    convention: dh                  # standard Denavit-Hartenberg
+    gravity: [0, 0, -9.81]          # gravity vector in the world frame, m/s^2
+    base: {xyz: [0, 0, 0.5], rpy: [0, 0, 0]}   # optional: DH frame 0 in the world (m, rad)
+    tool: {xyz: [0, 0, 0.1], rpy: [0, 0, 0]}   # optional: tool frame in the last link frame
+    convention: dh                  # standard Denavit-Hartenberg (or mdh: modified, Craig)
     links:
       - name: upper_arm
         dh: {a: 0.0, alpha: 1.5708, d: 0.3, offset: 0.0}
@@ -16,9 +18,23 @@ File format (angles in radians, lengths in metres, masses in kg, inertias in kg 
         inertia: [[Ixx, Ixy, Ixz], [Ixy, Iyy, Iyz], [Ixz, Iyz, Izz]]   # about the COM, link-i axes
         limits: [-1.57, 1.57]       # joint range [lower, upper], rad
         uncertainty: {mass: 0.1, com: 0.05, inertia: 0.1}   # relative half-widths
+        drive: {motor_inertia: 2.0e-4, gear_ratio: 62.6}    # optional: armature = Jm G^2 (kg m^2)
+        friction: {viscous: 1.5, coulomb: 0.4}             # optional, joint side: N m s/rad, N m
+                                      # (asymmetric: coulomb: [0.4, -0.45], torques at dq > 0 and dq < 0)
 
-Standard DH: frame i = frame i-1 * Rz(q_i + offset) * Tz(d) * Tx(a) * Rx(alpha);
+Massless links (mass 0, inertia 0) and point masses (inertia 0) are accepted; the last link
+must carry mass.  Limits up to two turns each way are accepted.  ``drive`` may instead give
+``armature`` directly.  Friction torque ``viscous dq + coulomb sign(dq)`` (see :mod:`.recursive`).
+
+Standard DH (``convention: dh``): frame i = frame i-1 * Rz(q_i + offset) * Tz(d) * Tx(a) * Rx(alpha);
 joint i turns about the z axis of frame i-1; link i carries frame i.
+
+Modified DH (``convention: mdh``, Craig): frame i = frame i-1 * Rx(alpha) * Tx(a) * Rz(q_i + offset)
+* Tz(d), i.e. the ``dh`` row of link i holds Craig's (a_{i-1}, alpha_{i-1}, d_i, theta_i offset);
+joint i turns about the z axis of frame i; link i carries frame i (COM and inertia in it).
+
+A URDF file (``*.urdf``) is read by :mod:`.urdf`.  Every convention is one factorization of the
+general joint model of :mod:`.joints`.
 
 The ``uncertainty`` block defines the set of "true" plants of eq. (2): the mass is
 ``m (1 + mass*u_m)``, the COM ``com (1 + com*u_c)``, the inertia tensor
@@ -38,9 +54,15 @@ import numpy as np
 from ..errors import InputError
 from ..validation import number, read_yaml, unknown_keys
 
-CONVENTIONS = ("dh",)
-TOP_KEYS = {"name", "gravity", "convention", "links", "description", "sources", "assumptions"}
-LINK_KEYS = {"name", "dh", "mass", "com", "inertia", "limits", "uncertainty", "notes"}
+CONVENTIONS = ("dh", "mdh")
+TOP_KEYS = {"name", "gravity", "convention", "links", "description", "sources", "assumptions", "base", "tool"}
+LINK_KEYS = {"name", "dh", "mass", "com", "inertia", "limits", "uncertainty", "notes", "drive", "friction"}
+DRIVE_KEYS = ("armature", "motor_inertia", "gear_ratio")
+FRICTION_KEYS = ("viscous", "coulomb")
+FRAME_KEYS = ("xyz", "rpy")
+#: Joint ranges up to two turns each way are accepted (wrists and turrets beyond one turn); a
+#: larger number is taken for degrees.
+MAX_LIMIT = 4 * 3.141592653589793
 DH_KEYS = ("a", "alpha", "d", "offset")
 UNCERTAINTY_KEYS = ("mass", "com", "inertia")
 
@@ -59,6 +81,11 @@ class Link:
     inertia: tuple    # 3x3 nested tuples, kg m^2, about the COM in link axes
     limits: tuple     # (lower, upper) rad
     uncertainty: tuple  # (mass, com, inertia) relative half-widths
+    geometry: Optional[tuple] = None   # URDF joints: (A, axis, B) of .joints, transforms as (R, p) tuples
+    armature: float = 0.0   # reflected motor inertia Jm G^2, kg m^2 (added to M's diagonal)
+    viscous: float = 0.0    # viscous friction, N m s/rad (torque -viscous dq)
+    coulomb: float = 0.0    # Coulomb friction, N m: joint torque coulomb sign(dq) is needed to overcome it
+    coulomb_negative: Optional[float] = None   # asymmetric Coulomb: the (<= 0) torque at dq < 0
 
 
 @dataclass(frozen=True)
@@ -70,6 +97,14 @@ class RobotDescription:
     convention: str
     links: tuple
     source: str = "<memory>"
+    base: Optional[tuple] = None   # fixed transform (R, p) before the first joint
+    tool: Optional[tuple] = None   # fixed transform (R, p) after the last joint (no mass)
+    notes: tuple = ()              # statements every report should carry (e.g. a default uncertainty)
+
+    @property
+    def is_plain_dh(self) -> bool:
+        """Standard DH without a base frame: the original (and most compact) derivation applies."""
+        return self.convention == "dh" and self.base is None
 
     @property
     def n(self) -> int:
@@ -103,19 +138,32 @@ def _vec(value, n: int, where: str) -> tuple:
     return tuple(_num(v, f"{where}[{i}]") for i, v in enumerate(value))
 
 
-def _inertia(value, where: str) -> tuple:
-    if not isinstance(value, (list, tuple)) or len(value) != 3:
-        raise InputError(f"{where}: expected a 3x3 matrix (three rows of three numbers)")
-    mat = np.array([_vec(row, 3, f"{where}[{i}]") for i, row in enumerate(value)])
+def check_inertia(mat: np.ndarray, where: str) -> None:
+    """Refuse a symmetric 3x3 inertia that no rigid body has (zero, a point mass, is accepted).
+
+    Positive definite, and the principal moments satisfy the triangle inequalities
+    I_a + I_b >= I_c; the message says which one fails and by how much.
+    """
     if not np.allclose(mat, mat.T, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(mat).max())):
         raise InputError(f"{where}: inertia matrix is not symmetric")
+    if not np.any(mat):
+        return
     eig = np.linalg.eigvalsh(mat)
     if eig.min() <= 0:
         raise InputError(f"{where}: inertia matrix is not positive definite (eigenvalues {eig.round(6).tolist()})")
     # triangle inequality of principal moments: a physically realisable body
     if 2 * eig.max() > eig.sum() * (1 + 1e-9):
+        a, b, c = eig
         raise InputError(f"{where}: principal moments {eig.round(6).tolist()} violate the triangle inequality "
-                         f"(no rigid body has this inertia)")
+                         f"I1 + I2 >= I3: {a:.6g} + {b:.6g} < {c:.6g} by {c - a - b:.3g} kg m^2 "
+                         f"({(c - a - b) / c:.1%} of I3); no rigid body has this inertia (the data are not physical)")
+
+
+def _inertia(value, where: str) -> tuple:
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise InputError(f"{where}: expected a 3x3 matrix (three rows of three numbers)")
+    mat = np.array([_vec(row, 3, f"{where}[{i}]") for i, row in enumerate(value)])
+    check_inertia(mat, where)
     return tuple(tuple(float(x) for x in row) for row in mat)
 
 
@@ -143,15 +191,17 @@ def _parse_link(raw, i: int, where: str) -> Link:
         raise InputError(f"{w}.dh: unknown field(s) {', '.join(extra)}")
     a, alpha, d, offset = (_num(_require(dh, k, f"{w}.dh"), f"{w}.dh.{k}") for k in DH_KEYS)
     mass = _num(_require(raw, "mass", w), f"{w}.mass")
-    if mass <= 0:
-        raise InputError(f"{w}.mass: must be positive, got {mass}")
+    if mass < 0:
+        raise InputError(f"{w}.mass: must be positive (or 0 for a massless link), got {mass}")
     com = _vec(_require(raw, "com", w), 3, f"{w}.com")
     inertia = _inertia(_require(raw, "inertia", w), f"{w}.inertia")
+    if mass == 0 and any(any(row) for row in inertia):
+        raise InputError(f"{w}.mass: 0 with a nonzero inertia (a massless link needs inertia 0)")
     limits = _vec(_require(raw, "limits", w), 2, f"{w}.limits")
     if limits[0] >= limits[1]:
         raise InputError(f"{w}.limits: lower {limits[0]} must be below upper {limits[1]} (reversed?)")
-    if max(abs(limits[0]), abs(limits[1])) > 2 * 3.141592653589793:
-        raise InputError(f"{w}.limits: {list(limits)} exceeds one turn; angles are in radians (degrees given?)")
+    if max(abs(limits[0]), abs(limits[1])) > MAX_LIMIT:
+        raise InputError(f"{w}.limits: {list(limits)} exceeds two turns; angles are in radians (degrees given?)")
     unc = _require(raw, "uncertainty", w)
     if not isinstance(unc, dict):
         raise InputError(f"{w}.uncertainty: expected a mapping with mass, com, inertia")
@@ -162,7 +212,73 @@ def _parse_link(raw, i: int, where: str) -> Link:
     for k, r in zip(UNCERTAINTY_KEYS, rel):
         if not 0 <= r < 1:
             raise InputError(f"{w}.uncertainty.{k}: relative perturbation must be in [0, 1), got {r}")
-    return Link(name, a, alpha, d, offset, mass, com, inertia, limits, rel)
+    armature, viscous, coulomb = _drive(raw, w)
+    coulomb, coulomb_negative = (coulomb, None) if not isinstance(coulomb, tuple) else coulomb
+    return Link(name, a, alpha, d, offset, mass, com, inertia, limits, rel, armature=armature,
+                viscous=viscous, coulomb=coulomb, coulomb_negative=coulomb_negative)
+
+
+def _block(raw, key: str, keys, w: str) -> dict:
+    """An optional mapping of non-negative numbers with the given keys."""
+    block = raw.get(key)
+    if block is None:
+        return {}
+    if not isinstance(block, dict):
+        raise InputError(f"{w}.{key}: expected a mapping with {', '.join(keys)}")
+    extra = unknown_keys(block, keys)
+    if extra:
+        raise InputError(f"{w}.{key}: unknown field(s) {', '.join(extra)}")
+    out = {k: _num(v, f"{w}.{key}.{k}") for k, v in block.items()}
+    for k, v in out.items():
+        if v < 0 and k != "gear_ratio":
+            raise InputError(f"{w}.{key}.{k}: must not be negative, got {v}")
+    return out
+
+
+def _drive(raw, w: str) -> tuple:
+    """(armature, viscous, coulomb): ``drive: {armature}`` or ``drive: {motor_inertia, gear_ratio}``
+    (armature = Jm G^2), ``friction: {viscous, coulomb}`` at the joint (N m s/rad, N m)."""
+    drive = _block(raw, "drive", DRIVE_KEYS, w)
+    if "armature" in drive and len(drive) > 1:
+        raise InputError(f"{w}.drive: give either armature or motor_inertia with gear_ratio, not both")
+    if "armature" in drive:
+        armature = drive["armature"]
+    elif drive:
+        if set(drive) != {"motor_inertia", "gear_ratio"}:
+            raise InputError(f"{w}.drive: motor_inertia and gear_ratio go together")
+        with np.errstate(over="ignore"):
+            armature = float(np.float64(drive["motor_inertia"]) * np.float64(drive["gear_ratio"]) ** 2)
+        if not np.isfinite(armature):
+            raise InputError(f"{w}.drive: motor_inertia * gear_ratio^2 is not a finite number")
+    else:
+        armature = 0.0
+    raw_friction = raw.get("friction")
+    coulomb = raw_friction.get("coulomb") if isinstance(raw_friction, dict) else None
+    if isinstance(coulomb, (list, tuple)):   # asymmetric: [torque at dq > 0, torque at dq < 0]
+        pair = _vec(coulomb, 2, f"{w}.friction.coulomb")
+        if pair[0] < 0 or pair[1] > 0:
+            raise InputError(f"{w}.friction.coulomb: [positive-velocity torque >= 0, negative-velocity torque <= 0] "
+                             f"expected, got {list(pair)}")
+        raw = {"friction": {k: v for k, v in raw_friction.items() if k != "coulomb"}}
+    friction = _block(raw, "friction", FRICTION_KEYS, w)
+    if isinstance(coulomb, (list, tuple)):
+        return armature, friction.get("viscous", 0.0), pair
+    return armature, friction.get("viscous", 0.0), friction.get("coulomb", 0.0)
+
+
+def _frame(data, key: str, source: str):
+    """An optional fixed transform ``{xyz: [x, y, z], rpy: [roll, pitch, yaw]}`` as (R, p) tuples."""
+    block = data.get(key)
+    if block is None:
+        return None
+    w = f"{source}: {key}"
+    if not isinstance(block, dict) or unknown_keys(block, FRAME_KEYS):
+        raise InputError(f"{w}: expected a mapping with xyz (m) and rpy (rad, URDF roll-pitch-yaw)")
+    from .joints import as_tuple, rpy
+
+    xyz = _vec(block.get("xyz", [0, 0, 0]), 3, f"{w}.xyz")
+    angles = _vec(block.get("rpy", [0, 0, 0]), 3, f"{w}.rpy")
+    return as_tuple((rpy(*angles), np.array(xyz)))
 
 
 def robot_from_dict(data, source: str = "<memory>") -> RobotDescription:
@@ -186,7 +302,11 @@ def robot_from_dict(data, source: str = "<memory>") -> RobotDescription:
     names = [link.name for link in parsed]
     if len(set(names)) != len(names):
         raise InputError(f"{source}: links: link names must be unique")
-    return RobotDescription(name, gravity, convention, parsed, source)
+    if parsed[-1].mass == 0:
+        raise InputError(f"{source}: links[{len(parsed) - 1}].mass: the last link is massless, so its joint "
+                         f"moves nothing (M would be singular)")
+    return RobotDescription(name, gravity, convention, parsed, source,
+                            base=_frame(data, "base", source), tool=_frame(data, "tool", source))
 
 
 def default_robot_path() -> Path:
@@ -203,4 +323,8 @@ def load_robot(path: Optional[str] = None) -> RobotDescription:
         One line naming the file, the field and what is wrong.
     """
     p = default_robot_path() if path is None else path   # not Path(""): that is the current directory
+    if str(p).lower().endswith(".urdf"):
+        from .urdf import load_urdf
+
+        return load_urdf(str(p))
     return robot_from_dict(read_yaml(p, "robot file"), str(p))

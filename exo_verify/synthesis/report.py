@@ -31,6 +31,7 @@ class Report:
     sim_paper: object          # SimulationResult
     figures: dict = field(default_factory=dict)
     seconds: float = 0.0
+    robot_notes: tuple = ()    # statements of the robot description (e.g. a default uncertainty set)
 
 
 def build_report(controller: str, deltas, delta_basis: str, out_dir, objective: str = "torque",
@@ -67,7 +68,7 @@ def build_report(controller: str, deltas, delta_basis: str, out_dir, objective: 
         figs[name] = [Path(p) for p in write_plots([res], out / f"figures_{name}")]
     figs["files"] = files
     return Report(controller, deltas, delta_basis, syn, paper, paper_reports, sim_s, sim_p, figs,
-                  time.perf_counter() - t0)
+                  time.perf_counter() - t0, tuple(model.robot.notes) if model is not None else ())
 
 
 def _fmt(x, spec=".4g"):
@@ -126,6 +127,7 @@ def write_markdown(rep: Report, out_dir) -> Path:
     L += ["", "Our robot model differs from the paper's (which publishes no inertial parameters); see the "
           "robot file for the sources and assumptions. Delta is an estimate from sampled plants along the "
           "scenario, not a proven bound on the perturbation."]
+    L += [f"Robot note: {note}" for note in rep.robot_notes]
     path = out / "report.md"
     tmp = out / ".report.md.tmp"
     tmp.write_text("\n".join(L) + "\n")

@@ -51,6 +51,7 @@ def robot_certificate_json(rep, gainset, model, scenario) -> dict:
     sg_eps = rep.small_gain_eps
     robot = {"robot_file": None if model.robot.source == _default_source() else str(model.robot.source),
              "scenario": scenario.name, "uncertainty_scale": rep.uncertainty_scale,
+             **({"notes": list(model.robot.notes)} if model.robot.notes else {}),
              "compensation": rep.compensation, "degree": rep.degree, "level": rep.level,
              "lambda": [_f(v) for v in rep.lam], "eps": [[None if e is None else _f(e) for e in row] for row in sg_eps],
              "beta_cap": [[float(v) for v in row] for row in rep.beta_cap],

@@ -176,6 +176,7 @@ def model_bounds(model, scenario, region: ModelRegion, uncertainty_scale: float 
     seed: the sampled maxima.  Raises InputError (one line) for unusable input.
     """
     start = time.perf_counter()
+    _check_smooth(model.robot)
     scale = _check_scalar(uncertainty_scale, "uncertainty_scale", 0.0, 1.0)
     budget = int(_check_scalar(budget, "budget", 8, 1e7))
     n_samples = int(_check_scalar(n_samples, "n_samples", 0, 1e7))
@@ -194,6 +195,15 @@ def model_bounds(model, scenario, region: ModelRegion, uncertainty_scale: float 
     done = time.perf_counter()
     seconds.update(samples=done - sampled_at, total=done - start)
     return _result(y, delta, samples, plan, scale, ctx, seconds, n_samples)
+
+
+def _check_smooth(robot) -> None:
+    """The Taylor forms differentiate the model: refuse Coulomb friction (a jump at dq = 0, whose
+    derivative CasADi reports as 0 everywhere, so a box across the jump would be under-estimated)."""
+    rough = [link.name for link in robot.links if link.coulomb or link.coulomb_negative]
+    if rough:
+        raise InputError(f"{robot.source}: joint '{rough[0]}': the robot-level enclosure needs a smooth model and "
+                         f"Coulomb friction jumps at dq = 0; remove the coulomb entries for robot-level verification")
 
 
 def _check_scalar(value, name: str, lo: float, hi: float) -> float:

@@ -1,0 +1,236 @@
+"""Robots from URDF files (parsed with yourdfpy; meshes are never loaded).
+
+Supported: a serial chain of ``revolute`` and ``continuous`` joints; ``fixed`` joints are merged
+into the parent body (masses added, COMs averaged, inertias moved to the common COM with the
+parallel axis theorem after rotating them by the inertial origin's rpy and the fixed joints'
+origins).  Joint origins (xyz, rpy) and axes (any unit direction) enter the general joint model
+of :mod:`.joints` as ``A = origin``, ``B = I``; each joint's body frame is its child link's
+frame.  Link parameters are expressed in that frame.
+
+* ``<limit lower upper>`` gives the joint range; a ``continuous`` joint (or a revolute one
+  without a limit tag) gets the range [-pi, pi] (every configuration of a joint without stops).
+* ``<dynamics damping friction>`` gives the viscous (N m s/rad) and Coulomb (N m) friction
+  of the joint (see :mod:`.recursive`).
+* Refused, with one line naming the file and the element: malformed XML, prismatic, floating,
+  planar or mimic joints, a link with two parents (a loop), a joint whose parent or child link
+  is not defined, several root links, a branch with moving joints on two sides (not a serial
+  chain), a non-positive-definite inertia or one violating the triangle inequality, a positive
+  mass with a zero inertia tensor, negative masses, a joint that moves no mass at all.
+* Missing mesh files do not matter (only the kinematic and inertial elements are read).
+
+The uncertainty set of eq. (2) comes from ``<stem>.uncertainty.yaml`` beside the URDF::
+
+    default: {mass: 0.1, com: 0.05, inertia: 0.1}     # relative half-widths, every joint's body
+    joints:                                           # optional, per joint (body) by joint name
+      shoulder_pan_joint: {mass: 0.2, com: 0.1, inertia: 0.2}
+
+Without that file every body gets :data:`DEFAULT_UNCERTAINTY` (+-10 % mass, +-5 % COM, +-10 %
+inertia) and the robot carries a note saying so (shown in ``exo-verify model`` and reports).
+Gravity is [0, 0, -9.81] m/s^2 in the root link's frame (URDF does not state it).
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..validation import number, read_yaml, unknown_keys
+from . import joints
+from .robot import UNCERTAINTY_KEYS, Link, RobotDescription, check_inertia
+
+DEFAULT_UNCERTAINTY = (0.1, 0.05, 0.1)
+GRAVITY = (0.0, 0.0, -9.81)
+MOVING = ("revolute", "continuous")
+REFUSED = ("prismatic", "floating", "planar")
+
+
+def _transform(matrix):
+    """(R, p) of a 4x4 homogeneous matrix (identity for None)."""
+    if matrix is None:
+        return np.eye(3), np.zeros(3)
+    m = np.asarray(matrix, dtype=float)
+    return m[:3, :3].copy(), m[:3, 3].copy()
+
+
+def _parse(path: str):
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{path}: robot file not found")
+    try:
+        ET.parse(p)   # strict well-formedness check first: yourdfpy would try to recover
+    except ET.ParseError as err:
+        raise InputError(f"{path}: malformed XML: {err}") from None
+    try:
+        import yourdfpy
+    except ImportError:
+        raise InputError(f"{path}: reading URDF files needs the package yourdfpy (pip install yourdfpy)") from None
+    try:
+        urdf = yourdfpy.URDF.load(str(p), build_scene_graph=False, build_collision_scene_graph=False,
+                                  load_meshes=False, load_collision_meshes=False)
+    except Exception as err:   # yourdfpy raises assorted types on bad elements
+        raise InputError(f"{path}: unusable URDF: {type(err).__name__}: {err}") from None
+    return urdf.robot
+
+
+class _Body:
+    """Inertial parts gathered in one body frame: [(mass, com (3,), inertia about the com (3x3))]."""
+
+    def __init__(self):
+        self.parts = []
+
+    def add(self, path, link, T):
+        inertial = link.inertial
+        if inertial is None or inertial.mass is None:
+            return
+        where = f"{path}: link '{link.name}' inertial"
+        mass = number(inertial.mass, f"{where} mass")
+        I = np.zeros((3, 3)) if inertial.inertia is None else np.asarray(inertial.inertia, dtype=float)
+        if mass < 0:
+            raise InputError(f"{where}: mass must not be negative, got {mass}")
+        if not np.any(I):
+            if mass > 0:
+                raise InputError(f"{where}: zero inertia tensor with mass {mass} kg (not a rigid body; "
+                                 f"give the link's inertia)")
+            return   # a massless placeholder link
+        if mass == 0:
+            raise InputError(f"{where}: a nonzero inertia tensor with zero mass")
+        check_inertia(I, f"{where} inertia")
+        R, c = joints.compose(T, _transform(inertial.origin))
+        self.parts.append((mass, c, R @ I @ R.T))
+
+    def combined(self):
+        """(mass, com, inertia about the com) of the whole body (zeros when massless)."""
+        mass = sum(m for m, _, _ in self.parts)
+        if mass == 0:
+            return 0.0, np.zeros(3), np.zeros((3, 3))
+        com = sum(m * c for m, c, _ in self.parts) / mass
+        I = np.zeros((3, 3))
+        for m, c, Ik in self.parts:
+            d = c - com
+            I += Ik + m * (d @ d * np.eye(3) - np.outer(d, d))
+        return mass, com, 0.5 * (I + I.T)
+
+
+def _tree(path, robot):
+    links = {link.name: link for link in robot.links}
+    parent_of, children = {}, {name: [] for name in links}
+    for j in robot.joints:
+        where = f"{path}: joint '{j.name}'"
+        for role, name in (("parent", j.parent), ("child", j.child)):
+            if name not in links:
+                raise InputError(f"{where}: {role} link '{name}' is not defined")
+        if j.type in REFUSED:
+            raise InputError(f"{where}: {j.type} joints are not supported (only revolute, continuous and fixed)")
+        if j.type not in MOVING + ("fixed",):
+            raise InputError(f"{where}: unknown joint type {j.type!r}")
+        if j.mimic is not None:
+            raise InputError(f"{where}: mimic joints are not supported (joint coupled to '{j.mimic.joint}')")
+        if j.child in parent_of:
+            raise InputError(f"{path}: link '{j.child}' has two parents (joints '{parent_of[j.child].name}' and "
+                             f"'{j.name}'): a closed loop, not a serial chain")
+        parent_of[j.child] = j
+        children[j.parent].append(j)
+    roots = [name for name in links if name not in parent_of]
+    if len(roots) != 1:
+        raise InputError(f"{path}: {'no root link (every link has a parent: a loop)' if not roots else 'several root links: ' + ', '.join(roots)}")
+    return links, children, roots[0]
+
+
+def _uncertainty(path: str, joint_names: list):
+    """Per-body relative half-widths and the notes to carry (see the module docstring)."""
+    side = Path(path).parent / f"{Path(path).stem}.uncertainty.yaml"   # arm.urdf -> arm.uncertainty.yaml
+    if not side.is_file():
+        r = DEFAULT_UNCERTAINTY
+        note = (f"uncertainty: default +-{r[0]:.0%} mass, +-{r[1]:.0%} COM, +-{r[2]:.0%} inertia on every body "
+                f"(no {Path(path).stem}.uncertainty.yaml beside {Path(path).name})")
+        return [r] * len(joint_names), (note,)
+    data = read_yaml(side, "uncertainty file")
+    where = str(side)
+    if not isinstance(data, dict) or unknown_keys(data, {"default", "joints"}):
+        raise InputError(f"{where}: expected a mapping with 'default' and optionally 'joints'")
+
+    def block(raw, w):
+        if not isinstance(raw, dict) or unknown_keys(raw, UNCERTAINTY_KEYS) or len(raw) != 3:
+            raise InputError(f"{w}: expected a mapping with mass, com, inertia")
+        rel = tuple(number(raw[k], f"{w}.{k}") for k in UNCERTAINTY_KEYS)
+        for k, v in zip(UNCERTAINTY_KEYS, rel):
+            if not 0 <= v < 1:
+                raise InputError(f"{w}.{k}: relative perturbation must be in [0, 1), got {v}")
+        return rel
+
+    default = block(data.get("default"), f"{where}: default")
+    per = data.get("joints") or {}
+    if not isinstance(per, dict):
+        raise InputError(f"{where}: joints: expected a mapping from joint names to mass, com, inertia")
+    unknown = unknown_keys(per, joint_names)
+    if unknown:
+        raise InputError(f"{where}: joints: no moving joint named {', '.join(unknown)}")
+    return [block(per[name], f"{where}: joints.{name}") if name in per else default for name in joint_names], ()
+
+
+def load_urdf(path: str) -> RobotDescription:
+    """A :class:`~.robot.RobotDescription` of a serial URDF arm (see the module docstring)."""
+    robot = _parse(path)
+    links, children, root = _tree(path, robot)
+    chain = []          # [(joint, A transform, body)]
+    body, T, name = _Body(), joints.IDENTITY, root
+    stack = [(root, joints.IDENTITY)]
+    while True:
+        moving = None
+        while stack:    # gather the body: the link and everything fixed to it
+            name, T = stack.pop()
+            body.add(path, links[name], T)
+            for j in children[name]:
+                origin = joints.compose(T, _transform(j.origin))
+                if j.type == "fixed":
+                    stack.append((j.child, origin))
+                elif moving is not None:
+                    raise InputError(f"{path}: joints '{moving[0].name}' and '{j.name}' both move a branch of one "
+                                     f"body: a tree, not a serial chain")
+                else:
+                    moving = (j, origin)
+        if chain:
+            chain[-1] = chain[-1][:2] + (body,)
+        if moving is None:
+            break
+        chain.append(moving + (None,))
+        body, stack = _Body(), [(moving[0].child, joints.IDENTITY)]
+    if not chain:
+        raise InputError(f"{path}: no revolute or continuous joint: nothing moves")
+    names = [j.name for j, _, _ in chain]
+    uncertainty, notes = _uncertainty(path, names)
+    out = []
+    for (j, A, b), rel in zip(chain, uncertainty):
+        mass, com, inertia = b.combined()
+        out.append(_link(path, j, A, mass, com, inertia, rel))
+    if out[-1].mass == 0:
+        raise InputError(f"{path}: joint '{out[-1].name}' moves no mass (its body and all after it are massless)")
+    return RobotDescription(robot.name or Path(path).stem, GRAVITY, "urdf", tuple(out), path, notes=notes)
+
+
+def _link(path, j, A, mass, com, inertia, rel) -> Link:
+    where = f"{path}: joint '{j.name}'"
+    axis = np.array([1.0, 0.0, 0.0] if j.axis is None else j.axis, dtype=float)
+    norm = float(np.linalg.norm(axis))
+    if not math.isfinite(norm) or norm == 0:
+        raise InputError(f"{where}: axis {axis.tolist()} is not a direction")
+    axis = axis / norm
+    if j.type == "continuous" or j.limit is None or j.limit.lower is None or j.limit.upper is None:
+        limits = (-math.pi, math.pi)
+    else:
+        limits = (number(j.limit.lower, f"{where} limit lower"), number(j.limit.upper, f"{where} limit upper"))
+        if limits[0] >= limits[1]:
+            raise InputError(f"{where}: limit lower {limits[0]} must be below upper {limits[1]}")
+    dyn = j.dynamics
+    viscous = 0.0 if dyn is None or dyn.damping is None else number(dyn.damping, f"{where} dynamics damping")
+    coulomb = 0.0 if dyn is None or dyn.friction is None else number(dyn.friction, f"{where} dynamics friction")
+    if viscous < 0 or coulomb < 0:
+        raise InputError(f"{where}: dynamics damping and friction must not be negative")
+    geometry = (joints.as_tuple(A), tuple(float(x) for x in axis), joints.as_tuple(joints.IDENTITY))
+    return Link(j.name, 0.0, 0.0, 0.0, 0.0, float(mass), tuple(float(x) for x in com),
+                tuple(tuple(float(x) for x in row) for row in inertia), limits, rel, geometry,
+                viscous=viscous, coulomb=coulomb)
