@@ -71,8 +71,12 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         return value
 
     def construct_mapping(self, node, deep=False):
+        # keys written in this mapping must be unique; merge keys (<<: *anchor) are left to PyYAML,
+        # whose merge semantics let a written key override a merged one
         seen = {}
         for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue
             key = self.construct_object(key_node, deep=True)
             try:
                 if key in seen:

@@ -268,3 +268,24 @@ def test_an_empty_input_path_is_named_as_such(capsys):
         assert main(argv) == 2, argv
         err = capsys.readouterr().err
         assert _one_error_line(err) and f"empty file name given for the {kind}" in err, err
+
+
+def test_yaml_merge_keys_are_read_as_yaml_defines_them(tmp_path):
+    """``<<: *anchor`` merges a mapping (a written key overrides a merged one); keys written twice in
+    one mapping are still refused."""
+    from exo_verify.errors import InputError
+    from exo_verify.gains import load_gains
+
+    g = tmp_path / "g.yaml"
+    g.write_text("controller: dic\ndelta: 1.0\nshared: &s {k1: 25.5, k2: 3.2, k3: 9.0}\n"
+                 "gains:\n  <<: *s\n  k3: 2.02\n")
+    with pytest.raises(InputError, match="unknown key"):      # 'shared' is not a gains-file key
+        load_gains(g)
+    g.write_text("controller: dic\ndelta: 1.0\ngains: &s\n  <<: {k1: 25.5, k2: 3.2, k3: 9.0}\n  k3: 2.02\n")
+    gs = load_gains(g)
+    import numpy as np
+
+    assert [float(np.ravel(gs.gains[k])[0]) for k in ("k1", "k2", "k3")] == [25.5, 3.2, 2.02]
+    g.write_text("controller: dic\ndelta: 1.0\ngains:\n  <<: {k1: 25.5, k2: 3.2}\n  k3: 2.02\n  k3: 3.0\n")
+    with pytest.raises(InputError, match="given twice"):
+        load_gains(g)

@@ -149,6 +149,11 @@ def check_inertia(mat: np.ndarray, where: str) -> None:
     if not np.any(mat):
         return
     eig = np.linalg.eigvalsh(mat)
+    with np.errstate(over="ignore"):    # moments near the float limit: the message rounds them
+        _refuse_unphysical(eig, where)
+
+
+def _refuse_unphysical(eig: np.ndarray, where: str) -> None:
     if eig.min() <= 0:
         raise InputError(f"{where}: inertia matrix is not positive definite (eigenvalues {eig.round(6).tolist()})")
     # triangle inequality of principal moments: a physically realisable body
