@@ -14,7 +14,9 @@ theorem
     |P(x) - P(m)| <= sum_j r_j max |dP/dx_j| over the box                   (mean-value bound),
 
 with max |dP/dx_j| from the natural bound of the derivative (homogeneous of degree D - 1).  Every
-evaluation is exact integer arithmetic (FLINT ``fmpz_mpoly``): nothing is rounded.
+evaluation is exact integer arithmetic (FLINT ``fmpz_mpoly``), combined by the exact interval operations
+of :mod:`.exact_intervals` (the core ``exo-verify selftest`` runs the IEEE 1788 vectors against): nothing is
+rounded.
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ from fractions import Fraction
 from math import lcm
 
 import flint
+
+from . import exact_intervals as xi
 
 CTX = flint.fmpz_mpoly_ctx.get(("x1", "x2", "x3"), "lex")
 
@@ -75,14 +79,13 @@ class ExactPoly:
         """Mean-value bound (lower, upper) at the scale q 2^((E + 1) D)."""
         mid = [a + b for a, b in zip(lo, hi)]
         lo2, hi2 = [2 * a for a in lo], [2 * b for b in hi]
-        centre = self.full(*mid)
-        spread = 0
+        acc = xi.interval(int(self.full(*mid)))
         for j, dp in enumerate(self.derivatives()):
             r = hi[j] - lo[j]
             if r:
                 a, b = dp.natural(lo2, hi2)
-                spread += r * max(abs(a), abs(b))
-        return centre - spread, centre + spread
+                acc = xi.add(acc, xi.symmetric_mul((int(a), int(b)), r))
+        return acc
 
     def _scale(self, e: int, extra: int) -> int:
         return self.q << ((e + extra) * self.degree)
