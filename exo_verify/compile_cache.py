@@ -60,12 +60,15 @@ def cache_dir() -> Path:
     return Path(root)
 
 
-def _compile_shared(c_file: Path, lib: Path, flags) -> None:
+def compile_shared(c_file: Path, lib: Path, flags) -> None:
+    """``gcc {flags} -fPIC -shared c_file -o lib -lm``, written atomically (RuntimeError with gcc's
+    message on failure)."""
+    lib = Path(lib)
     tmp_lib = lib.with_name(f".{lib.name}.{os.getpid()}.tmp")
     cmd = ["gcc", *flags, "-fPIC", "-shared", str(c_file), "-o", str(tmp_lib), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
-        raise RuntimeError(f"gcc failed on generated code: {proc.stderr.strip()[:2000]}")
+        raise RuntimeError(f"gcc failed on {c_file}: {proc.stderr.strip()[:2000]}")
     tmp_lib.replace(lib)  # atomic: concurrent builders never see a half-written library
 
 
@@ -81,7 +84,7 @@ def compile_library(functions, name: str = "exo_functions", cache: Optional[Path
         digest = hashlib.sha256(source + " ".join(flags).encode() + ca.__version__.encode()).hexdigest()[:16]
         lib = root / f"{name}_{digest}.so"
         if not lib.exists():
-            _compile_shared(c_file, lib, list(flags))
+            compile_shared(c_file, lib, list(flags))
     return lib
 
 

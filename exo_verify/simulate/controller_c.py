@@ -286,12 +286,9 @@ def write_firmware_c(model, gainset, out_dir, options: ControllerCOptions = Cont
 
 def compile_controller(c_file, lib, flags=STRICT_FLAGS) -> Path:
     """``gcc {flags} -fPIC -shared c_file -o lib -lm`` (RuntimeError with gcc's message on failure)."""
-    import subprocess
+    from ..compile_cache import compile_shared
 
-    cmd = ["gcc", *flags, "-fPIC", "-shared", str(c_file), "-o", str(lib), "-lm"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"gcc failed on {c_file}: {proc.stderr.strip()[:2000]}")
+    compile_shared(c_file, lib, flags)
     return Path(lib)
 
 
