@@ -25,40 +25,48 @@ import numpy as np
 from ..lyapunov import scaling
 from ..parallel import run_jobs
 
-def _fast_proof(controller: str, gains: dict, delta: float, family: str) -> str:
+def _fast_proof(controller: str, gains: dict, delta: float, family: str):
     """First LP of the search, rounded to exact coefficients, then straight to the interval proof.
 
     When the proof succeeds the dense re-check that :func:`verify_joint` runs first is
     redundant (the proof covers the whole cube), so a map skips it; anything not proven this
     way goes through the full :func:`verify_joint` path, so verdicts agree with ``exo-verify``.
-    Returns "proven", "infeasible" (the LP that verify_joint would solve first has no positive
-    margin: the family cannot certify this point) or "open".
+    Returns (status, certificate): status "proven", "infeasible" (the LP that verify_joint would
+    solve first has no positive margin: the family cannot certify this point) or "open";
+    certificate (terms, coefficients, proof boxes) when proven, else None.
     """
     from ..lyapunov import exact_coefficients, necessary_condition, prove_certificate, search_coefficients
 
     if not necessary_condition(gains, delta)[0]:
-        return "open"
+        return "open", None
     fam_n, res = search_coefficients(controller, family, gains, delta)
     if not res.feasible:
-        return "infeasible"
+        return "infeasible", None
     coeffs, _, sign_ok = exact_coefficients(controller, family, fam_n.terms, gains, delta, fam_n, res.w)
     if not sign_ok:
-        return "open"
+        return "open", None
     proof, _ = prove_certificate(controller, gains, delta, fam_n.terms, coeffs)
-    return "proven" if proof is not None and proof.proven else "open"
+    if proof is not None and proof.proven:
+        return "proven", (list(fam_n.terms), list(coeffs), proof.n_boxes)
+    return "open", None
+
+
+def _proven(family, terms, coeffs, boxes) -> dict:
+    return {"verdict": "proven", "family": family, "terms": terms, "coefficients": coeffs, "boxes": boxes}
 
 
 def map_job(controller: str, k1: float, k2: float, k3: float, delta: float, families: tuple,
             use_proof: bool, refute: bool) -> dict:
-    """Verdict of one grid point (a picklable job)."""
+    """Verdict of one grid point (a picklable job): ``verdict``, ``family`` and, when proven, the
+    certificate (``terms``, ``coefficients``, ``boxes`` of its proof)."""
     from ..lyapunov import verify_joint
 
     gains = {"k1": k1, "k2": k2, "k3": k3}
     best = {"verdict": "not certified", "family": None}
     for fam in families:
-        fast = _fast_proof(controller, gains, delta, fam) if use_proof else "open"
+        fast, cert = _fast_proof(controller, gains, delta, fam) if use_proof else ("open", None)
         if fast == "proven":
-            return {"verdict": "proven", "family": fam}
+            return _proven(fam, *cert)
         if fast == "infeasible" and k3 / 4 <= 2 * delta:  # verify_joint's fallback (k3/4 at most) cannot run either
             continue
         rep = verify_joint(controller, gains, delta, 1, fam, use_proof=use_proof,
@@ -66,7 +74,7 @@ def map_job(controller: str, k1: float, k2: float, k3: float, delta: float, fami
         if rep.verdict == "refuted":  # necessary condition
             return {"verdict": "refuted", "family": None}
         if rep.verdict == "proven":
-            return {"verdict": "proven", "family": fam}
+            return _proven(fam, list(rep.terms), list(rep.coefficients), rep.proof.n_boxes)
         if rep.verdict == "numerically verified" and best["family"] is None:
             best = {"verdict": "numerically verified", "family": fam}
     if best["family"] is None and refute:

@@ -19,6 +19,7 @@ from itertools import product
 import numpy as np
 
 from ... import intervals as iv
+from . import natural_c
 from .field import Derived
 
 ZERO = Fraction(0)
@@ -48,6 +49,7 @@ class IntervalPoly:
         self.c = [iv.fraction_interval(c) for _, c in items]
         self.maxpow = [max((A[j] for A in self.A), default=0) for j in range(3)]
         self._deriv = {}
+        self._packed = None
 
     def derivative(self, j: int) -> "IntervalPoly":
         if j not in self._deriv:
@@ -61,7 +63,18 @@ class IntervalPoly:
         return self._deriv[j]
 
     def natural(self, lo, hi):
-        """Natural interval extension on boxes lo, hi (N x 3, 0 <= lo <= hi)."""
+        """Natural interval extension on boxes lo, hi (N x 3, 0 <= lo <= hi): compiled
+        (:mod:`.natural_c`, bit-identical) when available, else :meth:`natural_numpy`."""
+        fn = natural_c.kernel() if self.A else None
+        if fn is not None:
+            if self._packed is None:
+                self._packed = natural_c.PackedPoly(self.A, self.c, self.maxpow)
+            if self._packed.fits:
+                return natural_c.natural(fn, self._packed, lo, hi)
+        return self.natural_numpy(lo, hi)
+
+    def natural_numpy(self, lo, hi):
+        """The natural extension by numpy, one vectorised operation per monomial and step."""
         n = lo.shape[0]
         acc = (np.zeros(n), np.zeros(n))
         if not self.A:

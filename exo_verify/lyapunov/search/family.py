@@ -73,12 +73,57 @@ def initial_scale(controller: str, gains: dict) -> np.ndarray:
     return np.array([1.0, k2 ** 0.5, k1 * k2 ** 0.5])
 
 
+_MAPPED: dict = {}
+
+
+def mapped(f: ca.Function, n: int) -> ca.Function:
+    """``f.map(n)`` with dense outputs, built once per (f, n) in this process (building a map costs
+    milliseconds)."""
+    key = (id(f), n)
+    hit = _MAPPED.get(key)
+    if hit is None or hit[0] is not f:      # the stored reference keeps id(f) unique
+        if len(_MAPPED) > 512:
+            _MAPPED.clear()
+        hit = _MAPPED[key] = (f, dense(f).map(n))
+    return hit[1]
+
+
+def dense(f: ca.Function) -> ca.Function:
+    """``f`` with every output densified (structural zeros stored), so a buffer sees full arrays."""
+    if all(f.sparsity_out(i).is_dense() for i in range(f.n_out())):
+        return f
+    ins = f.sx_in()
+    return ca.Function(f.name() + "_dense", ins, [ca.densify(o) for o in f.call(ins)],
+                       f.name_in(), f.name_out())
+
+
+RATES_CHUNK = 256   # points per mapped call: building a map grows faster than linearly in its size
+
+
 def evaluate_rates(fam: Family, X: np.ndarray, k, s: float = 1.0):
-    """Per-term (T, Tdot, G), each (P, n_terms), at unit-cube points X (P, 3) (x = scale*X)."""
-    X = X * fam.scale
-    F = fam.rates.map(X.shape[0])
-    T, Td, G = F(X.T, np.tile(np.asarray(k, float).reshape(3, 1), (1, X.shape[0])), s)
-    return np.array(T).T, np.array(Td).T, np.array(G).T
+    """Per-term (T, Tdot, G), each (P, n_terms), at unit-cube points X (P, 3) (x = scale*X).
+
+    Evaluated in chunks of at most :data:`RATES_CHUNK` points through a mapped Function's
+    buffer: CasADi reads and writes the numpy arrays in place (rows of a (P, m) C-ordered array
+    are CasADi's column-major (m, P) matrix), with no conversion of CasADi types.
+    """
+    P = X.shape[0]
+    n = len(fam.terms)
+    x = np.ascontiguousarray(X * fam.scale, dtype=np.float64)
+    kk = np.ascontiguousarray(np.broadcast_to(np.asarray(k, float).reshape(1, 3), (P, 3)))
+    ss = np.full(P, float(s))
+    out = [np.empty((P, n)) for _ in range(3)]
+    for a in range(0, P, RATES_CHUNK):
+        b = min(P, a + RATES_CHUNK)
+        buf, trigger = mapped(fam.rates, b - a).buffer()
+        for i, arr in enumerate((x, kk, ss)):
+            buf.set_arg(i, memoryview(arr[a:b]))
+        for i, arr in enumerate(out):
+            buf.set_res(i, memoryview(arr[a:b]))
+        trigger()
+    # the (P, n) views of (n, P) C-ordered arrays, the layout a converted CasADi matrix has, so that
+    # products with these arrays take the same BLAS path (bit for bit) as before the buffers
+    return tuple(np.ascontiguousarray(a.T).T for a in out)
 
 
 def margins(fam: Family, X: np.ndarray, k, delta: float, w: np.ndarray):

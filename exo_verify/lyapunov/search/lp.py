@@ -48,44 +48,130 @@ def achieved_margin(TB, DB, GB, delta: float, y: np.ndarray) -> float:
     return float(min(np.min(v), np.min(-(dv + gv)))) if v.size else -np.inf
 
 
+def conic_data(TBn, DBn, GBn, box, delta: float):
+    """The LP ``max t`` in Clarabel's standard form ``min c.x  s.t.  A x + s = b, s >= 0``, x = (t, v).
+
+    Rows, in order: t - TBn v <= 0; t + (DBn + delta GBn) v <= 0; t + (DBn - delta GBn) v <= 0;
+    box v <= 1 and -box v <= 1 (``box`` the matrix the bound applies to: identity or the basis);
+    t <= 1.  This is, entry for entry and in the same order (tested against cvxpy's
+    ``get_problem_data``), the problem cvxpy hands Clarabel for the LP of :func:`solve_lp_cvxpy`, so
+    Clarabel returns the same iterates without cvxpy's canonicalisation (about 60 ms a solve) or
+    import (0.75 s a process).  Returns (c, A (scipy CSC), b, number of rows).
+    """
+    P, nf = TBn.shape
+    one = np.ones((P, 1))
+    nb = box.shape[0]
+    top = np.vstack([np.hstack([one, -TBn]), np.hstack([one, DBn + delta * GBn]),
+                     np.hstack([one, DBn - delta * GBn])])
+    rows = np.vstack([top, np.hstack([np.zeros((nb, 1)), box]), np.hstack([np.zeros((nb, 1)), -box]),
+                      np.hstack([[[1.0]], np.zeros((1, nf))])])
+    b = np.concatenate([np.zeros(3 * P), np.ones(2 * nb + 1)])
+    c = np.zeros(nf + 1)
+    c[0] = -1.0
+    return c, dense_to_csc(rows), b, rows.shape[0]
+
+
+def dense_to_csc(M: np.ndarray):
+    """``scipy.sparse.csc_array(M)`` (zeros dropped, row indices ascending in every column), built
+    from ``np.nonzero`` without scipy's general conversion."""
+    import scipy.sparse as sp
+
+    cols, rws = np.nonzero(M.T)
+    indptr = np.zeros(M.shape[1] + 1, dtype=np.int64)
+    np.cumsum(np.bincount(cols, minlength=M.shape[1]), out=indptr[1:])
+    return sp.csc_array((M.T[cols, rws], rws.astype(np.int64), indptr), shape=M.shape)
+
+
+def _clarabel(c, A, b, m):
+    """Clarabel on the standard form of :func:`conic_data` with the search's tolerances: (status, x)."""
+    import clarabel
+    import scipy.sparse as sp
+
+    n = c.size
+    st = clarabel.DefaultSettings()
+    st.verbose = False
+    st.tol_gap_abs, st.tol_gap_rel, st.tol_feas, st.max_iter = 1e-12, 1e-12, 1e-12, 200
+    P = sp.csc_array((np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(n + 1, dtype=np.int64)), shape=(n, n))
+    solver = clarabel.DefaultSolver(P, c, A, b, [clarabel.NonnegativeConeT(m)], st)
+    sol = solver.solve()
+    return str(sol.status), np.asarray(sol.x, float)
+
+
+def _scaled_rows(fam: Family, rows, normalise):
+    """(normalise, column scales c, TB/c, DB/c, GB/c) of the LP on ``rows`` (see :func:`solve_lp`)."""
+    T, Td, G = rows
+    B = fam.basis
+    TB, DB, GB = T @ B, Td @ B, G @ B
+    normalise = fam.name in NORMALISED_FAMILIES if normalise is None else normalise
+    c = column_scales(TB, DB) if normalise else np.ones(B.shape[1])
+    return normalise, c, TB / c, DB / c, GB / c
+
+
+def _result(fam, scaled, delta, vv, tv):
+    """(t, w, y) from the solver's scaled coefficients vv and margin tv."""
+    normalise, c, TBn, DBn, GBn = scaled
+    if normalise:
+        tv = min(tv, achieved_margin(TBn, DBn, GBn, delta, vv))
+    yv = vv / c
+    return tv, fam.basis @ yv, yv
+
+
+def _no_solution(fam):
+    return -np.inf, np.zeros(len(fam.terms)), np.zeros(fam.basis.shape[1])
+
+
 def solve_lp(fam: Family, rows, delta: float, normalise: bool | None = None):
     """Solve the LP on precomputed rows (T, Tdot, G at the working set).
 
-    Returns (t, w, y): the margin and coefficients (w = basis @ y).  Only Clarabel's "optimal" /
-    "optimal_inaccurate" count.  With ``normalise`` (default: the family is in
-    :data:`NORMALISED_FAMILIES`) the free coefficients are scaled by :func:`column_scales`, the box
-    |.| <= 1 bounds the scaled ones, and the returned t is the margin the returned coefficients
-    really reach on the rows (V >= t, worst-case V-dot <= -t there), never more than the solver's
-    value.  Without it the LP and its result are exactly those of the families up to gf6 before.
+    Returns (t, w, y): the margin and coefficients (w = basis @ y).  Only Clarabel's "Solved" /
+    "AlmostSolved" (cvxpy's "optimal" / "optimal_inaccurate") count.  With ``normalise``
+    (default: the family is in :data:`NORMALISED_FAMILIES`) the free coefficients are scaled by
+    :func:`column_scales`, the box |.| <= 1 bounds the scaled ones, and the returned t is the
+    margin the returned coefficients really reach on the rows (V >= t, worst-case V-dot <= -t
+    there), never more than the solver's value.  Without it the LP and its result are exactly
+    those of the families up to gf6 before.  The LP goes to Clarabel in the form cvxpy would
+    build (:func:`conic_data`; :func:`solve_lp_cvxpy` is the same LP written in cvxpy).
     """
+    nf = fam.basis.shape[1]
+    if nf == 0:
+        return _no_solution(fam)
+    scaled = _scaled_rows(fam, rows, normalise)
+    data = conic_data(*scaled[2:], np.eye(nf) if scaled[0] else fam.basis, delta)
+    if not (np.all(np.isfinite(data[1].data)) and np.all(np.isfinite(data[2]))):
+        return _no_solution(fam)        # cvxpy refuses such data too
+    try:
+        status, x = _clarabel(*data)
+    except BaseException as exc:          # Clarabel raises PanicException (a BaseException) on bad data
+        if isinstance(exc, (KeyboardInterrupt, SystemExit)):
+            raise
+        return _no_solution(fam)
+    if status not in ("Solved", "AlmostSolved") or x.size != nf + 1 or not np.all(np.isfinite(x)):
+        return _no_solution(fam)
+    return _result(fam, scaled, delta, x[1:], float(x[0]))
+
+
+def solve_lp_cvxpy(fam: Family, rows, delta: float, normalise: bool | None = None):
+    """The LP of :func:`solve_lp` written in cvxpy (the reference the direct form is tested against)."""
     import cvxpy as cp
 
-    T, Td, G = rows
     B = fam.basis
     nf = B.shape[1]
     if nf == 0:
-        return -np.inf, np.zeros(len(fam.terms)), np.zeros(0)
-    TB, DB, GB = T @ B, Td @ B, G @ B
-    normalise = fam.name in NORMALISED_FAMILIES if normalise is None else normalise
-    c = column_scales(TB, DB) if normalise else np.ones(nf)
-    TBn, DBn, GBn = TB / c, DB / c, GB / c
+        return _no_solution(fam)
+    scaled = _scaled_rows(fam, rows, normalise)
+    _, _, TBn, DBn, GBn = scaled
     v, t = cp.Variable(nf), cp.Variable()
-    box = [v <= 1, v >= -1] if normalise else [B @ v <= 1, B @ v >= -1]
+    box = [v <= 1, v >= -1] if scaled[0] else [B @ v <= 1, B @ v >= -1]
     cons = [TBn @ v >= t, DBn @ v + delta * (GBn @ v) <= -t, DBn @ v - delta * (GBn @ v) <= -t,
             *box, t <= 1]
     prob = cp.Problem(cp.Maximize(t), cons)
     try:
-        with warnings.catch_warnings():      # "inaccurate" optima are re-checked below and downstream
+        with warnings.catch_warnings():      # "inaccurate" optima are re-checked downstream
             warnings.simplefilter("ignore")
             prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12,
                        max_iter=200)
-    except cp.error.SolverError:
-        return -np.inf, np.zeros(len(fam.terms)), np.zeros(nf)
+    except (cp.error.SolverError, ValueError):
+        return _no_solution(fam)
     if t.value is None or v.value is None or prob.status not in ("optimal", "optimal_inaccurate"):
-        return -np.inf, np.zeros(len(fam.terms)), np.zeros(nf)
-    vv = np.asarray(v.value, float)
-    tv = float(t.value)
-    if normalise:
-        tv = min(tv, achieved_margin(TBn, DBn, GBn, delta, vv))
-    yv = vv / c
-    return tv, B @ yv, yv
+        return _no_solution(fam)
+    return _result(fam, scaled, delta, np.asarray(v.value, float), float(t.value))

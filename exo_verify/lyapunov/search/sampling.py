@@ -34,8 +34,19 @@ def _axis(n: int, half: bool, shift: float = 0.0) -> np.ndarray:
     return np.clip(a, -1.0, 1.0)
 
 
+_GRIDS: dict = {}
+
+
 def cube_grid(controller: str, n: int, shift: float = 0.0) -> np.ndarray:
-    """Grid points (P, 3) in x on the sampled half of the unit-cube faces, n steps per unit."""
+    """Grid points (P, 3) in x on the sampled half of the unit-cube faces, n steps per unit
+    (computed once per (controller, n, shift) in a process; a fresh copy each call)."""
+    key = (controller, int(n), float(shift))
+    if key not in _GRIDS:
+        _GRIDS[key] = _cube_grid(controller, n, shift)
+    return _GRIDS[key].copy()
+
+
+def _cube_grid(controller: str, n: int, shift: float) -> np.ndarray:
     sc = SWITCHING_COORD[controller]
     pts = []
     for j, v in face_list(controller):

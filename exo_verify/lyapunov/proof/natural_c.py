@@ -1,0 +1,88 @@
+"""The natural interval extension of :class:`~.enclosure.IntervalPoly` as compiled C.
+
+``natural_kernel.c`` performs the same IEEE-754 operations in the same order as the numpy
+path of :meth:`IntervalPoly.natural` (every + and * rounded to nearest, ends moved outward by
+``nextafter``), one box at a time instead of one numpy call per monomial and operation, so
+the ends are bit-identical (tested) and a proof's boxes, tree and verdict do not depend on
+which path ran.  It is built once per machine with ``gcc -O2 -ffp-contract=off`` into the
+compile cache (:mod:`exo_verify.compile_cache`); when gcc is missing or the build fails, or
+``EXO_VERIFY_NUMPY_INTERVALS=1`` is set, :func:`kernel` returns None and the numpy path runs.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+from pathlib import Path
+
+import numpy as np
+
+SOURCE = Path(__file__).with_name("natural_kernel.c")
+FLAGS = ("-O2", "-ffp-contract=off", "-fno-fast-math", "-std=c99")
+MAXPOW = 64
+_STATE: dict = {}
+
+
+def _build():
+    from ...compile_cache import cache_dir, compile_shared
+
+    text = SOURCE.read_bytes()
+    digest = hashlib.sha256(text + " ".join(FLAGS).encode()).hexdigest()[:16]
+    root = cache_dir()
+    root.mkdir(parents=True, exist_ok=True)
+    lib = root / f"natural_kernel_{digest}.so"
+    if not lib.exists():
+        compile_shared(SOURCE, lib, list(FLAGS))
+    dll = ctypes.CDLL(str(lib))
+    fn = dll.exo_natural
+    fn.restype = ctypes.c_int
+    fn.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p,
+                   ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+    return fn
+
+
+def kernel():
+    """The compiled ``exo_natural`` (a ctypes function), or None when the numpy path must run."""
+    if "fn" not in _STATE:
+        fn = None
+        if os.environ.get("EXO_VERIFY_NUMPY_INTERVALS", "") not in ("1", "true", "yes"):
+            try:
+                fn = _build()
+            except (OSError, RuntimeError):
+                fn = None
+        _STATE["fn"] = fn
+    return _STATE["fn"]
+
+
+def use_numpy(flag: bool) -> None:
+    """Force (True) or release (False) the numpy path in this process (for tests and benchmarks)."""
+    _STATE.clear()
+    if flag:
+        _STATE["fn"] = None
+
+
+class PackedPoly:
+    """Exponents and coefficient intervals of one polynomial as C arrays."""
+
+    def __init__(self, A, c, maxpow):
+        self.t = len(A)
+        self.A = np.ascontiguousarray(np.array(A, dtype=np.intc).reshape(-1, 3))
+        self.clo = np.ascontiguousarray([a for a, _ in c], dtype=np.float64)
+        self.chi = np.ascontiguousarray([b for _, b in c], dtype=np.float64)
+        self.maxpow = np.ascontiguousarray(maxpow, dtype=np.intc)
+        self.fits = max(maxpow, default=0) <= MAXPOW
+
+
+def natural(fn, packed: PackedPoly, lo, hi):
+    """Ends (lo, hi) of the natural extension on boxes lo, hi (N x 3) by the compiled kernel."""
+    lo = np.ascontiguousarray(lo, dtype=np.float64)
+    hi = np.ascontiguousarray(hi, dtype=np.float64)
+    n = lo.shape[0]
+    out_lo = np.empty(n)
+    out_hi = np.empty(n)
+    rc = fn(n, lo.ctypes.data, hi.ctypes.data, packed.t, packed.A.ctypes.data, packed.clo.ctypes.data,
+            packed.chi.ctypes.data, packed.maxpow.ctypes.data, out_lo.ctypes.data, out_hi.ctypes.data)
+    if rc != 0:
+        raise RuntimeError("natural_kernel: exponent above its limit")
+    return out_lo, out_hi

@@ -1,0 +1,118 @@
+"""The fast paths give bit for bit what the reference paths give.
+
+* the compiled natural interval extension (``proof/natural_c.py``) against the numpy one, on
+  random polynomials and boxes (zeros, huge values, overflow) and through a whole proof;
+* the LP handed to Clarabel directly (``search/lp.py`` ``conic_data``) against the problem
+  cvxpy builds (``get_problem_data``), and its solution against cvxpy's;
+* the chunked, buffered evaluation of the term rates against a plain CasADi call.
+"""
+
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from exo_verify.lyapunov.proof import natural_c, prove
+from exo_verify.lyapunov.proof.enclosure import IntervalPoly
+from exo_verify.lyapunov.search import lp
+from exo_verify.lyapunov.search.family import evaluate_rates, prepare_family
+from exo_verify.lyapunov.search.sampling import cube_grid
+
+needs_kernel = pytest.mark.skipif(natural_c.kernel() is None, reason="compiled interval kernel unavailable (no gcc)")
+
+
+def _same(a, b):
+    return np.array_equal(a, b, equal_nan=True) and np.array_equal(np.signbit(a), np.signbit(b))
+
+
+@needs_kernel
+def test_compiled_natural_extension_is_bit_identical():
+    rng = np.random.default_rng(7)
+    import warnings
+    for _ in range(200):
+        coeffs = {tuple(int(a) for a in rng.integers(0, 9, 3)):
+                  Fraction(int(rng.integers(-10**6, 10**6)), int(rng.integers(1, 10**5)))
+                  for _ in range(int(rng.integers(1, 40)))}
+        poly = IntervalPoly(coeffs)
+        n = int(rng.integers(1, 40))
+        lo = np.abs(rng.standard_normal((n, 3))) * rng.choice([1e-300, 1e-3, 1.0, 1e3, 1e150])
+        lo[rng.random((n, 3)) < 0.2] = 0.0
+        hi = lo + np.abs(rng.standard_normal((n, 3))) * rng.choice([0.0, 1e-6, 1.0, 1e100])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")          # overflow to inf is part of what is compared
+            fast, ref = poly.natural(lo, hi), poly.natural_numpy(lo, hi)
+        assert _same(fast[0], ref[0]) and _same(fast[1], ref[1])
+
+
+@needs_kernel
+def test_proof_identical_with_either_interval_path():
+    from exo_verify.lyapunov import candidates
+    from exo_verify.lyapunov.certify import search_certificate
+
+    gains = {"k1": 28.5, "k2": 20.2, "k3": 25.3}
+    cs = search_certificate("dic", "gf5", gains, 1.0)
+    assert cs.found
+    fast = prove("dic", gains, 1.0, cs.terms, cs.coefficients)
+    try:
+        natural_c.use_numpy(True)
+        ref = prove("dic", gains, 1.0, cs.terms, cs.coefficients)
+    finally:
+        natural_c.use_numpy(False)
+    assert fast.proven and ref.proven
+    assert (fast.n_boxes, fast.v_min, fast.vdot_max, fast.tree) == (ref.n_boxes, ref.v_min, ref.vdot_max, ref.tree)
+    assert candidates.family_terms("dic", "gf5") == list(cs.terms)
+
+
+def _rows(controller, family, gains, n=6):
+    fam = prepare_family(controller, family, gains)
+    X = cube_grid(controller, n)
+    return fam, evaluate_rates(fam, X, [gains["k1"], gains["k2"], gains["k3"]])
+
+
+def test_conic_data_is_what_cvxpy_builds():
+    cp = pytest.importorskip("cvxpy")
+    rng = np.random.default_rng(3)
+    cases = []
+    for _ in range(10):
+        P, nf = int(rng.integers(3, 30)), int(rng.integers(1, 7))
+        M = [rng.standard_normal((P, nf)) * (rng.random((P, nf)) > 0.2) for _ in range(3)]
+        cases.append((*M, rng.standard_normal((nf + int(rng.integers(0, 3)), nf))))
+    fam, (T, Td, G) = _rows("dic", "gf6", {"k1": 3.0, "k2": 3.0, "k3": 1.5})
+    cases.append((T @ fam.basis, Td @ fam.basis, G @ fam.basis, fam.basis))
+    for TB, DB, GB, B in cases:
+        for box in (B, np.eye(B.shape[1])):
+            nf = B.shape[1]
+            v, t = cp.Variable(nf), cp.Variable()
+            prob = cp.Problem(cp.Maximize(t), [TB @ v >= t, DB @ v + 0.7 * (GB @ v) <= -t,
+                                               DB @ v - 0.7 * (GB @ v) <= -t, box @ v <= 1, box @ v >= -1, t <= 1])
+            data = prob.get_problem_data(cp.CLARABEL)[0]
+            c, A, b, m = lp.conic_data(TB, DB, GB, box, 0.7)
+            ref = data["A"]
+            ref.sort_indices()
+            A.sort_indices()
+            assert np.array_equal(c, data["c"]) and np.array_equal(b, data["b"]) and m == data["dims"].nonneg
+            assert np.array_equal(ref.indptr, A.indptr) and np.array_equal(ref.indices, A.indices)
+            assert np.array_equal(ref.data, A.data)
+
+
+@pytest.mark.parametrize("controller,family,gains", [
+    ("dic", "gf6", {"k1": 3.0, "k2": 3.0, "k3": 1.5}),
+    ("3sta", "gf5", {"k1": 12.0, "k2": 6.0, "k3": 2.0}),
+    ("dic", "gf8", {"k1": 23.2, "k2": 3.2, "k3": 24.8}),
+])
+def test_direct_lp_solution_equals_cvxpy(controller, family, gains):
+    pytest.importorskip("cvxpy")
+    fam, rows = _rows(controller, family, gains)
+    t, w, y = lp.solve_lp(fam, rows, 1.0)
+    t0, w0, y0 = lp.solve_lp_cvxpy(fam, rows, 1.0)
+    assert t == t0 and np.array_equal(w, w0) and np.array_equal(y, y0)
+
+
+def test_chunked_rates_equal_a_plain_call():
+    gains = {"k1": 3.0, "k2": 3.0, "k3": 1.5}
+    fam = prepare_family("dic", "gf6", gains)
+    X = np.random.default_rng(0).uniform(-1, 1, (700, 3))      # several chunks and a remainder
+    got = evaluate_rates(fam, X, [3.0, 3.0, 1.5], 1.0)
+    ref = fam.rates.map(X.shape[0])((X * fam.scale).T, np.tile([[3.0], [3.0], [1.5]], (1, 700)), 1.0)
+    for a, b in zip(got, ref):
+        assert np.array_equal(a, np.array(b).T)
