@@ -8,7 +8,8 @@ changed), and ``check`` prints the replay of that tree by the independent checke
 families gf7 and gf8 in ``--family auto``, DIC joints 1, 2 and 5 moved from "not certified" to
 "proven" (every joint proven before is proven with the same family, coefficients and margin); the
 default run no longer bisects (the brackets are held by the ``exo-verify bracket`` fixture of
-joints 3 and 4), and the fixtures were rewritten after checking exactly that.  Only wall-clock figures (``seconds`` fields, "1.30 s" in
+joints 3 and 4), and the fixtures were rewritten after checking exactly that.  The map's JSON gained
+the counts of its block pass (``blocks``; every verdict unchanged).  Only wall-clock figures (``seconds`` fields, "1.30 s" in
 text) and the location of the examples folder are normalised before comparing.
 """
 

@@ -22,6 +22,9 @@ def add_arguments(parser):
     parser.add_argument("--k2-range", default=None, help="lo,hi of k2 (default 0.3..15 times Delta^(1/2) or ^(1/3))")
     parser.add_argument("--n", type=int, default=40, help="grid points per axis (default 40)")
     parser.add_argument("--no-proof", action="store_true", help="stop at 'numerically verified' (faster, not proofs)")
+    parser.add_argument("--no-blocks", action="store_true",
+                        help="verify every grid point on its own (default: a certificate proven at a block's corners "
+                             "proves the block, docs/map.md)")
     parser.add_argument("--refute", action="store_true", help="search a divergence witness (confirmed with error control) on uncertified points")
     parser.add_argument("--out", default="certified_region.png", help="PNG file (default certified_region.png)")
     parser.add_argument("--json", metavar="FILE", help="also write the verdict grid as JSON")
@@ -86,7 +89,7 @@ def run(args) -> int:
     with options.dask_pool(args) as pool:
         rmap = region_map(args.controller, args.delta, args.k3, k1r, k2r, args.n, args.n, families,
                           use_proof=not args.no_proof, refute=args.refute, executor=pool and pool.executor,
-                          progress=bar)
+                          progress=bar, blocks=not args.no_blocks)
     tmp_json = Path(args.json + ".tmp") if args.json else None
     if tmp_json is not None:
         tmp_json.write_text(json.dumps(rmap.to_json(), indent=1))
@@ -101,6 +104,9 @@ def run(args) -> int:
     counts = ", ".join(f"{k}: {v}" for k, v in sorted(rmap.counts().items()))
     print(f"{args.n}x{args.n} map of {args.controller} at k3 = {args.k3:g}, Delta = {args.delta:g} "
           f"({rmap.seconds:.1f} s): {counts}")
+    if rmap.blocks and rmap.blocks["points_proven_by_blocks"]:
+        print(f"  {rmap.blocks['points_proven_by_blocks']} points proven by blocks: a certificate proven at the "
+              f"corners of their rectangle (V-dot affine in the gains, docs/map.md)")
     for p in rmap.paper_points:
         inside = k1r[0] <= p["k1"] <= k1r[1] and k2r[0] <= p["k2"] <= k2r[1]
         fam = f" ({p['family']})" if p.get("family") else ""

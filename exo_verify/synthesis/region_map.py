@@ -25,6 +25,10 @@ import numpy as np
 from ..lyapunov import scaling
 from ..parallel import run_jobs
 
+#: a neighbour's certificate tried at a grid point may examine at most this many times the boxes its
+#: own proof needed (a budget in work, so the verdicts do not depend on the machine)
+CROSS_PROOF_FACTOR = 4
+
 def _fast_proof(controller: str, gains: dict, delta: float, family: str):
     """First LP of the search, rounded to exact coefficients, then straight to the interval proof.
 
@@ -55,15 +59,44 @@ def _proven(family, terms, coeffs, boxes) -> dict:
     return {"verdict": "proven", "family": family, "terms": terms, "coefficients": coeffs, "boxes": boxes}
 
 
+def prove_neighbour(controller: str, gains: dict, delta: float, terms, coeffs, boxes: int) -> Optional[int]:
+    """Boxes of the interval proof of a neighbour's certificate at ``gains``, or None when it is not
+    proven within CROSS_PROOF_FACTOR times the boxes of the certificate's own proof."""
+    from ..defaults import PROOF_MAX_BOXES
+    from ..lyapunov import prove_certificate
+    from ..lyapunov.proof import ProofBudget
+
+    budget = ProofBudget(max_boxes=min(PROOF_MAX_BOXES, CROSS_PROOF_FACTOR * max(int(boxes), 1000)))
+    proof, _ = prove_certificate(controller, gains, delta, terms, coeffs, budget)
+    return proof.n_boxes if proof is not None and proof.proven else None
+
+
+def _hinted_proof(controller: str, gains: dict, delta: float, hints: Sequence) -> Optional[tuple]:
+    """The first of the neighbours' certificates (terms, coefficients, boxes) proven at ``gains``."""
+    for terms, coeffs, boxes in hints:
+        n = prove_neighbour(controller, gains, delta, terms, coeffs, boxes)
+        if n is not None:
+            return list(terms), list(coeffs), n
+    return None
+
+
 def map_job(controller: str, k1: float, k2: float, k3: float, delta: float, families: tuple,
-            use_proof: bool, refute: bool) -> dict:
+            use_proof: bool, refute: bool, hints: Optional[dict] = None) -> dict:
     """Verdict of one grid point (a picklable job): ``verdict``, ``family`` and, when proven, the
-    certificate (``terms``, ``coefficients``, ``boxes`` of its proof)."""
+    certificate (``terms``, ``coefficients``, ``boxes`` of its proof).
+
+    ``hints``: family -> neighbours' certificates of that family; when the family's turn comes they
+    are proven here first (a proof of any certificate at this point is a proof of the point), and
+    the family's search runs only when none holds.
+    """
     from ..lyapunov import verify_joint
 
     gains = {"k1": k1, "k2": k2, "k3": k3}
     best = {"verdict": "not certified", "family": None}
     for fam in families:
+        hinted = _hinted_proof(controller, gains, delta, (hints or {}).get(fam, ())) if use_proof else None
+        if hinted is not None:
+            return dict(_proven(fam, *hinted), hinted=True)
         fast, cert = _fast_proof(controller, gains, delta, fam) if use_proof else ("open", None)
         if fast == "proven":
             return _proven(fam, *cert)
@@ -101,6 +134,7 @@ class RegionMap:
     refute: bool
     seconds: float = 0.0
     paper_points: List[dict] = field(default_factory=list)
+    blocks: Optional[dict] = None      # counts of the block pass (None: every point one by one)
 
     def counts(self) -> dict:
         flat = [(v, f) for row, frow in zip(self.verdicts, self.verdict_family) for v, f in zip(row, frow)]
@@ -114,7 +148,8 @@ class RegionMap:
         return {"controller": self.controller, "delta": self.delta, "k3": self.k3, "k1": self.k1.tolist(),
                 "k2": self.k2.tolist(), "families": list(self.families), "verdicts": self.verdicts,
                 "verdict_family": self.verdict_family, "proof": self.use_proof, "refute": self.refute,
-                "counts": self.counts(), "paper_points": self.paper_points, "seconds": self.seconds}
+                "counts": self.counts(), "paper_points": self.paper_points, "seconds": self.seconds,
+                "blocks": self.blocks}
 
 
 def paper_points(controller: str, delta: float, k3_map: float) -> List[dict]:
@@ -134,23 +169,41 @@ def paper_points(controller: str, delta: float, k3_map: float) -> List[dict]:
 
 def region_map(controller: str, delta: float, k3: float, k1_range: Sequence[float], k2_range: Sequence[float],
                n1: int = 40, n2: int = 40, families: Sequence[str] = ("paper", "gf4", "gf6"),
-               use_proof: bool = True, refute: bool = False, executor=None, progress=None) -> RegionMap:
-    """Verdicts on a log-spaced n1 x n2 grid of (k1, k2) at fixed k3 and Delta."""
+               use_proof: bool = True, refute: bool = False, executor=None, progress=None,
+               blocks: Optional[bool] = None) -> RegionMap:
+    """Verdicts on a log-spaced n1 x n2 grid of (k1, k2) at fixed k3 and Delta.
+
+    ``blocks`` (default: on when ``use_proof``): certificates proven at a block's corners prove the
+    block (:mod:`.region_blocks`); off, every point runs the per-point procedure.
+    """
     t0 = time.perf_counter()
     k1 = np.geomspace(k1_range[0], k1_range[1], n1)
     k2 = np.geomspace(k2_range[0], k2_range[1], n2)
     pts = paper_points(controller, delta, k3)
-    jobs = [(controller, float(a), float(b), float(k3), float(delta), tuple(families), use_proof, refute)
-            for b in k2 for a in k1]
+    blocks = use_proof if blocks is None else (blocks and use_proof)
     # the paper's points are verified themselves (exactly where they sit), not read off the grid
-    jobs += [(controller, p["k1"], p["k2"], float(k3), float(delta), tuple(families), use_proof, refute) for p in pts]
-    res = run_jobs(map_job, jobs, executor, progress)
+    extra = [(controller, p["k1"], p["k2"], float(k3), float(delta), tuple(families), use_proof, refute) for p in pts]
+    stats = None
+    if blocks:
+        from .region_blocks import block_map
+
+        bm = block_map(controller, k1, k2, k3, delta, families, use_proof, refute, executor,
+                       progress and (lambda done, total: progress(done, n1 * n2 + len(pts))))
+        grid = [bm.results[(i, j)] for i in range(n2) for j in range(n1)]
+        res = grid + run_jobs(map_job, extra, executor)
+        stats = {"points_proven_by_blocks": bm.n_block_points, "block_proof_jobs": bm.n_cross,
+                 "points_run_one_by_one": n1 * n2 - bm.n_block_points,
+                 "of_which_proven_by_a_neighbours_certificate": bm.n_hinted}
+    else:
+        jobs = [(controller, float(a), float(b), float(k3), float(delta), tuple(families), use_proof, refute)
+                for b in k2 for a in k1]
+        res = run_jobs(map_job, jobs + extra, executor, progress)
     verdicts = [[res[i * n1 + j]["verdict"] for j in range(n1)] for i in range(n2)]
     fams = [[res[i * n1 + j]["family"] for j in range(n1)] for i in range(n2)]
     for p, r in zip(pts, res[n1 * n2:]):
         p["verdict"], p["family"] = r["verdict"], r["family"]
     return RegionMap(controller, float(delta), float(k3), k1, k2, tuple(families), verdicts, fams, use_proof,
-                     refute, time.perf_counter() - t0, pts)
+                     refute, time.perf_counter() - t0, pts, stats)
 
 
 def plot_map(rmap: RegionMap, path) -> None:

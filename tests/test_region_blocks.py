@@ -1,0 +1,65 @@
+"""Certified-region maps by blocks (exo_verify/synthesis/region_blocks.py, docs/map.md).
+
+* the lemma the blocks rest on, checked against an independent computation: the nominal V-dot of
+  every term (CasADi's derivative of the error system) is affine in the gains of DIC and in k1 of
+  3-STA at a fixed k2, and NOT affine in k2 of 3-STA (so the test can fail, and 3-STA blocks are
+  rows only);
+* a certificate proven at a rectangle's corners is proven (by its own interval proof) inside;
+* a map by blocks has the verdicts of the same map point by point, where blocks are proven.
+"""
+
+import numpy as np
+import pytest
+
+from exo_verify.lyapunov import candidates, prove_certificate
+from exo_verify.synthesis import region_blocks
+from exo_verify.synthesis.region_map import map_job, region_map
+
+
+def _tdot(controller, family, x, k):
+    f = candidates.term_rates_function(controller, candidates.family_terms(controller, family))
+    return np.array([np.array(f(xi, k, 1.0)[1]).ravel() for xi in x])
+
+
+@pytest.mark.parametrize("controller,family,ka,kb,affine", [
+    ("dic", "gf6", [3.0, 2.0, 1.5], [11.0, 7.5, 4.0], True),
+    ("3sta", "gf5", [3.0, 2.0, 1.5], [11.0, 2.0, 4.0], True),     # k1 and k3 vary, k2 fixed
+    ("3sta", "gf5", [3.0, 2.0, 1.5], [3.0, 6.0, 1.5], False),     # k2 varies: not affine
+])
+def test_vdot_is_affine_in_the_gains_the_blocks_vary(controller, family, ka, kb, affine):
+    x = np.random.default_rng(0).uniform(0.05, 1.0, (20, 3)) * np.array([1, 1, 1])
+    a, b = _tdot(controller, family, x, ka), _tdot(controller, family, x, kb)
+    m = _tdot(controller, family, x, list((np.array(ka) + np.array(kb)) / 2))
+    err = np.max(np.abs(m - (a + b) / 2)) / np.max(np.abs(m))
+    assert (err < 1e-12) if affine else (err > 1e-6)
+
+
+def test_split_keeps_rows_for_3sta_and_halves_dic_blocks():
+    assert region_blocks.split((0, 4, 0, 4), True) == [(0, 2, 0, 2), (0, 2, 2, 4), (2, 4, 0, 2), (2, 4, 2, 4)]
+    assert region_blocks.split((3, 3, 0, 4), False) == [(3, 3, 0, 2), (3, 3, 2, 4)]
+    assert region_blocks.split((0, 1, 0, 4), True) == [(0, 1, 0, 2), (0, 1, 2, 4)]
+    assert region_blocks.initial_blocks(4, 3, False) == [(0, 0, 0, 3), (1, 1, 0, 3), (2, 2, 0, 3)]
+
+
+def test_certificate_proven_at_corners_is_proven_inside():
+    k1, k2 = (10.5, 11.8), (8.0, 8.8)
+    corners = [(a, b) for a in k1 for b in k2]
+    res = [map_job("dic", a, b, 2.0, 1.0, ("gf6",), True, False) for a, b in corners]
+    assert all(r["verdict"] == "proven" for r in res)
+    won = region_blocks.cross_prove_job("dic", corners, 2.0, 1.0,
+                                        [(n, r["terms"], r["coefficients"], r["boxes"]) for n, r in enumerate(res)])
+    assert won is not None
+    terms, coeffs = res[won]["terms"], res[won]["coefficients"]
+    for a, b in np.random.default_rng(1).uniform([k1[0], k2[0]], [k1[1], k2[1]], (3, 2)):
+        proof, _ = prove_certificate("dic", {"k1": float(a), "k2": float(b), "k3": 2.0}, 1.0, terms, coeffs)
+        assert proof.proven
+
+
+@pytest.mark.slow
+def test_block_map_has_the_verdicts_of_the_point_map():
+    args = ("dic", 1.0, 2.0, (9.0, 13.0), (7.0, 10.0), 5, 5)
+    by_blocks = region_map(*args, families=("gf6",), blocks=True)
+    by_points = region_map(*args, families=("gf6",), blocks=False)
+    assert by_blocks.blocks["points_proven_by_blocks"] > 0
+    assert by_blocks.verdicts == by_points.verdicts and by_blocks.verdict_family == by_points.verdict_family
+    assert by_points.blocks is None
