@@ -43,14 +43,18 @@ def _mark_parameters_used(source: str) -> str:
     return _SIGNATURE.sub(repl, source)
 
 
-def c_source(functions: Iterable[ca.Function], name: str, directory: Path) -> tuple:
-    """Write ``{name}.c`` and ``{name}.h`` of ``functions`` into ``directory``; returns both paths."""
+def c_source(functions: Iterable[ca.Function], name: str, directory: Path, extra_source: str = "") -> tuple:
+    """Write ``{name}.c`` and ``{name}.h`` of ``functions`` into ``directory``; returns both paths.
+
+    ``extra_source``: C text appended to ``{name}.c`` (e.g. a hand-written driver calling the
+    generated functions by name).
+    """
     cg = ca.CodeGenerator(f"{name}.c", _CG_OPTS)
     for f in functions:
         cg.add(f)
     cg.generate(str(directory) + os.sep)
     c_file = directory / f"{name}.c"
-    c_file.write_text(_mark_parameters_used(c_file.read_text()))
+    c_file.write_text(_mark_parameters_used(c_file.read_text()) + extra_source)
     return c_file, directory / f"{name}.h"
 
 
@@ -73,13 +77,14 @@ def compile_shared(c_file: Path, lib: Path, flags) -> None:
 
 
 def compile_library(functions, name: str = "exo_functions", cache: Optional[Path] = None,
-                    flags=("-O2",)) -> Path:
-    """Generate C for ``functions``, compile it to a shared library (cached) and return its path."""
+                    flags=("-O2",), extra_source: str = "") -> Path:
+    """Generate C for ``functions`` (+ ``extra_source``, see :func:`c_source`), compile it to a shared
+    library (cached) and return its path."""
     functions = list(functions)
     root = Path(cache) if cache is not None else cache_dir()
     root.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
-        c_file, _ = c_source(functions, name, Path(tmp))
+        c_file, _ = c_source(functions, name, Path(tmp), extra_source)
         source = c_file.read_bytes()
         digest = hashlib.sha256(source + " ".join(flags).encode() + ca.__version__.encode()).hexdigest()[:16]
         lib = root / f"{name}_{digest}.so"
@@ -89,7 +94,7 @@ def compile_library(functions, name: str = "exo_functions", cache: Optional[Path
 
 
 def compile_functions(functions, name: str = "exo_functions", cache: Optional[Path] = None,
-                      flags=("-O2",)) -> dict:
+                      flags=("-O2",), extra_source: str = "", extra_names=()) -> dict:
     """Compile CasADi Functions to a shared library and load them back.
 
     Parameters
@@ -101,6 +106,10 @@ def compile_functions(functions, name: str = "exo_functions", cache: Optional[Pa
         Cache directory (default :func:`cache_dir`).
     flags : sequence of str
         gcc flags (``-fPIC -shared`` are added).
+    extra_source : str
+        C appended to the generated source (:func:`c_source`), part of the cache key.
+    extra_names : sequence of str
+        Functions defined in ``extra_source`` (CasADi's external calling convention) to load too.
 
     Returns
     -------
@@ -108,5 +117,5 @@ def compile_functions(functions, name: str = "exo_functions", cache: Optional[Pa
         The compiled functions (``casadi.external``), keyed by name.
     """
     functions = list(functions)
-    lib = compile_library(functions, name, cache, flags)
-    return {f.name(): ca.external(f.name(), str(lib)) for f in functions}
+    lib = compile_library(functions, name, cache, flags, extra_source)
+    return {fname: ca.external(fname, str(lib)) for fname in [f.name() for f in functions] + list(extra_names)}

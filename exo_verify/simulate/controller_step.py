@@ -4,7 +4,7 @@
 measured state: the errors e1 = q - q_d, e2 = dq - dq_d, the law (u, dL/dt) = law.control(e1, e2, L,
 gains) of :mod:`exo_verify.controllers`, the torque of :mod:`.torque` (tau = M_nom(q) u for 3-STA and
 DIC, eq. 7, + comp (C_nom dq + G_nom); NTSMC the computed torque), the saturation |tau_j| <= tau_max_j
-and the integral update L_next = L + h dL/dt.  :func:`.loop.step_function` calls this Function on its
+and the integral update L_next = L + h dL/dt.  :func:`.step.step_function` calls this Function on its
 measured state, and :mod:`.controller_c` generates the C controller from the same Function with the
 gains, the compensation flag and the torque limit fixed: one expression, two users.
 """

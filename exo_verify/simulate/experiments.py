@@ -8,7 +8,7 @@
   numbers are expected to differ; they are printed for orientation only.
 * :func:`monte_carlo` runs many sampled plants (eq. 2) through a compiled rollout that keeps
   running sums instead of time series (``kind="metrics"`` of :func:`.loop.compiled_rollout`),
-  mapped over chunks of plants with ``Function.map`` on threads, and reports the distribution of
+  run plant by plant on a pool of threads, and reports the distribution of
   RMSE, maximum torque and settling time per joint.
 
 The "true" plant of a single run is, by default, one plant drawn from the robot file's
@@ -245,16 +245,16 @@ def monte_carlo(gainset, n_plants: int = 1000, scenario: str = "tracking", model
     """Roll out ``n_plants`` plants sampled from the uncertainty set (eq. 2) through one compiled rollout.
 
     The metrics rollout (:func:`.loop.metrics_rollout_function`: final state, sum of e^2, peak
-    torque, last time outside the band) is mapped over a chunk of plants with
-    ``Function.map(chunk, "thread", workers)``; the last sample is added here, with the
-    definitions of :mod:`.metrics` (:func:`.mc_chunks.evaluate_chunk`).  With ``executor`` (a
-    :class:`concurrent.futures.Executor`, e.g. Dask's) every chunk is one job
+    torque, last time outside the band; compiled, a C loop) runs once per plant, ``workers``
+    plants at a time on a pool of that many threads; the last sample is added here, with the
+    definitions of :mod:`.metrics` (:func:`.mc_chunks.evaluate_plants`).  With ``executor`` (a
+    :class:`concurrent.futures.Executor`, e.g. Dask's) every chunk of ``chunk`` plants is one job
     (:func:`.mc_chunks.chunk_job`) that builds the rollout on its worker; the plants are drawn
     here, so the numbers are the same.
     """
     from ..parallel import run_jobs
     from ..symbolic_model import build_model
-    from .mc_chunks import chunk_job, evaluate_chunk, prepare
+    from .mc_chunks import chunk_job, evaluate_plants, prepare
 
     model = build_model() if model is None else model
     options = options or LoopOptions()
@@ -274,10 +274,12 @@ def monte_carlo(gainset, n_plants: int = 1000, scenario: str = "tracking", model
     prep = None if executor is not None else prepare(model, sc, gainset.controller, gainset.gains, N, options)
     t0 = time.perf_counter()
     if prep is not None:
-        build, chunks = prep.build_seconds, []
-        for i in starts:
-            chunks.append(evaluate_chunk(prep, plants[i:i + chunk], band, workers))
-            bar(i + len(chunks[-1][0]))
+        build, every = prep.build_seconds, max(1, n_plants // 100)
+
+        def tick(done):
+            if done % every == 0 or done == n_plants:
+                bar(done)
+        chunks = [evaluate_plants(prep, plants, band, workers, tick)]
         where = f"{workers} threads"
     else:
         jobs = [(model.robot, sc.name, gainset.controller, gainset.gains, N, options, band, plants[i:i + chunk])

@@ -22,8 +22,10 @@ At every sample instant t_k = k h (h = 1 ms by default, the paper's delta of eq.
    ``cvodes`` / ``idas`` (adaptive, tolerances ``tol``; the accuracy reference,
    evaluated in CasADi's virtual machine).
 
-The whole rollout of N samples is ONE casadi.Function (``mapaccum`` over the step
-Function); for ``rk4`` it is generated to C, compiled once by
+The step of one sample is :func:`.step.step_function`.  The whole rollout of N samples is ONE
+casadi.Function: :func:`rollout_function` (``mapaccum`` over the step, evaluated in CasADi's
+virtual machine for ``cvodes``/``idas``), or for ``rk4`` (:func:`compiled_rollout`) the step
+generated to C and run N times by a C loop (:mod:`.rollout_c`, same results), compiled once by
 :func:`exo_verify.compile_cache.compile_functions` and cached on disk.  Its
 inputs: x0 (3n: q, dq, L), t (1 x N sample times), p (true parameters), gains
 (stacked per gain name, n each), cfg (compensation flag, disturbance flag, encoder
@@ -43,9 +45,8 @@ import numpy as np
 
 from ..controllers import get_law
 from ..errors import InputError
-from .controller_step import controller_step_function
-from .disturbance import disturbance_expr
 from .scenarios import Scenario
+from .step import metrics_step_function, step_function
 from .torque import describe_torque
 
 INTEGRATORS = ("rk4", "cvodes", "idas")
@@ -173,69 +174,17 @@ def config_vector(options: LoopOptions, n: int) -> np.ndarray:
     return np.concatenate([[float(options.compensation), float(options.disturbance), options.quantisation], lim])
 
 
-def _plant_ode(model, n):
-    """x = [q; dq], parameters [tau; t_k; p; dist]; local time s in [0, h]."""
-    n_p = len(model.p_nominal)
-    xp = ca.SX.sym("xp", 2 * n)
-    par = ca.SX.sym("par", n + 2 + n_p)
-    s = ca.SX.sym("s")
-    q, dq = xp[:n], xp[n:]
-    tau, tk, p, dist = par[:n], par[n], par[n + 1:n + 1 + n_p], par[n + 1 + n_p]
-    f_ext = dist * disturbance_expr(tk + s, q, dq)
-    ddq = model.parametric.forward_dynamics(q, dq, tau - f_ext, p)
-    return {"x": xp, "p": par, "t": s, "ode": ca.vertcat(dq, ddq)}
-
-
-def _integrator(model, n, options: LoopOptions) -> ca.Function:
-    dae = _plant_ode(model, n)
-    if options.integrator == "rk4":
-        integ = ca.integrator("plant", "rk", dae, 0.0, options.h,
-                              {"number_of_finite_elements": int(options.substeps), "simplify": True})
-        return integ.expand()
-    opts = {"abstol": options.tol, "reltol": options.tol}
-    if options.integrator == "cvodes":
-        opts["max_num_steps"] = 100000
-    return ca.integrator("plant", options.integrator, dae, 0.0, options.h, opts)
-
-
-def step_function(model, scenario: Scenario, controller: str, options: LoopOptions) -> ca.Function:
-    """One sample period: ``step(x, t, p, gains, cfg, noise) -> (x_next, tau)``.
-
-    x = [q; dq; L] (3n), t the sample time (s), p the true parameters, gains stacked
-    (see :func:`gain_vector`), cfg (see :func:`config_vector`), noise = [n_q; n_dq] (2n).
-    """
-    n = model.n
-    law = get_law(controller)
-    n_p = len(model.p_nominal)
-    sym = ca.SX if options.integrator == "rk4" else ca.MX
-    x = sym.sym("x", 3 * n)
-    t = sym.sym("t")
-    p = sym.sym("p", n_p)
-    g = sym.sym("gains", n * len(law.gain_names))
-    cfg = sym.sym("cfg", 3 + n)
-    noise = sym.sym("noise", 2 * n)
-    q, dq, L = x[:n], x[n:2 * n], x[2 * n:]
-    comp, dist, res, lim = cfg[0], cfg[1], cfg[2], cfg[3:]
-    q_meas = ca.if_else(res > 0, ca.floor(q / res + 0.5) * res, q) + noise[:n]
-    dq_meas = dq + noise[n:]
-    q_d, dq_d, ddq_d = scenario.desired(t)
-    control = controller_step_function(model, controller, options.h, options.compensation, sym)
-    tau, L_next = control(q_meas, dq_meas, q_d, dq_d, ddq_d, L, g, comp, lim)
-    integ = _integrator(model, n, options)
-    xf = integ(x0=ca.vertcat(q, dq), p=ca.vertcat(tau, t, p, dist))["xf"]
-    x_next = ca.vertcat(xf, L_next)
-    return ca.Function("step", [x, t, p, g, cfg, noise], [x_next, tau],
-                       ["x", "t", "p", "gains", "cfg", "noise"], ["x_next", "tau"])
-
-
 def rollout_function(model, scenario: Scenario, controller: str, n_steps: int,
-                     options: LoopOptions = LoopOptions()) -> ca.Function:
-    """The whole rollout of ``n_steps`` samples as one Function (not yet compiled).
+                     options: LoopOptions = LoopOptions(), inline: bool = False) -> ca.Function:
+    """The whole rollout of ``n_steps`` samples as one Function (not yet compiled): ``mapaccum``.
 
-    ``rollout(x0, t, p, gains, cfg, noise) -> (x, tau)``; shapes in the module docstring.
+    ``rollout(x0, t, p, gains, cfg, noise) -> (x, tau)``; shapes in the module docstring.  The
+    compiled ``rk4`` rollout (:func:`compiled_rollout`) runs the same step in a C loop instead
+    (:mod:`.rollout_c`); this graph is the reference it is tested against.  ``inline``: see
+    :func:`.step.step_function`.
     """
     options.check()
-    step = step_function(model, scenario, controller, options)
+    step = step_function(model, scenario, controller, options, inline)
     acc = step.mapaccum("acc", int(n_steps), [0], [0])
     n, n_p = model.n, len(model.p_nominal)
     x0 = ca.MX.sym("x0", 3 * n)
@@ -252,26 +201,18 @@ def rollout_function(model, scenario: Scenario, controller: str, n_steps: int,
 
 
 def metrics_rollout_function(model, scenario: Scenario, controller: str, n_steps: int,
-                             options: LoopOptions = LoopOptions()) -> ca.Function:
-    """A rollout that returns only running metrics (for Monte Carlo; no time series).
+                             options: LoopOptions = LoopOptions(), inline: bool = False) -> ca.Function:
+    """A rollout that returns only running metrics (for Monte Carlo; no time series): ``fold``.
 
     ``rollout_metrics(x0, t, p, gains, cfg, noise, band) -> (x_N, sum_e2, max_tau, t_out)``:
     x_N the final state (3n), and over the samples k = 0..N-1 (the caller adds sample N):
     sum_e2 = sum_k e_k^2, max_tau = max_k |tau_k|, t_out = the last t_k with |e_k| > band
-    (-1 if none), e_k = q_k - q_d(t_k).  The same definitions as :mod:`.metrics`.
+    (-1 if none), e_k = q_k - q_d(t_k).  The same definitions as :mod:`.metrics`
+    (:func:`.step.metrics_step_function`).  Compiled, the same step runs in a C loop (:mod:`.rollout_c`).
     """
     options.check()
     n = model.n
-    step = step_function(model, scenario, controller, options)
-    xa = ca.SX.sym("xa", 6 * n)
-    t = ca.SX.sym("t")
-    ins = [ca.SX.sym(step.name_in(i), step.sparsity_in(i)) for i in (2, 3, 4, 5)]
-    band = ca.SX.sym("band")
-    x, s2, mx, tl = xa[:3 * n], xa[3 * n:4 * n], xa[4 * n:5 * n], xa[5 * n:]
-    x_next, tau = step(x, t, *ins)
-    e = x[:n] - scenario.desired(t)[0]
-    xa_next = ca.vertcat(x_next, s2 + e ** 2, ca.fmax(mx, ca.fabs(tau)), ca.if_else(ca.logic_not(ca.fabs(e) <= band), t, tl))
-    mstep = ca.Function("mstep", [xa, t, *ins, band], [xa_next])
+    mstep = metrics_step_function(model, scenario, controller, options, inline)
     N = int(n_steps)
     fold = mstep.fold(N)
     sx = [ca.MX.sym(mstep.name_in(i), mstep.sparsity_in(i)) for i in range(mstep.n_in())]
@@ -298,7 +239,11 @@ def compiled_rollout(model, scenario: Scenario, controller: str, n_steps: int,
                      options: LoopOptions = LoopOptions(), kind: str = "series") -> tuple:
     """(rollout Function, build seconds): compiled to C for ``rk4`` (cached in memory and on disk).
 
-    ``kind``: ``series`` (:func:`rollout_function`) or ``metrics`` (:func:`metrics_rollout_function`).
+    ``kind``: ``series`` (the signature of :func:`rollout_function`) or ``metrics`` (that of
+    :func:`metrics_rollout_function`).  For ``rk4`` the step (:func:`.step.step_function` or
+    :func:`.step.metrics_step_function`) is generated to C and run by a C loop over the samples,
+    the parameters passed once (:func:`.rollout_c.compiled_driver`); the results are those of the
+    ``mapaccum``/``fold`` graphs.
 
     For ``cvodes``/``idas`` the Function is returned uncompiled (CasADi's SUNDIALS
     interfaces are not code-generated); it is evaluated in CasADi's virtual machine.
@@ -308,11 +253,17 @@ def compiled_rollout(model, scenario: Scenario, controller: str, n_steps: int,
     if key in _MEMO and _MEMO[key][0] is model:   # the stored reference keeps id(model) unique
         return _MEMO[key][1], 0.0
     t0 = time.perf_counter()
-    make = rollout_function if kind == "series" else metrics_rollout_function
-    f = make(model, scenario, controller, n_steps, options)
+    options.check()
     if options.integrator == "rk4":
-        from ..compile_cache import compile_functions
-        f = compile_functions([f], name=f.name())[f.name()]
+        from .rollout_c import compiled_driver
+
+        N, tag = int(n_steps), f"{controller}_{scenario.name.replace('-', '_')}"
+        name = f"rollout_{tag}_{N}" if kind == "series" else f"rollout_metrics_{tag}_{N}"
+        make = step_function if kind == "series" else metrics_step_function
+        f = compiled_driver(make(model, scenario, controller, options, name=f"{name}_step"), kind, name, model.n, N)
+    else:
+        make = rollout_function if kind == "series" else metrics_rollout_function
+        f = make(model, scenario, controller, n_steps, options)
     _MEMO[key] = (model, f)
     return f, time.perf_counter() - t0
 
@@ -361,8 +312,14 @@ def simulate(model, scenario: Scenario, controller: str, gains: dict, p_true=Non
     t = np.arange(N + 1) * options.h
     x0 = np.concatenate([scenario.q0, scenario.dq0, np.zeros(n)]) if x0 is None else np.asarray(x0, float)
     args = rollout_args(model, scenario, controller, gains, N, options)
+    inputs = (x0, t[:-1].reshape(1, -1), p, args["gains"], args["cfg"], args["noise"])
     t0 = time.perf_counter()
-    xs, taus = f(x0, t[:-1].reshape(1, -1), p, args["gains"], args["cfg"], args["noise"])
+    if options.integrator == "rk4":   # compiled: NumPy buffers straight into the C loop
+        from .rollout_c import call_numpy
+
+        xs, taus = call_numpy(f, *inputs)
+    else:
+        xs, taus = f(*inputs)
     seconds = time.perf_counter() - t0
     X = np.hstack([x0.reshape(-1, 1), np.asarray(xs)]).T
     q_d, dq_d, _ = scenario.evaluate(t)

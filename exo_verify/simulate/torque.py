@@ -9,7 +9,7 @@ q, dq (:mod:`.loop`) the torque held over the sample period is
   torque is always the computed torque tau = M_nom(q) (ddq_d + u) + C_nom(q, dq) dq + G_nom(q)
   (the paper does not print it; this is the standard derivation); ``compensation`` changes nothing.
 
-:func:`torque_law` returns both the CasADi expression (used by :func:`.loop.step_function`) and
+:func:`torque_law` returns both the CasADi expression (used by :func:`.step.step_function`) and
 the text printed in every report's loop line (:meth:`.loop.LoopOptions.describe`), so the two
 cannot differ.
 """
