@@ -31,6 +31,7 @@ _EXPORTS = {
     "error_system": "closed_loop", "ErrorSystem": "closed_loop",
     "search_certificate": "certify", "CertificateSearch": "certify", "prove_certificate": "certify",
     "search_coefficients": "certify", "exact_coefficients": "certify",
+    "scaled_coefficients": "certify",
     "prove": "proof", "ProofResult": "proof", "ProofBudget": "proof",
     "largest_delta": "pipeline", "LargestDelta": "pipeline", "verify_joint": "pipeline",
     "verify_gains": "pipeline", "necessary_condition": "pipeline", "families_for": "pipeline",

@@ -53,6 +53,18 @@ def exact_coefficients(controller, family, terms, gains, delta, fam_norm, w_norm
     return coeffs, fam, satisfied(fam.eq_exact, coeffs)
 
 
+def scaled_coefficients(controller, family, terms, norm_gains, norm_coeffs, gains, delta):
+    """A certificate found for normalised gains at Delta = 1, mapped by the scaling law to ``gains``
+    at ``delta`` (``gains`` = the normalised ones scaled by ``delta``) as exact rationals.
+
+    Returns (coefficients, singular constraints exact); the result still needs its own proof.
+    """
+    fam_n = prepare_family(controller, family, norm_gains, terms)
+    coeffs, _, exact = exact_coefficients(controller, family, terms, gains, delta, fam_n,
+                                          np.asarray(norm_coeffs, float))
+    return coeffs, exact
+
+
 @dataclass
 class CertificateSearch:
     """Outcome of :func:`search_certificate` for one family.

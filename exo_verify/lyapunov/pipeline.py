@@ -116,6 +116,21 @@ def _search_families(rep, fams, say) -> None:
                 break
 
 
+def _prove_given(rep, hints, budget, say) -> None:
+    """Prove given certificates (family, terms, exact coefficients) before any search; the first
+    proven one is the joint's certificate (its proof is the whole evidence, no search is needed)."""
+    for fam, terms, coeffs in hints:
+        say(f"joint {rep.joint}: interval proof of the given {fam} coefficients")
+        proof, note = prove_certificate(rep.controller, rep.gains, rep.delta, terms, coeffs, budget)
+        if proof is not None and proof.proven:
+            rep.family, rep.terms, rep.coefficients, rep.proof = fam, list(terms), list(coeffs), proof
+            rep.families_tried.append(fam)
+            rep.verdict = "proven"
+            rep.rests_on = (f"interval proof over {proof.n_boxes} boxes of the homogeneous section, "
+                            f"margin {proof.margin:.3g}, exact rational coefficients (given, not searched)")
+            return
+
+
 def _prove(rep, budget, say) -> None:
     say(f"joint {rep.joint}: interval proof")
     rep.proof, rep.proof_note = prove_certificate(rep.controller, rep.gains, rep.delta, rep.terms,
@@ -211,11 +226,14 @@ def _bracket(rep, fams, say) -> None:
 def verify_joint(controller: str, gains: dict, delta: float, joint: int = 1, family: str = "auto",
                  use_proof: bool = True, budget: ProofBudget = ProofBudget(), bisect: bool = True,
                  paper: bool = True, refute_sim: bool = True, bracket: bool = False,
-                 progress: Optional[Callable[[str], None]] = None) -> JointReport:
+                 progress: Optional[Callable[[str], None]] = None, given=()) -> JointReport:
     """Verify one joint (gains k1, k2, k3 at Delta, rad/s^3); see :mod:`.report` for the verdicts.
 
     ``bisect``: the largest Delta of the search (numerical level); ``bracket`` (implies it): the
     proven and refuted ends of the Delta bracket (:mod:`.bracket`), which also decides the refutation.
+    ``given``: certificates (family, terms, exact coefficients) proven first; the first one proven
+    makes the joint "proven" without a search (synthesis hands over the scaled certificate of the
+    normalised gains this way).
     """
     t0 = time.perf_counter()
     say = progress or (lambda msg: None)
@@ -228,10 +246,13 @@ def verify_joint(controller: str, gains: dict, delta: float, joint: int = 1, fam
         say(f"joint {joint}: paper conditions")
         rep.paper = evaluate(controller, gains, delta)
     fams = families_for(family)
-    if ok:
+    if ok and use_proof and given:
+        _prove_given(rep, given, budget, say)
+    if ok and not rep.proven:
         _search_families(rep, fams, say)
     if rep.certified and use_proof:
-        _prove(rep, budget, say)
+        if rep.proof is None:           # a given certificate already carries its proof
+            _prove(rep, budget, say)
     elif rep.certified:
         rep.proof_note = "interval proof not requested"
     if bracket:

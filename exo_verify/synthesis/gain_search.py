@@ -8,15 +8,17 @@ that normalised set scaled by its own Delta_j.
 
 Steps
 -----
-1. inner step, certification: every normalised candidate of a coarse grid (three values
-   of k3, four of k1, three of k2) is verified with :func:`exo_verify.lyapunov.verify_joint`
-   (LP + exchange, dense re-check, interval proof), jobs in parallel;
-2. outer step, objective, among the candidates at the required verdict level:
-   ``margin``  -- the largest certifiable Delta of the normalised set (robustness ratio),
-   the same normalised set for every joint;
-   ``torque`` / ``rmse`` -- the tracking scenario simulated with each candidate (scaled per
-   joint), and per joint the candidate with the smallest peak torque / RMSE of that joint;
-   then one local refinement round (k1, k2 times 0.8 and 1.25 around each joint's choice);
+1. ``torque`` / ``rmse``: every normalised candidate of a coarse grid (three values of k3,
+   four of k1, three of k2), scaled to each joint's Delta_j, is simulated in the tracking
+   scenario (a few milliseconds each).  Then, per joint, candidates are certified at
+   Delta = 1 with :func:`exo_verify.lyapunov.verify_joint` (LP + exchange, dense re-check,
+   interval proof; jobs in parallel, results shared by the joints) in increasing order of that
+   joint's peak torque / RMSE, until one is certified: that one is the joint's choice.  This is
+   the candidate that certifying the whole grid first and then taking the best certified one
+   would choose, without certifying candidates that could not be chosen.  One local refinement
+   round follows (k1, k2 times 0.8 and 1.25 around each joint's choice), certified the same way;
+2. ``margin``: every candidate is certified with its largest certifiable Delta (robustness
+   ratio), and the one with the largest serves every joint;
 3. the chosen gains are verified once more at each joint's real Delta_j, and these
    reports (with the exact coefficients of their proofs) are the evidence written beside
    the gains file.
@@ -34,6 +36,7 @@ import numpy as np
 from ..errors import InputError
 from ..lyapunov import scaling
 from ..parallel import run_jobs
+from .certify_jobs import LazyCertifier, certify_all, certify_job, level_ok  # noqa: F401 (public here too)
 
 #: coarse grid of normalised gains (Delta = 1)
 GRID = {
@@ -42,24 +45,6 @@ GRID = {
 }
 OBJECTIVES = ("torque", "rmse", "margin")
 REFINE = (0.8, 1.25)
-
-
-def level_ok(verdict: str, require: str) -> bool:
-    """Does a verdict reach the required level (``proof`` or ``numeric``)?"""
-    return verdict == "proven" or (require == "numeric" and verdict == "numerically verified")
-
-
-def certify_job(controller: str, k1: float, k2: float, k3: float, delta: float, family: str,
-                require: str, with_margin: bool) -> dict:
-    """One certification (a picklable job): verify_joint at (gains, delta) without paper conditions."""
-    from ..lyapunov import verify_joint
-
-    t0 = time.perf_counter()
-    rep = verify_joint(controller, {"k1": k1, "k2": k2, "k3": k3}, delta, 1, family,
-                       use_proof=(require == "proof"), bisect=with_margin, paper=False, refute_sim=False)
-    return {"gains": {"k1": k1, "k2": k2, "k3": k3}, "delta": delta, "verdict": rep.verdict,
-            "family": rep.family, "rests_on": rep.rests_on, "largest_delta": rep.largest_delta,
-            "ok": level_ok(rep.verdict, require), "seconds": time.perf_counter() - t0}
 
 
 def grid_candidates(controller: str, grid: Optional[dict] = None) -> List[dict]:
@@ -105,11 +90,6 @@ class SynthesisResult:
                        np.asarray(self.deltas, float), "<synthesised>")
 
 
-def _certify_all(controller, cands, family, require, with_margin, executor, progress):
-    jobs = [(controller, c["k1"], c["k2"], c["k3"], 1.0, family, require, with_margin) for c in cands]
-    return run_jobs(certify_job, jobs, executor, progress)
-
-
 def _scaled(controller: str, normalised: dict, delta: float) -> dict:
     return scaling.scale_gains(controller, normalised, delta)
 
@@ -122,7 +102,7 @@ def _simulate_candidates(controller, certified, deltas, objective, model, durati
     key = "max_tau" if objective == "torque" else "rmse"
     values = []
     for i, c in enumerate(certified):
-        per_joint = [_scaled(controller, c["gains"], d) for d in deltas]
+        per_joint = [_scaled(controller, c.get("gains", c), d) for d in deltas]
         gains = {k: np.array([g[k] for g in per_joint]) for k in ("k1", "k2", "k3")}
         res = simulate_gains(GainSet(controller, gains, np.asarray(deltas), "<candidate>"), "tracking",
                              model=model, duration=duration)
@@ -166,41 +146,16 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
     deltas = np.asarray(deltas, float)
     joints = list(joints or range(1, len(deltas) + 1))
     cands = grid_candidates(controller, grid)
-    say(f"certifying {len(cands)} normalised candidates at Delta = 1 ({family}, require {require})")
-    results = _certify_all(controller, cands, family, require, objective == "margin", None if executor is None
-                           else executor, bar("certify", len(cands)))
-    certified = [r for r in results if r["ok"]]
-    if not certified:
-        raise SynthesisFailed(f"no candidate of the {len(cands)}-point grid reached the level '{require}' "
-                              f"with family {family}; try --family gf6 or --require numeric")
-    notes = [f"{len(certified)} of {len(cands)} grid candidates certified ({require})"]
     if objective == "margin":
-        best = max(certified, key=lambda r: r["largest_delta"] or 0.0)
-        chosen = [best] * len(joints)
-        values = [best["largest_delta"]] * len(joints)
+        chosen, values, results, notes = _by_margin(controller, cands, joints, family, require, executor, say, bar)
     else:
-        vals = _simulate_candidates(controller, certified, deltas, objective, model, duration,
-                                    bar("simulate", len(certified)))
-        idx = [int(np.argmin(vals[:, j - 1])) for j in joints]
-        # one local refinement round around each joint's choice
-        extra = [n for i in sorted(set(idx)) for n in _neighbours(certified[i]["gains"])]
-        say(f"refining: {len(extra)} neighbours of the chosen candidates")
-        more = [r for r in _certify_all(controller, extra, family, require, False, executor,
-                                        bar("refine", len(extra))) if r["ok"]]
-        notes.append(f"refinement: {len(more)} of {len(extra)} neighbours certified")
-        if more:
-            certified += more
-            vals = np.vstack([vals, _simulate_candidates(controller, more, deltas, objective, model, duration,
-                                                         bar("simulate", len(more)))])
-        idx = [int(np.argmin(vals[:, j - 1])) for j in joints]
-        chosen = [certified[i] for i in idx]
-        values = [float(vals[i, j - 1]) for i, j in zip(idx, joints)]
+        chosen, values, results, notes = _by_simulation(controller, cands, deltas, joints, family, require, objective,
+                                                        model, duration, executor, say, bar)
     normalised = [c["gains"] for c in chosen]
     per_joint = [_scaled(controller, c, deltas[j - 1]) for c, j in zip(normalised, joints)]
     gains = {k: np.array([g[k] for g in per_joint]) for k in ("k1", "k2", "k3")}
     say("verifying the chosen gains at each joint's Delta")
-    reports = final_reports(controller, gains, deltas[np.array(joints) - 1], joints,
-                            [c["family"] for c in chosen], require, executor)
+    reports = final_reports(controller, gains, deltas[np.array(joints) - 1], joints, chosen, require, executor)
     bad = [f"{r.joint} ({r.verdict})" for r in reports if not level_ok(r.verdict, require)]
     if bad:
         raise SynthesisFailed(f"the chosen gains of joint(s) {', '.join(bad)} did not reach '{require}' when "
@@ -209,22 +164,102 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
                            results, objective, values, time.perf_counter() - t0, notes)
 
 
+def _none_certified(n, family, require):
+    return SynthesisFailed(f"no candidate of the {n}-point grid reached the level '{require}' "
+                           f"with family {family}; try --family gf6 or --require numeric")
+
+
+def _by_margin(controller, cands, joints, family, require, executor, say, bar):
+    """Every candidate certified (with its largest Delta); the one with the largest for every joint."""
+    say(f"certifying {len(cands)} normalised candidates at Delta = 1 ({family}, require {require})")
+    results = certify_all(controller, cands, family, require, True, executor, bar("certify", len(cands)))
+    certified = [r for r in results if r["ok"]]
+    if not certified:
+        raise _none_certified(len(cands), family, require)
+    best = max(certified, key=lambda r: r["largest_delta"] or 0.0)
+    return ([best] * len(joints), [best["largest_delta"]] * len(joints), results,
+            [f"{len(certified)} of {len(cands)} grid candidates certified ({require})"])
+
+
+def _by_simulation(controller, cands, deltas, joints, family, require, objective, model, duration, executor, say, bar):
+    """Every candidate simulated (cheap), then certified lazily in the order of each joint's objective;
+    one refinement round around each joint's choice.  The same choice as certifying every candidate
+    first and taking each joint's best certified one."""
+    from ..symbolic_model import build_model
+
+    model = build_model() if model is None else model
+    say(f"simulating {len(cands)} normalised candidates scaled to each joint's Delta ({objective})")
+    vals = _simulate_candidates(controller, cands, deltas, objective, model, duration, bar("simulate", len(cands)))
+    lazy = LazyCertifier(controller, family, require, executor)
+    say(f"certifying candidates at Delta = 1 in the order of each joint's {objective} ({family}, require {require})")
+    choice = lazy.choose(cands, vals, joints)
+    if any(i is None for i in choice.values()):
+        raise _none_certified(len(cands), family, require)
+    n_grid = len(lazy.order)
+    notes = [f"{sum(r['ok'] for r in lazy.order)} of {n_grid} grid candidates certified ({require}; "
+             f"certified in the order of each joint's objective until one was: {len(cands) - n_grid} of "
+             f"{len(cands)} never needed)"]
+    extra = [n for i in sorted(set(choice.values())) for n in _neighbours(cands[i])]
+    say(f"refining: {len(extra)} neighbours of the chosen candidates")
+    pool = cands + extra
+    vals = np.vstack([vals, _simulate_candidates(controller, extra, deltas, objective, model, duration,
+                                                 bar("simulate", len(extra)))])
+    choice = lazy.choose(pool, vals, joints)
+    more = lazy.order[n_grid:]
+    notes.append(f"refinement: {sum(r['ok'] for r in more)} of {len(more)} neighbours certified "
+                 f"({len(extra) - len(more)} never needed)")
+    chosen = [lazy.done[lazy.key(pool[choice[j]])] for j in joints]
+    values = [float(vals[choice[j], j - 1]) for j in joints]
+    return chosen, values, lazy.order, notes
+
+
 class SynthesisFailed(Exception):
     """No certified gains were found in the search space (exit status 1, not bad input)."""
 
 
-def _final_job(controller, gains, delta, joint, family, require):
+def scaled_certificate(controller, candidate: dict, gains: dict, delta: float) -> list:
+    """The certificate of a normalised candidate (Delta = 1) mapped to ``gains`` at ``delta`` by the
+    scaling law, as exact rationals: [(family, terms, coefficients)], or [] when it has none."""
+    from ..lyapunov import scaled_coefficients
+
+    if not candidate.get("terms") or candidate.get("coefficients") is None:
+        return []
+    fam, terms = candidate["family"], candidate["terms"]
+    coeffs, exact = scaled_coefficients(controller, fam, terms, candidate["gains"], candidate["coefficients"],
+                                        gains, delta)
+    return [(fam, terms, coeffs)] if exact else []
+
+
+def _final_job(controller, gains, delta, joint, candidate, require):
     from ..lyapunov import verify_joint
 
-    return verify_joint(controller, gains, delta, joint, family or "auto", use_proof=(require == "proof"),
-                        bisect=False, paper=False, refute_sim=False)
+    given = scaled_certificate(controller, candidate, gains, delta) if require == "proof" else []
+    return verify_joint(controller, gains, delta, joint, candidate.get("family") or "auto",
+                        use_proof=(require == "proof"), bisect=False, paper=False, refute_sim=False, given=given)
 
 
-def final_reports(controller, gains, deltas, joints, families, require, executor=None):
-    """verify_joint for every synthesised joint at its own Delta (the evidence)."""
-    jobs = [(controller, {k: float(v[i]) for k, v in gains.items()}, float(deltas[i]), joints[i], families[i], require)
-            for i in range(len(joints))]
-    return run_jobs(_final_job, jobs, executor)
+def final_reports(controller, gains, deltas, joints, candidates, require, executor=None):
+    """verify_joint for every synthesised joint at its own Delta (the evidence), the chosen candidate's
+    certificate scaled to the joint's gains proven first (:func:`scaled_certificate`).  Joints with the
+    same gains, Delta and candidate share one verification (the report is copied, joint renumbered)."""
+    import copy
+
+    jobs = [(controller, {k: float(v[i]) for k, v in gains.items()}, float(deltas[i]), joints[i], candidates[i],
+             require) for i in range(len(joints))]
+    same = lambda job: (tuple(job[1].values()), job[2], repr(job[4].get("gains")), job[4].get("family"))  # noqa: E731
+    first = {}
+    for i, job in enumerate(jobs):
+        first.setdefault(same(job), i)
+    unique = sorted(set(first.values()))
+    done = dict(zip(unique, run_jobs(_final_job, [jobs[i] for i in unique], executor)))
+    out = []
+    for i, job in enumerate(jobs):
+        rep = done[first[same(job)]]
+        if first[same(job)] != i:
+            rep = copy.deepcopy(rep)
+            rep.joint = job[3]
+        out.append(rep)
+    return out
 
 
 def write_outputs(result: SynthesisResult, out_path) -> dict:
