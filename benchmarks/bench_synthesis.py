@@ -1,16 +1,18 @@
 """Speed of gain synthesis and of certified-region maps.
 
-Prints
-  * wall time of a 5-joint DIC synthesis at one Delta per joint (objective torque: grid
-    certification at Delta = 1 shared by all joints through the scaling law, simulation of
-    the certified candidates, refinement, final proofs at each joint's Delta);
-  * the baseline a user would otherwise run: certifying the same grid separately at every
-    joint's own Delta (no scaling law) -- measured for one joint, times the number of joints;
-  * wall time of an N x N map (default 12 x 12; --map-n 40 for the README's 40 x 40) and the
-    per-point cost against calling ``exo-verify`` once per grid point in a new process
-    (measured on a few points).
+Prints, in one run,
+  * the wall time of a 5-joint DIC synthesis (objective torque, Delta (1, 2, 3, 2, 1)): every
+    grid candidate simulated, candidates certified lazily in the order of each joint's peak
+    torque, one refinement round, the chosen certificate scaled and proven at every joint;
+  * (full mode) the baseline: certifying every grid candidate first (what the search did before
+    it certified lazily), timed in the same run, with the ratio;
+  * the wall time of an N x N map of DIC at k3 = 2, Delta = 1 (families paper, gf4, gf6) by
+    blocks (default N = 40; ``--quick`` 6), and of the same map point by point (full mode: a
+    12 x 12 sub-benchmark for the per-point rate), their verdict counts and whether they agree;
+  * (full mode) one ``exo-verify`` process per grid point, on three points.
 
-Run:  python benchmarks/bench_synthesis.py [--map-n 12] [--skip-synthesis]
+Run:  python benchmarks/bench_synthesis.py [--quick] [--map-n N] [--skip-synthesis]
+Writes benchmarks/results/synthesis.json.
 """
 
 from __future__ import annotations
@@ -24,57 +26,86 @@ from pathlib import Path
 
 import yaml
 
+MAP = ("dic", 1.0, 2.0, (0.5, 40.0), (0.3, 15.0))
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--map-n", type=int, default=12)
-    ap.add_argument("--skip-synthesis", action="store_true")
-    args = ap.parse_args(argv)
 
-    from exo_verify.synthesis.gain_search import grid_candidates, synthesise
-    from exo_verify.parallel import default_workers
-    from exo_verify.synthesis.region_map import region_map
+def synthesis_figures(full: bool) -> dict:
+    from exo_verify.parallel import run_jobs
+    from exo_verify.synthesis.gain_search import certify_job, grid_candidates, synthesise
 
     deltas = [1.0, 2.0, 3.0, 2.0, 1.0]
-    print(f"workers: {default_workers()}")
-    if not args.skip_synthesis:
-        t0 = time.perf_counter()
-        res = synthesise("dic", deltas, objective="torque")
-        t_syn = time.perf_counter() - t0
-        proven = sum(r.verdict == "proven" for r in res.reports)
-        print(f"5-joint DIC synthesis (objective torque, Delta {deltas}): {t_syn:.1f} s, {proven}/5 joints proven")
-        cands = grid_candidates("dic")
-        # baseline: the same grid certified at joint 2's own Delta (no sharing through the scaling law)
-        from exo_verify.lyapunov.scaling import scale_gains
-        scaled = [scale_gains("dic", c, deltas[1]) for c in cands]
-        t0 = time.perf_counter()
-        from exo_verify.synthesis.gain_search import certify_job
-        from exo_verify.parallel import run_jobs
-        run_jobs(certify_job, [("dic", c["k1"], c["k2"], c["k3"], deltas[1], "auto", "proof", False) for c in scaled])
-        t_one = time.perf_counter() - t0
-        print(f"baseline: certifying the {len(cands)}-point grid at one joint's own Delta: {t_one:.1f} s; "
-              f"for 5 joints about {5 * t_one:.0f} s -> shared normalised certification saves {5 * t_one - t_one:.0f} s "
-              f"of the grid step ({5:.0f}x less certification work)")
-
-    n = args.map_n
     t0 = time.perf_counter()
-    rmap = region_map("dic", 1.0, 2.0, (0.5, 40.0), (0.3, 15.0), n, n)
-    t_map = time.perf_counter() - t0
-    print(f"{n}x{n} map (families paper, gf4, gf6; proof on): {t_map:.1f} s, {t_map / n / n:.3f} s/point; "
-          f"counts {rmap.counts()}; a 40x40 map at this rate: {t_map / n / n * 1600 / 60:.1f} min")
-    # baseline: one `exo-verify` process per grid point
-    pts = [(float(rmap.k1[j]), float(rmap.k2[i])) for i, j in ((0, 0), (n // 2, n // 2), (n - 1, n - 1))]
-    with tempfile.TemporaryDirectory() as tmp:
+    res = synthesise("dic", deltas, objective="torque")
+    t_syn = time.perf_counter() - t0
+    proven = sum(r.verdict == "proven" for r in res.reports)
+    print(f"5-joint DIC synthesis (objective torque, Delta {deltas}): {t_syn:.1f} s, {proven}/5 joints proven; "
+          f"{len(res.candidates)} certifications; {'; '.join(res.notes)}")
+    out = {"seconds": t_syn, "joints_proven": proven, "certifications": len(res.candidates),
+           "normalised": res.normalised, "notes": res.notes}
+    if full:
+        cands = grid_candidates("dic")
         t0 = time.perf_counter()
-        for k1, k2 in pts:
-            f = Path(tmp, "g.yaml")
-            f.write_text(yaml.safe_dump({"controller": "dic", "delta": 1.0,
-                                         "gains": {"k1": [k1], "k2": [k2], "k3": [2.0]}}))
-            subprocess.run([sys.executable, "-m", "exo_verify.cli.main", "--controller", "dic", "--gains", str(f),
-                            "--no-largest-delta"], capture_output=True)
-        t_cli = (time.perf_counter() - t0) / len(pts)
-    print(f"baseline: one `exo-verify` process per point: {t_cli:.2f} s/point (serial) -> "
-          f"{t_cli / (t_map / n / n):.1f}x the map's per-point cost")
+        run_jobs(certify_job, [("dic", c["k1"], c["k2"], c["k3"], 1.0, "auto", "proof", False) for c in cands])
+        t_all = time.perf_counter() - t0
+        print(f"baseline: certifying all {len(cands)} grid candidates first: {t_all:.1f} s "
+              f"(the certification step alone) -> {t_all / t_syn:.1f}x the whole lazy synthesis")
+        out.update(baseline_certify_all_seconds=t_all, ratio_baseline=t_all / t_syn)
+    return out
+
+
+def map_figures(n: int, full: bool) -> dict:
+    from exo_verify.synthesis.region_map import region_map
+
+    t0 = time.perf_counter()
+    rmap = region_map(*MAP, n, n)
+    t_map = time.perf_counter() - t0
+    print(f"{n}x{n} map by blocks (families paper, gf4, gf6; proof on): {t_map:.1f} s, {t_map / n / n:.3f} s/point; "
+          f"counts {rmap.counts()}; {rmap.blocks}")
+    out = {"n": n, "seconds": t_map, "seconds_per_point": t_map / n / n, "counts": rmap.counts(),
+           "blocks": rmap.blocks}
+    m = n if not full else 12
+    t0 = time.perf_counter()
+    pmap = region_map(*MAP, m, m, blocks=False)
+    t_pts = time.perf_counter() - t0
+    same = "" if m != n else (", same verdicts as by blocks" if pmap.verdicts == rmap.verdicts and
+                              pmap.verdict_family == rmap.verdict_family else ", VERDICTS DIFFER")
+    print(f"{m}x{m} map point by point: {t_pts:.1f} s, {t_pts / m / m:.3f} s/point{same}")
+    out.update(point_by_point_n=m, point_by_point_seconds=t_pts, point_by_point_seconds_per_point=t_pts / m / m)
+    if m == n:
+        out["same_verdicts"] = pmap.verdicts == rmap.verdicts and pmap.verdict_family == rmap.verdict_family
+    if full:
+        pts = [(float(rmap.k1[j]), float(rmap.k2[i])) for i, j in ((0, 0), (n // 2, n // 2), (n - 1, n - 1))]
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            for k1, k2 in pts:
+                f = Path(tmp, "g.yaml")
+                f.write_text(yaml.safe_dump({"controller": "dic", "delta": 1.0,
+                                             "gains": {"k1": [k1], "k2": [k2], "k3": [2.0]}}))
+                subprocess.run([sys.executable, "-m", "exo_verify.cli.main", "--controller", "dic", "--gains", str(f)],
+                               capture_output=True)
+            t_cli = (time.perf_counter() - t0) / len(pts)
+        print(f"baseline: one `exo-verify` process per point: {t_cli:.2f} s/point (serial) -> "
+              f"{t_cli / (t_map / n / n):.1f}x the map's per-point cost")
+        out["cli_seconds_per_point"] = t_cli
+    return out
+
+
+def main(argv=None) -> int:
+    from figures import write_figures
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="6 x 6 map (both ways), no baselines")
+    ap.add_argument("--map-n", type=int, default=None)
+    ap.add_argument("--skip-synthesis", action="store_true")
+    args = ap.parse_args(argv)
+    from exo_verify.parallel import default_workers
+
+    print(f"workers: {default_workers()}")
+    figs = {"workers": default_workers()}
+    if not args.skip_synthesis:
+        figs["synthesis"] = synthesis_figures(not args.quick)
+    figs["map"] = map_figures(args.map_n or (6 if args.quick else 40), not args.quick)
+    print(f"figures in {write_figures('synthesis', figs)}")
     return 0
 
 

@@ -3,7 +3,9 @@
 Prints
 1. per-joint wall times of the default action (``--family auto``, Delta from the file, with
    the interval proof; no bracket) for the paper's Table 1 gains, then the wall time of the
-   default command itself (2 worker processes) and of the 5-joint bracket (``exo-verify bracket``);
+   default command itself (2 worker processes, median of 3), the same command on the reference
+   paths (numpy interval arithmetic, the LP through cvxpy: bit-identical results) with the ratio,
+   and of ``--bracket``;
 2. the baseline a user would otherwise run - one LP on a dense grid of the unit cube (no
    exchange, no re-check) - timed in the same run, with the ratio;
 3. the verdict of every Table 1 joint for each family at Delta in {0.5, 1, 2, 5}, and the
@@ -11,7 +13,8 @@ Prints
 
 4. (``--high``) the verdicts of gf7 and gf8 on Table 1 at Delta = 1, instead of part 3.
 
-Usage: python benchmarks/bench_verify.py [--quick | --high]   (--quick: only parts 1 and 2)
+Usage: python benchmarks/bench_verify.py [--quick | --high]   (--quick: part 1 for DIC, one run, no bracket)
+Writes benchmarks/results/verify.json.
 """
 
 from __future__ import annotations
@@ -39,26 +42,50 @@ def table1(controller):
     return load_gains(ROOT / "examples" / "gains" / f"table1_{controller}.yaml")
 
 
-def part_default():
+def _command(controller, extra=(), env=None, repeat=1):
+    """Median wall time (s) and exit status of the default command in fresh processes."""
+    import os
+    import statistics
+
+    times, st = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        st = subprocess.run([sys.executable, "-m", "exo_verify.cli.main", "--controller", controller, "--gains",
+                             str(ROOT / "examples" / "gains" / f"table1_{controller}.yaml"), *extra],
+                            capture_output=True, cwd=ROOT, env={**os.environ, **(env or {})}).returncode
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), st
+
+
+#: the reference paths the fast ones are bit-identical to (tests/test_fast_paths.py): numpy interval
+#: arithmetic and the LP written in cvxpy
+REFERENCE = {"EXO_VERIFY_NUMPY_INTERVALS": "1", "EXO_VERIFY_CVXPY_LP": "1"}
+
+
+def part_default(quick=False):
     print("== 1. default action per joint (family auto, Delta = 1, proof, no bracket) ==")
-    total = {}
-    for c in ("dic", "3sta"):
+    figures = {}
+    for c in (("dic",) if quick else ("dic", "3sta")):
         gs = table1(c)
         t0 = time.perf_counter()
+        rows = []
         for j in range(gs.n_joints):
             r = verify_joint(c, gs.joint(j), 1.0, j + 1, "auto", bisect=False)
+            rows.append({"joint": j + 1, "seconds": r.seconds, "verdict": r.verdict, "family": r.family})
             print(f"{c:5s} joint {j + 1}: {r.seconds:6.2f} s  {r.verdict:21s} family={r.family or '-':5s}")
-        total[c] = time.perf_counter() - t0
-        print(f"{c:5s} all {gs.n_joints} joints, one process: {total[c]:.1f} s")
-    for c in ("dic", "3sta"):
-        for extra in ([], ["--bracket"]):
-            t0 = time.perf_counter()
-            st = subprocess.run([sys.executable, "-m", "exo_verify.cli.main", "--controller", c, "--gains",
-                                 str(ROOT / "examples" / "gains" / f"table1_{c}.yaml"), *extra],
-                                capture_output=True, cwd=ROOT).returncode
-            print(f"{c:5s} exo-verify {' '.join(extra) or '(default)'}: {time.perf_counter() - t0:.1f} s wall, "
-                  f"exit {st} (2 worker processes; the previous release's default run took 21-22 s for DIC)")
-    return total
+        one = time.perf_counter() - t0
+        print(f"{c:5s} all {gs.n_joints} joints, one process: {one:.1f} s")
+        wall, st = _command(c, repeat=1 if quick else 3)
+        ref, st_ref = _command(c, env=REFERENCE)
+        print(f"{c:5s} exo-verify (default): {wall:.1f} s wall ({'one run' if quick else 'median of 3'}, 2 worker processes), exit {st}; "
+              f"with the reference paths (numpy intervals, cvxpy LP): {ref:.1f} s, exit {st_ref} -> {ref / wall:.2f}x")
+        figures[c] = {"joints": rows, "one_process_seconds": one, "command_seconds": wall, "exit": st,
+                      "reference_paths_seconds": ref, "reference_exit": st_ref, "ratio_reference": ref / wall}
+        if not quick:
+            wb, sb = _command(c, ["--bracket"])
+            print(f"{c:5s} exo-verify --bracket: {wb:.1f} s wall, exit {sb}")
+            figures[c]["bracket_seconds"] = wb
+    return figures
 
 
 def part_baseline():
@@ -116,11 +143,16 @@ def part_high():
 
 
 if __name__ == "__main__":
+    from figures import write_figures
+
     t0 = time.perf_counter()
-    part_default()
-    part_baseline()
+    quick = "--quick" in sys.argv
+    figs = {"default": part_default(quick)}
+    if not quick:
+        part_baseline()
     if "--high" in sys.argv:
         part_high()
-    elif "--quick" not in sys.argv:
+    elif not quick:
         part_sweep()
-    print(f"\ntotal {time.perf_counter() - t0:.1f} s")
+    figs["total_seconds"] = time.perf_counter() - t0
+    print(f"\ntotal {figs['total_seconds']:.1f} s; figures in {write_figures('verify', figs)}")

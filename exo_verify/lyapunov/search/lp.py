@@ -13,6 +13,7 @@ The worst case over |df/dt| <= Delta is nominal V-dot + Delta*|dV/de3| (exact, a
 
 from __future__ import annotations
 
+import os
 import warnings
 
 import numpy as np
@@ -130,8 +131,11 @@ def solve_lp(fam: Family, rows, delta: float, normalise: bool | None = None):
     margin the returned coefficients really reach on the rows (V >= t, worst-case V-dot <= -t
     there), never more than the solver's value.  Without it the LP and its result are exactly
     those of the families up to gf6 before.  The LP goes to Clarabel in the form cvxpy would
-    build (:func:`conic_data`; :func:`solve_lp_cvxpy` is the same LP written in cvxpy).
+    build (:func:`conic_data`; :func:`solve_lp_cvxpy` is the same LP written in cvxpy, used instead
+    when ``EXO_VERIFY_CVXPY_LP=1``, as the benchmarks' reference).
     """
+    if os.environ.get("EXO_VERIFY_CVXPY_LP", "") == "1":
+        return solve_lp_cvxpy(fam, rows, delta, normalise)
     nf = fam.basis.shape[1]
     if nf == 0:
         return _no_solution(fam)
