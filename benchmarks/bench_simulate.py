@@ -48,7 +48,7 @@ from exo_verify.simulate import loop  # noqa: E402
 from exo_verify.simulate.controller_step import controller_step_function  # noqa: E402
 from exo_verify.simulate.experiments import monte_carlo  # noqa: E402
 from exo_verify.simulate.loop import LoopOptions, compiled_rollout, rollout_args  # noqa: E402
-from exo_verify.simulate.rollout_c import call_numpy  # noqa: E402
+from exo_verify.compile_cache import call_numpy  # noqa: E402
 from exo_verify.simulate.scenarios import get_scenario  # noqa: E402
 from exo_verify.symbolic_model import build_model  # noqa: E402
 

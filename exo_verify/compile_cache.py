@@ -6,6 +6,8 @@
   cached by a hash of the generated source in ``$EXO_VERIFY_CACHE`` (default
   ``~/.cache/exo-verify``), so a rollout, a batch evaluator or a refutation kernel is built
   once per machine and model.
+* :func:`call_numpy` evaluates any dense Function on NumPy arrays through CasADi's buffers
+  (no conversion to DM).
 
 Every part that runs compiled code (``symbolic_model``, ``simulate``, ``lyapunov``) uses
 this module; it depends on nothing else in the package.
@@ -81,15 +83,21 @@ def compile_library(functions, name: str = "exo_functions", cache: Optional[Path
     """Generate C for ``functions`` (+ ``extra_source``, see :func:`c_source`), compile it to a shared
     library (cached) and return its path."""
     functions = list(functions)
-    root = Path(cache) if cache is not None else cache_dir()
-    root.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         c_file, _ = c_source(functions, name, Path(tmp), extra_source)
-        source = c_file.read_bytes()
-        digest = hashlib.sha256(source + " ".join(flags).encode() + ca.__version__.encode()).hexdigest()[:16]
-        lib = root / f"{name}_{digest}.so"
-        if not lib.exists():
-            compile_shared(c_file, lib, list(flags))
+        return cached_library(c_file, name, flags, cache, ca.__version__)
+
+
+def cached_library(c_file, name: str, flags, cache: Optional[Path] = None, salt: str = "") -> Path:
+    """The shared library of the C file ``c_file``, compiled once (``compile_shared``) into the cache
+    as ``{name}_{hash}.so``, the hash taken over the source, the flags and ``salt``."""
+    root = Path(cache) if cache is not None else cache_dir()
+    root.mkdir(parents=True, exist_ok=True)
+    source = Path(c_file).read_bytes()
+    digest = hashlib.sha256(source + " ".join(flags).encode() + salt.encode()).hexdigest()[:16]
+    lib = root / f"{name}_{digest}.so"
+    if not lib.exists():
+        compile_shared(c_file, lib, list(flags))
     return lib
 
 
@@ -119,3 +127,34 @@ def compile_functions(functions, name: str = "exo_functions", cache: Optional[Pa
     functions = list(functions)
     lib = compile_library(functions, name, cache, flags, extra_source)
     return {fname: ca.external(fname, str(lib)) for fname in [f.name() for f in functions] + list(extra_names)}
+
+
+def call_numpy(f: ca.Function, *args) -> list:
+    """Evaluate ``f`` on NumPy arrays through CasADi's buffer interface: no conversion to DM.
+
+    ``args[i]`` is anything ``np.asarray`` takes with f's i-th input shape (dense inputs only;
+    None = zeros, passed as a null pointer).  Returns one float64 array per output, shape
+    (size1, size2) of that output.  Converting a 10 x 10,000 input to and from DM costs
+    milliseconds, more than a third of a 10 s rollout; this path copies nothing but what
+    column-major order requires.
+    """
+    import numpy as np
+
+    buf, trigger = f.buffer()
+    keep = []
+    for i, a in enumerate(args):
+        if a is None:
+            continue
+        v = np.asarray(a, dtype=float)
+        shape = (f.size1_in(i), f.size2_in(i))
+        if v.size != f.nnz_in(i) or f.nnz_in(i) != f.numel_in(i) or (v.ndim == 2 and v.shape != shape):
+            raise ValueError(f"{f.name()}: input {f.name_in(i)} needs {f.size1_in(i)} x {f.size2_in(i)} "
+                             f"dense values, got shape {v.shape}")
+        v = np.ascontiguousarray(v.reshape(shape).ravel(order="F"))
+        keep.append(v)
+        buf.set_arg(i, memoryview(v))
+    outs = [np.empty((f.size2_out(i), f.size1_out(i))) for i in range(f.n_out())]
+    for i, o in enumerate(outs):
+        buf.set_res(i, memoryview(o.reshape(-1)))
+    trigger()
+    return [o.T for o in outs]

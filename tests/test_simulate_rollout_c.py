@@ -14,7 +14,8 @@ from exo_verify.simulate.loop import (
     rollout_function,
     simulate,
 )
-from exo_verify.simulate.rollout_c import call_numpy, driver_source
+from exo_verify.compile_cache import call_numpy
+from exo_verify.simulate.rollout_c import driver_source
 from exo_verify.simulate.scenarios import get_scenario
 from exo_verify.simulate.step import step_function
 

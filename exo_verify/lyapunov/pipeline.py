@@ -121,14 +121,18 @@ def _prove_given(rep, hints, budget, say) -> None:
     proven one is the joint's certificate (its proof is the whole evidence, no search is needed)."""
     for fam, terms, coeffs in hints:
         say(f"joint {rep.joint}: interval proof of the given {fam} coefficients")
-        proof, note = prove_certificate(rep.controller, rep.gains, rep.delta, terms, coeffs, budget)
+        proof, _ = prove_certificate(rep.controller, rep.gains, rep.delta, terms, coeffs, budget)
         if proof is not None and proof.proven:
             rep.family, rep.terms, rep.coefficients, rep.proof = fam, list(terms), list(coeffs), proof
             rep.families_tried.append(fam)
-            rep.verdict = "proven"
-            rep.rests_on = (f"interval proof over {proof.n_boxes} boxes of the homogeneous section, "
-                            f"margin {proof.margin:.3g}, exact rational coefficients (given, not searched)")
+            _mark_proven(rep, " (given, not searched)")
             return
+
+
+def _mark_proven(rep, origin: str = "") -> None:
+    rep.verdict = "proven"
+    rep.rests_on = (f"interval proof over {rep.proof.n_boxes} boxes of the homogeneous section, "
+                    f"margin {rep.proof.margin:.3g}, exact rational coefficients{origin}")
 
 
 def _prove(rep, budget, say) -> None:
@@ -136,9 +140,7 @@ def _prove(rep, budget, say) -> None:
     rep.proof, rep.proof_note = prove_certificate(rep.controller, rep.gains, rep.delta, rep.terms,
                                                   rep.coefficients, budget)
     if rep.proof is not None and rep.proof.proven:
-        rep.verdict = "proven"
-        rep.rests_on = (f"interval proof over {rep.proof.n_boxes} boxes of the homogeneous section, "
-                        f"margin {rep.proof.margin:.3g}, exact rational coefficients")
+        _mark_proven(rep)
     else:
         rep.rests_on += f"; proof: {rep.proof_note or 'not proven'}"
 

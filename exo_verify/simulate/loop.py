@@ -315,7 +315,7 @@ def simulate(model, scenario: Scenario, controller: str, gains: dict, p_true=Non
     inputs = (x0, t[:-1].reshape(1, -1), p, args["gains"], args["cfg"], args["noise"])
     t0 = time.perf_counter()
     if options.integrator == "rk4":   # compiled: NumPy buffers straight into the C loop
-        from .rollout_c import call_numpy
+        from ..compile_cache import call_numpy
 
         xs, taus = call_numpy(f, *inputs)
     else:

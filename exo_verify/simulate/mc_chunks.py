@@ -23,7 +23,7 @@ import numpy as np
 
 from . import metrics as mt
 from .loop import compiled_rollout, rollout_args
-from .rollout_c import call_numpy
+from ..compile_cache import call_numpy
 from .scenarios import get_scenario
 
 

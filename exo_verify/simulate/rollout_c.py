@@ -29,7 +29,6 @@ A null input pointer means zeros (CasADi's convention); a null output pointer, n
 from __future__ import annotations
 
 import casadi as ca
-import numpy as np
 
 from ..compile_cache import compile_functions
 
@@ -144,32 +143,3 @@ def compiled_driver(step: ca.Function, kind: str, name: str, n: int, n_steps: in
     """
     src = driver_source(step, kind, name, n, n_steps)
     return compile_functions([step], name=name, flags=FLAGS, extra_source=src, extra_names=[name])[name]
-
-
-def call_numpy(f: ca.Function, *args) -> list:
-    """Evaluate ``f`` on NumPy arrays through CasADi's buffer interface: no conversion to DM.
-
-    ``args[i]`` is anything ``np.asarray`` takes with f's i-th input shape (dense inputs only;
-    None = zeros, passed as a null pointer).  Returns one float64 array per output, shape
-    (size1, size2) of that output.  Converting a 10 x 10,000 input to and from DM costs
-    milliseconds, more than a third of a 10 s rollout; this path copies nothing but what
-    column-major order requires.
-    """
-    buf, trigger = f.buffer()
-    keep = []
-    for i, a in enumerate(args):
-        if a is None:
-            continue
-        v = np.asarray(a, dtype=float)
-        shape = (f.size1_in(i), f.size2_in(i))
-        if v.size != f.nnz_in(i) or f.nnz_in(i) != f.numel_in(i) or (v.ndim == 2 and v.shape != shape):
-            raise ValueError(f"{f.name()}: input {f.name_in(i)} needs {f.size1_in(i)} x {f.size2_in(i)} "
-                             f"dense values, got shape {v.shape}")
-        v = np.ascontiguousarray(v.reshape(shape).ravel(order="F"))
-        keep.append(v)
-        buf.set_arg(i, memoryview(v))
-    outs = [np.empty((f.size2_out(i), f.size1_out(i))) for i in range(f.n_out())]
-    for i, o in enumerate(outs):
-        buf.set_res(i, memoryview(o.reshape(-1)))
-    trigger()
-    return [o.T for o in outs]

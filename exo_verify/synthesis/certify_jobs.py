@@ -49,10 +49,7 @@ class LazyCertifier:
         return (g["k1"], g["k2"], g["k3"])
 
     def certify(self, cands: List[dict]) -> None:
-        todo = []
-        for c in cands:
-            if self.key(c) not in self.done and self.key(c) not in {self.key(t) for t in todo}:
-                todo.append(c)
+        todo = list({self.key(c): c for c in cands if self.key(c) not in self.done}.values())
         for c, r in zip(todo, certify_all(self.controller, todo, self.family, self.require, False, self.executor, None)):
             self.done[self.key(c)] = r
             self.order.append(r)

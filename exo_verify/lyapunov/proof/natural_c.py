@@ -12,7 +12,6 @@ compile cache (:mod:`exo_verify.compile_cache`); when gcc is missing or the buil
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import os
 from pathlib import Path
 
@@ -25,16 +24,9 @@ _STATE: dict = {}
 
 
 def _build():
-    from ...compile_cache import cache_dir, compile_shared
+    from ...compile_cache import cached_library
 
-    text = SOURCE.read_bytes()
-    digest = hashlib.sha256(text + " ".join(FLAGS).encode()).hexdigest()[:16]
-    root = cache_dir()
-    root.mkdir(parents=True, exist_ok=True)
-    lib = root / f"natural_kernel_{digest}.so"
-    if not lib.exists():
-        compile_shared(SOURCE, lib, list(FLAGS))
-    dll = ctypes.CDLL(str(lib))
+    dll = ctypes.CDLL(str(cached_library(SOURCE, "natural_kernel", FLAGS)))
     fn = dll.exo_natural
     fn.restype = ctypes.c_int
     fn.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p,

@@ -19,6 +19,7 @@ from fractions import Fraction as Fr
 import casadi as ca
 import numpy as np
 
+from ...compile_cache import call_numpy
 from .. import candidates
 from .constraints import nullspace, singular_constraints
 
@@ -103,27 +104,19 @@ RATES_CHUNK = 256   # points per mapped call: building a map grows faster than l
 def evaluate_rates(fam: Family, X: np.ndarray, k, s: float = 1.0):
     """Per-term (T, Tdot, G), each (P, n_terms), at unit-cube points X (P, 3) (x = scale*X).
 
-    Evaluated in chunks of at most :data:`RATES_CHUNK` points through a mapped Function's
-    buffer: CasADi reads and writes the numpy arrays in place (rows of a (P, m) C-ordered array
-    are CasADi's column-major (m, P) matrix), with no conversion of CasADi types.
+    Evaluated in chunks of at most :data:`RATES_CHUNK` points of the mapped Function on NumPy
+    arrays (:func:`exo_verify.compile_cache.call_numpy`, no conversion of CasADi types).
     """
     P = X.shape[0]
-    n = len(fam.terms)
-    x = np.ascontiguousarray(X * fam.scale, dtype=np.float64)
-    kk = np.ascontiguousarray(np.broadcast_to(np.asarray(k, float).reshape(1, 3), (P, 3)))
-    ss = np.full(P, float(s))
-    out = [np.empty((P, n)) for _ in range(3)]
-    for a in range(0, P, RATES_CHUNK):
-        b = min(P, a + RATES_CHUNK)
-        buf, trigger = mapped(fam.rates, b - a).buffer()
-        for i, arr in enumerate((x, kk, ss)):
-            buf.set_arg(i, memoryview(arr[a:b]))
-        for i, arr in enumerate(out):
-            buf.set_res(i, memoryview(arr[a:b]))
-        trigger()
-    # the (P, n) views of (n, P) C-ordered arrays, the layout a converted CasADi matrix has, so that
+    if P == 0:
+        return tuple(np.zeros((len(fam.terms), 0)).T for _ in range(3))
+    x = X * fam.scale
+    kk = np.asarray(k, float).reshape(3, 1)
+    parts = [call_numpy(mapped(fam.rates, b - a), x[a:b].T, np.tile(kk, (1, b - a)), np.full((1, b - a), float(s)))
+             for a, b in ((a, min(P, a + RATES_CHUNK)) for a in range(0, P, RATES_CHUNK))]
+    # (P, n) views of (n, P) C-ordered arrays, the layout a converted CasADi matrix has, so that
     # products with these arrays take the same BLAS path (bit for bit) as before the buffers
-    return tuple(np.ascontiguousarray(a.T).T for a in out)
+    return tuple(np.ascontiguousarray(np.hstack([p[i] for p in parts])).T for i in range(3))
 
 
 def margins(fam: Family, X: np.ndarray, k, delta: float, w: np.ndarray):
