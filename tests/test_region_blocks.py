@@ -47,7 +47,8 @@ def test_certificate_proven_at_corners_is_proven_inside():
     res = [map_job("dic", a, b, 2.0, 1.0, ("gf6",), True, False) for a, b in corners]
     assert all(r["verdict"] == "proven" for r in res)
     won = region_blocks.cross_prove_job("dic", corners, 2.0, 1.0,
-                                        [(n, r["terms"], r["coefficients"], r["boxes"]) for n, r in enumerate(res)])
+                                        [(n, r["terms"], r["coefficients"], r["boxes"]) for n, r in enumerate(res)],
+                                        "gf6")
     assert won is not None
     terms, coeffs = res[won]["terms"], res[won]["coefficients"]
     for a, b in np.random.default_rng(1).uniform([k1[0], k2[0]], [k1[1], k2[1]], (3, 2)):

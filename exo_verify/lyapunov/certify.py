@@ -36,6 +36,57 @@ def search_coefficients(controller: str, family: str, gains: dict, delta: float,
     return fam, res
 
 
+def infeasible_states(controller: str, gains: dict, delta: float, fam, res):
+    """States on which ``fam`` has no certificate, from a search ``res`` of :func:`search_coefficients`
+    that ended without positive margin (:func:`.search.infeasibility.infeasible_points`); None when
+    the search ended otherwise.  Coordinates of the problem normalised to Delta = 1."""
+    from .search.infeasibility import infeasible_points
+
+    if not res.lp_infeasible or res.working.shape[0] == 0:
+        return None
+    kn = scaling.normalise(controller, gains, delta)
+    return infeasible_points(fam, [kn["k1"], kn["k2"], kn["k3"]], 1.0, res.working, checked=True)
+
+
+def family_infeasible_on(controller: str, family: str, gains: dict, delta: float, states):
+    """(infeasible, states): whether the family's LP at ``gains`` has no positive margin on
+    ``states`` (normalised coordinates, as :func:`infeasible_states` gives them) -- then the
+    family cannot certify ``gains`` -- and, if so, the few of them that carry it (None when no
+    smaller set does)."""
+    from .search.infeasibility import infeasible_on, infeasible_points
+
+    kn = scaling.normalise(controller, gains, delta)
+    fam = prepare_family(controller, family, kn)
+    k = [kn["k1"], kn["k2"], kn["k3"]]
+    x = np.asarray(states, float).reshape(-1, 3)
+    if not infeasible_on(fam, k, 1.0, x):
+        return False, None
+    S = infeasible_points(fam, k, 1.0, x / fam.scale, checked=True)
+    return True, (x if S is None else S)
+
+
+#: steps per unit of the grid :func:`violated_at_samples` evaluates
+SAMPLE_STEPS = 12
+
+
+def violated_at_samples(controller: str, family: str, gains: dict, delta: float, terms, coeffs) -> bool:
+    """True when the coefficients give V < 0 or a worst-case V-dot > 0 at a grid point of the
+    search's unit-cube faces (:data:`SAMPLE_STEPS` per unit), by more than a bound on the float
+    evaluation's error (1e-9 of the sum of the terms' magnitudes).  Then V is no certificate at
+    ``gains``: an interval proof shows V > 0 and worst-case V-dot < 0 at every state, so it cannot
+    succeed, and a caller may skip it.  False says nothing (samples are not a proof)."""
+    from .search.family import evaluate_rates
+    from .search.sampling import cube_grid
+
+    fam = prepare_family(controller, family, gains, terms)
+    w = np.array([float(c) for c in coeffs])
+    T, Td, G = evaluate_rates(fam, cube_grid(controller, SAMPLE_STEPS), [gains["k1"], gains["k2"], gains["k3"]])
+    V, W = T @ w, Td @ w + delta * np.abs(G @ w)
+    aw = np.abs(w)
+    tol_v, tol_w = 1e-9 * (np.abs(T) @ aw), 1e-9 * (np.abs(Td) @ aw + delta * (np.abs(G) @ aw))
+    return bool(np.any(V < -tol_v) or np.any(W > tol_w))
+
+
 def exact_coefficients(controller, family, terms, gains, delta, fam_norm, w_norm):
     """Map normalised coefficients to the given gains and Delta, as exact rationals.
 

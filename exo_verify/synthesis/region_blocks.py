@@ -22,21 +22,24 @@ from __future__ import annotations
 
 from typing import Dict, List, Optional, Tuple
 
+import numpy as np
+
 from ..parallel import run_jobs
 
 Block = Tuple[int, int, int, int]          # (i0, i1, j0, j1): rows k2[i0..i1], columns k1[j0..j1]
 
 
-def cross_prove_job(controller: str, corners: list, k3: float, delta: float, certificates: list) -> Optional[int]:
+def cross_prove_job(controller: str, corners: list, k3: float, delta: float, certificates: list,
+                    family: str) -> Optional[int]:
     """Index of the first certificate proven at every corner (k1, k2), or None (a picklable job).
 
-    ``certificates``: (corner index it came from, terms, coefficients, boxes of its own proof); each
-    proof at another corner has the budget of :func:`.region_map.prove_neighbour`.
+    ``certificates``: (corner index it came from, terms, coefficients, boxes of its own proof), all of
+    ``family``; each proof at another corner has the budget of :func:`.region_map.prove_neighbour`.
     """
     from .region_map import prove_neighbour
 
     for idx, (own, terms, coeffs, boxes) in enumerate(certificates):
-        if all(c == own or prove_neighbour(controller, {"k1": k1, "k2": k2, "k3": k3}, delta, terms, coeffs,
+        if all(c == own or prove_neighbour(controller, family, {"k1": k1, "k2": k2, "k3": k3}, delta, terms, coeffs,
                                            boxes) is not None for c, (k1, k2) in enumerate(corners)):
             return idx
     return None
@@ -72,6 +75,7 @@ class BlockMap:
         self.results: Dict[Tuple[int, int], dict] = {}
         self.total = len(k1) * len(k2)
         self.hints: Dict[Tuple[int, int], dict] = {}
+        self.refuters: Dict[Tuple[int, int], dict] = {}
         self.n_cross = 0
         self.n_block_points = 0
         self.n_hinted = 0
@@ -82,18 +86,29 @@ class BlockMap:
 
     def point_job(self, i, j):
         return (self.controller, float(self.k1[j]), float(self.k2[i]), self.k3, self.delta, self.families,
-                self.use_proof, self.refute, self.hints.get((i, j)))
+                self.use_proof, self.refute, self.hints.get((i, j)), self.refuters.get((i, j)), True)
 
     def hint(self, parent: Block, points) -> None:
-        """Give the points the certificates of ``parent``'s proven corners (by family) to try first."""
+        """Give the points the certificates of ``parent``'s proven corners (by family) to try first, and
+        the states on which a family has no certificate at any point evaluated in ``parent`` (by
+        family) to test first."""
         certs: dict = {}
+        dead: dict = {}
         for c in corners(parent):
             r = self.results.get(c, {})
             if r.get("verdict") == "proven" and r.get("coefficients") is not None:
                 certs.setdefault(r["family"], []).append((r["terms"], r["coefficients"], r.get("boxes") or 0))
-        if certs:
-            for p in points:
+        i0, i1, j0, j1 = parent
+        for c in sorted(self.results):
+            if i0 <= c[0] <= i1 and j0 <= c[1] <= j1:
+                for fam, states in (self.results[c].get("infeasible_on") or {}).items():
+                    dead.setdefault(fam, []).extend(states)
+        dead = {f: np.unique(np.asarray(v, float), axis=0).tolist() for f, v in dead.items()}
+        for p in points:
+            if certs:
                 self.hints.setdefault(p, certs)
+            if dead:
+                self.refuters.setdefault(p, dead)
 
     def evaluate(self, points) -> None:
         """The per-point procedure at every point not yet known."""
@@ -135,7 +150,7 @@ class BlockMap:
             tries = [(b, self.candidate(b)) for b in open_blocks]
             tries = [(b, c) for b, c in tries if c is not None]
             jobs = [(self.controller, [(float(self.k1[j]), float(self.k2[i])) for i, j in corners(b)], self.k3,
-                     self.delta, c[1]) for b, c in tries]
+                     self.delta, c[1], c[0]) for b, c in tries]
             self.n_cross += len(jobs)
             won = dict(zip([b for b, _ in tries], run_jobs(cross_prove_job, jobs, self.executor))) if jobs else {}
             nxt = []

@@ -15,9 +15,34 @@ from typing import List
 from ..vdot import singular_keys, term_vdots
 
 
+#: controllers whose exact error field is affine in (k1, k2, k3) jointly (docs/map.md)
+AFFINE_IN_GAINS = ("dic",)
+
+_NONE_SINGULAR: dict = {}
+
+
+def never_singular(controller: str, terms) -> bool:
+    """True when no term's V-dot has a singular monomial at any gains.
+
+    For a field affine in the gains, V-dot(k) = P0 + k1 (P1 - P0) + k2 (P2 - P0) + k3 (P3 - P0)
+    with P0 the V-dot at k = 0 and P1..P3 at the unit gains, monomial by monomial (exact).  A
+    monomial with a non-zero coefficient at some k has one in P0..P3; so if none of those four has a
+    singular monomial, no k has.  Computed once per (controller, terms)."""
+    if controller not in AFFINE_IN_GAINS:
+        return False
+    key = (controller, tuple(terms))
+    if key not in _NONE_SINGULAR:
+        units = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1)]
+        _NONE_SINGULAR[key] = not any(singular_keys(p) for u in units
+                                      for p in term_vdots(controller, terms, dict(zip(("k1", "k2", "k3"), u))))
+    return _NONE_SINGULAR[key]
+
+
 def singular_constraints(controller: str, terms, gains):
     """(rows, keys): for every singular monomial of V-dot, its coefficient per term (exact rows,
     ``row . w == 0`` is required) and the monomial's key."""
+    if never_singular(controller, terms):
+        return [], []
     vdots = term_vdots(controller, terms, gains)
     keys: list = []
     for poly in vdots:

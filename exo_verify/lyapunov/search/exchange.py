@@ -92,6 +92,7 @@ class SearchResult:
     worst_v: float = np.nan     # min V on the fine grid (+ local refinement)
     worst_vdot: float = np.nan  # max worst-case V-dot there
     working: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    lp_infeasible: bool = False  # ended because the LP had no positive margin on ``working``
 
 
 def initial_working_set(controller: str, n: int = 6) -> np.ndarray:
@@ -129,7 +130,7 @@ def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = N
         if not t > T_INFEASIBLE:
             return SearchResult(False, t, w, rnd, X.shape[0],
                                 f"family infeasible: the LP has no positive margin on {X.shape[0]} points",
-                                working=X)
+                                working=X, lp_infeasible=True)
         if adapt > 0:
             axis = evaluate_rates(fam, np.eye(3), k)[0] @ w
             if np.all(axis > 0):

@@ -1,0 +1,72 @@
+"""Small point sets on which a candidate family has no certificate, and the test that reuses them.
+
+When the LP of :mod:`.lp` has no positive margin on a working set (the search's "family
+infeasible" outcome), no coefficients of the family make V > 0 and the worst-case V-dot < 0 at
+all of those points.  A basic optimal solution of the same LP (HiGHS' dual simplex) has at
+most n_free + 1 active rows with non-zero multipliers; by LP duality the LP restricted to
+those rows' points has the same optimum, so a handful of points carry the whole verdict.
+
+Such points are useful at *other* gains: the conditions at a point are necessary for any
+certificate, so if the LP has no positive margin on a neighbour's points at these gains, the
+family cannot certify these gains either -- the same conclusion, and the same test (the LP's
+margin t <= :data:`.exchange.T_INFEASIBLE`), as the search's own first round.  The points are
+stored in the normalised problem's coordinates x (not the unit cube of one gain set), so they
+mean the same state at every gain set of one Delta.
+
+* :func:`infeasible_points`: the points of a basic solution, checked to be infeasible on their own;
+* :func:`infeasible_on`: the LP at given gains on given points, True when it has no positive margin.
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from .exchange import T_INFEASIBLE
+from .family import Family, evaluate_rates
+from .lp import _scaled_rows, conic_data, solve_lp
+
+
+def _basic_support(fam: Family, X: np.ndarray, k, delta: float) -> Optional[np.ndarray]:
+    """Unit-cube points of X whose rows carry a non-zero multiplier in HiGHS' basic optimum."""
+    from scipy.optimize import linprog
+
+    scaled = _scaled_rows(fam, evaluate_rates(fam, X, k), None)
+    nf = fam.basis.shape[1]
+    c, A, b, _ = conic_data(*scaled[2:], np.eye(nf) if scaled[0] else fam.basis, delta)
+    res = linprog(c, A_ub=A, b_ub=b, bounds=(None, None), method="highs-ds")
+    if res.status != 0 or not -res.fun <= T_INFEASIBLE:
+        return None
+    P = X.shape[0]
+    z = np.abs(np.asarray(res.ineqlin.marginals)[:3 * P]).reshape(3, P).max(axis=0)
+    return X[z > 0]
+
+
+def infeasible_points(fam: Family, k, delta: float, X: np.ndarray, checked: bool = False) -> Optional[np.ndarray]:
+    """(Q, 3) states x = scale * X on which the family's LP has no positive margin, Q small.
+
+    ``X`` (P, 3): unit-cube points of ``fam`` (its current scale) where the LP at gains ``k`` was
+    found without positive margin.  Returns the support of a basic optimal solution when the LP
+    on it alone has no positive margin either (checked with the search's own LP); None when it
+    has, or when the LP on X has a positive margin (not tested again when ``checked``: the
+    caller's LP on X just found none).  Where the support does not carry the verdict the LP is
+    barely without margin (t of order 1e-14) and such states seldom carry it at other gains
+    either, so none are kept.
+    """
+    if not checked and not infeasible_on(fam, k, delta, X * fam.scale):
+        return None
+    S = _basic_support(fam, X, k, delta)
+    if S is not None and S.shape[0] and infeasible_on(fam, k, delta, S * fam.scale):
+        return S * fam.scale
+    return None
+
+
+def infeasible_on(fam: Family, k, delta: float, x: np.ndarray) -> bool:
+    """True when the LP at gains ``k`` on the states ``x`` (Q, 3) has no positive margin: no
+    coefficients of the family give V > 0 and worst-case V-dot < 0 at all of them."""
+    x = np.asarray(x, float).reshape(-1, 3)
+    if x.shape[0] == 0:
+        return False
+    t, _, _ = solve_lp(fam, evaluate_rates(fam, x / fam.scale, k), delta)
+    return not t > T_INFEASIBLE
