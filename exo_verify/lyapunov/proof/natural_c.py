@@ -64,6 +64,9 @@ class PackedPoly:
         self.chi = np.ascontiguousarray([b for _, b in c], dtype=np.float64)
         self.maxpow = np.ascontiguousarray(maxpow, dtype=np.intc)
         self.fits = max(maxpow, default=0) <= MAXPOW
+        # the arrays' addresses, read once (each ``.ctypes`` access builds an object; the arrays stay
+        # alive as attributes, so the addresses stay valid)
+        self.ptrs = (self.A.ctypes.data, self.clo.ctypes.data, self.chi.ctypes.data, self.maxpow.ctypes.data)
 
 
 def natural(fn, packed: PackedPoly, lo, hi):
@@ -71,10 +74,11 @@ def natural(fn, packed: PackedPoly, lo, hi):
     lo = np.ascontiguousarray(lo, dtype=np.float64)
     hi = np.ascontiguousarray(hi, dtype=np.float64)
     n = lo.shape[0]
-    out_lo = np.empty(n)
-    out_hi = np.empty(n)
-    rc = fn(n, lo.ctypes.data, hi.ctypes.data, packed.t, packed.A.ctypes.data, packed.clo.ctypes.data,
-            packed.chi.ctypes.data, packed.maxpow.ctypes.data, out_lo.ctypes.data, out_hi.ctypes.data)
+    out = np.empty((2, n))
+    a, clo, chi, mp = packed.ptrs
+    base = out.ctypes.data
+    rc = fn(n, lo.ctypes.data, hi.ctypes.data, packed.t, a, clo, chi, mp, base, base + 8 * n)
+    out_lo, out_hi = out[0], out[1]
     if rc != 0:
         raise RuntimeError("natural_kernel: exponent above its limit")
     return out_lo, out_hi
