@@ -64,3 +64,27 @@ def test_block_map_has_the_verdicts_of_the_point_map():
     assert by_blocks.blocks["points_proven_by_blocks"] > 0
     assert by_blocks.verdicts == by_points.verdicts and by_blocks.verdict_family == by_points.verdict_family
     assert by_points.blocks is None
+
+
+def test_a_common_certificate_of_the_corners_is_proven_inside():
+    from exo_verify.lyapunov import search_common_certificate
+    from exo_verify.lyapunov.search import prepare_family
+    from exo_verify.lyapunov.search.family import margins
+    from exo_verify.lyapunov.search.robust import search_many
+
+    k1, k2 = np.geomspace(0.5, 40, 40)[[25, 29]], np.geomspace(0.3, 15, 40)[[30, 34]]
+    gains = [{"k1": float(a), "k2": float(b), "k3": 2.0} for b in k2 for a in k1]
+    fam = prepare_family("dic", "gf6", gains[0])
+    ks = [[g["k1"], g["k2"], 2.0] for g in gains]
+    res = search_many(fam, ks, 1.0)
+    assert res.feasible
+    for k in ks:                                   # the LP's claim, evaluated independently at each corner
+        V, W = margins(fam, res.working, k, 1.0, res.w)
+        assert V.min() > 0 and W.max() < 0
+    terms, coeffs = search_common_certificate("dic", "gf6", gains, 1.0)
+    for g in gains:
+        assert prove_certificate("dic", g, 1.0, terms, coeffs)[0].proven
+    for a, b in np.random.default_rng(2).uniform([k1[0], k2[0]], [k1[1], k2[1]], (2, 2)):
+        proof, _ = prove_certificate("dic", {"k1": float(a), "k2": float(b), "k3": 2.0}, 1.0, terms, coeffs)
+        assert proof.proven
+    assert search_common_certificate("3sta", "gf4", [{"k1": 3.0, "k2": 2.0, "k3": 1.5}], 1.0) is None

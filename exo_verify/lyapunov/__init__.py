@@ -32,7 +32,7 @@ _EXPORTS = {
     "search_certificate": "certify", "CertificateSearch": "certify", "prove_certificate": "certify",
     "search_coefficients": "certify", "exact_coefficients": "certify",
     "scaled_coefficients": "certify", "infeasible_states": "certify", "family_infeasible_on": "certify",
-    "violated_at_samples": "certify",
+    "violated_at_samples": "certify", "search_common_certificate": "certify",
     "prove": "proof", "ProofResult": "proof", "ProofBudget": "proof",
     "largest_delta": "pipeline", "LargestDelta": "pipeline", "verify_joint": "pipeline",
     "verify_gains": "pipeline", "necessary_condition": "pipeline", "families_for": "pipeline",

@@ -51,8 +51,8 @@ def infeasible_states(controller: str, gains: dict, delta: float, fam, res):
 def family_infeasible_on(controller: str, family: str, gains: dict, delta: float, states):
     """(infeasible, states): whether the family's LP at ``gains`` has no positive margin on
     ``states`` (normalised coordinates, as :func:`infeasible_states` gives them) -- then the
-    family cannot certify ``gains`` -- and, if so, the few of them that carry it (None when no
-    smaller set does)."""
+    family cannot certify ``gains`` -- and, if so, the states that carry it: all of them when there
+    are at most 4 (n_free + 1), else the few of a basic solution (all when no smaller set does)."""
     from .search.infeasibility import infeasible_on, infeasible_points
 
     kn = scaling.normalise(controller, gains, delta)
@@ -61,8 +61,31 @@ def family_infeasible_on(controller: str, family: str, gains: dict, delta: float
     x = np.asarray(states, float).reshape(-1, 3)
     if not infeasible_on(fam, k, 1.0, x):
         return False, None
+    if x.shape[0] <= 4 * (fam.basis.shape[1] + 1):
+        return True, x
     S = infeasible_points(fam, k, 1.0, x / fam.scale, checked=True)
     return True, (x if S is None else S)
+
+
+def search_common_certificate(controller: str, family: str, gains_list, delta: float):
+    """Exact coefficients (terms, coefficients) of one V found for every gain set of ``gains_list`` by
+    :func:`.search.robust.search_many` (the problem normalised to Delta = 1 by the scaling law, the
+    states of the first gain set's section), or None.  Only for controllers whose singular
+    constraints are empty at every gain set (DIC), so the same coefficients are admissible at all.
+    Evidence, not a proof: the caller proves them at each gain set."""
+    from .search.constraints import never_singular
+    from .search.robust import search_many
+
+    kns = [scaling.normalise(controller, g, delta) for g in gains_list]
+    fam = prepare_family(controller, family, kns[0])
+    if not never_singular(controller, fam.terms):
+        return None
+    res = search_many(fam, [[kn["k1"], kn["k2"], kn["k3"]] for kn in kns], 1.0, fine_n=24, n_random=1000,
+                      max_rounds=8)
+    if not res.feasible:
+        return None
+    coeffs, _, exact = exact_coefficients(controller, family, fam.terms, gains_list[0], delta, fam, res.w)
+    return (list(fam.terms), coeffs) if exact else None
 
 
 #: steps per unit of the grid :func:`violated_at_samples` evaluates

@@ -20,28 +20,43 @@ the map can only prove more points than point by point, never fewer.
 
 from __future__ import annotations
 
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Tuple
 
 import numpy as np
 
 from ..parallel import run_jobs
 
+#: a certificate common to a block's corners is searched only for blocks at least this many grid steps
+#: long: below, the points it would spare cost less than the search
+COMMON_MIN_STEPS = 4
+
 Block = Tuple[int, int, int, int]          # (i0, i1, j0, j1): rows k2[i0..i1], columns k1[j0..j1]
 
 
 def cross_prove_job(controller: str, corners: list, k3: float, delta: float, certificates: list,
-                    family: str) -> Optional[int]:
-    """Index of the first certificate proven at every corner (k1, k2), or None (a picklable job).
+                    family: str, common: bool = False):
+    """The certificate proven at every corner (k1, k2), or None (a picklable job): the index of the
+    first corner certificate that holds at all corners, else (with ``common``) a certificate
+    (terms, coefficients) searched for all corners at once and proven at each, else None.
 
     ``certificates``: (corner index it came from, terms, coefficients, boxes of its own proof), all of
-    ``family``; each proof at another corner has the budget of :func:`.region_map.prove_neighbour`.
+    ``family``; each proof at a corner has the budget of :func:`.region_map.prove_neighbour`.
     """
+    from ..lyapunov import search_common_certificate
     from .region_map import prove_neighbour
 
+    gains = [{"k1": k1, "k2": k2, "k3": k3} for k1, k2 in corners]
     for idx, (own, terms, coeffs, boxes) in enumerate(certificates):
-        if all(c == own or prove_neighbour(controller, family, {"k1": k1, "k2": k2, "k3": k3}, delta, terms, coeffs,
-                                           boxes) is not None for c, (k1, k2) in enumerate(corners)):
+        if all(c == own or prove_neighbour(controller, family, g, delta, terms, coeffs, boxes) is not None
+               for c, g in enumerate(gains)):
             return idx
+    if not common:
+        return None
+    cert = search_common_certificate(controller, family, gains, delta)
+    boxes = max(int(c[3]) for c in certificates)
+    if cert is not None and all(prove_neighbour(controller, family, g, delta, cert[0], cert[1], boxes) is not None
+                                for g in gains):
+        return cert
     return None
 
 
@@ -77,6 +92,7 @@ class BlockMap:
         self.hints: Dict[Tuple[int, int], dict] = {}
         self.refuters: Dict[Tuple[int, int], dict] = {}
         self.n_cross = 0
+        self.n_common = 0
         self.n_block_points = 0
         self.n_hinted = 0
 
@@ -150,15 +166,21 @@ class BlockMap:
             tries = [(b, self.candidate(b)) for b in open_blocks]
             tries = [(b, c) for b, c in tries if c is not None]
             jobs = [(self.controller, [(float(self.k1[j]), float(self.k2[i])) for i, j in corners(b)], self.k3,
-                     self.delta, c[1], c[0]) for b, c in tries]
+                     self.delta, c[1], c[0], rows_affine and max(b[1] - b[0], b[3] - b[2]) >= COMMON_MIN_STEPS)
+                    for b, c in tries]
             self.n_cross += len(jobs)
             won = dict(zip([b for b, _ in tries], run_jobs(cross_prove_job, jobs, self.executor))) if jobs else {}
             nxt = []
             for b in open_blocks:
                 if won.get(b) is not None:
                     fam, certs = dict(tries)[b]
-                    src = corners(b)[certs[won[b]][0]]
-                    self.fill(b, fam, {"corners": [list(c) for c in corners(b)], "certificate_of": list(src)})
+                    src = {"corners": [list(c) for c in corners(b)]}
+                    if isinstance(won[b], int):
+                        src["certificate_of"] = list(corners(b)[certs[won[b]][0]])
+                    else:
+                        src["common_certificate"] = {"terms": won[b][0], "coefficients": won[b][1]}
+                        self.n_common += 1
+                    self.fill(b, fam, src)
                     self._tick()
                 elif b[1] - b[0] >= 2 or b[3] - b[2] >= 2:
                     subs = split(b, rows_affine)

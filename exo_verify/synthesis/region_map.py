@@ -230,6 +230,7 @@ def region_map(controller: str, delta: float, k3: float, k1_range: Sequence[floa
         grid = [bm.results[(i, j)] for i in range(n2) for j in range(n1)]
         res = grid + run_jobs(map_job, extra, executor)
         stats = {"points_proven_by_blocks": bm.n_block_points, "block_proof_jobs": bm.n_cross,
+                 "blocks_proven_by_a_common_certificate": bm.n_common,
                  "points_run_one_by_one": n1 * n2 - bm.n_block_points,
                  "of_which_proven_by_a_neighbours_certificate": bm.n_hinted}
     else:
