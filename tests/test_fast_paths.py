@@ -1,7 +1,8 @@
 """The fast paths give bit for bit what the reference paths give.
 
-* the compiled natural interval extension (``proof/natural_c.py``) against the numpy one, on
-  random polynomials and boxes (zeros, huge values, overflow) and through a whole proof;
+* the compiled natural interval extension and the compiled enclosure (``proof/natural_c.py``)
+  against the numpy ones, on random polynomials and boxes (zeros, huge values, overflow) and
+  through a whole proof;
 * the LP handed to Clarabel directly (``search/lp.py`` ``conic_data``) against the problem
   cvxpy builds (``get_problem_data``), and its solution against cvxpy's;
 * the chunked, buffered evaluation of the term rates against a plain CasADi call.
@@ -25,22 +26,44 @@ def _same(a, b):
     return np.array_equal(a, b, equal_nan=True) and np.array_equal(np.signbit(a), np.signbit(b))
 
 
+def _random_case(rng):
+    """A random polynomial with rational coefficients and boxes (zeros, tiny and huge ends)."""
+    coeffs = {tuple(int(a) for a in rng.integers(0, 9, 3)):
+              Fraction(int(rng.integers(-10**6, 10**6)), int(rng.integers(1, 10**5)))
+              for _ in range(int(rng.integers(1, 40)))}
+    n = int(rng.integers(1, 40))
+    lo = np.abs(rng.standard_normal((n, 3))) * rng.choice([1e-300, 1e-3, 1.0, 1e3, 1e150])
+    lo[rng.random((n, 3)) < 0.2] = 0.0
+    hi = lo + np.abs(rng.standard_normal((n, 3))) * rng.choice([0.0, 1e-6, 1.0, 1e100])
+    return IntervalPoly(coeffs), lo, hi
+
+
 @needs_kernel
 def test_compiled_natural_extension_is_bit_identical():
     rng = np.random.default_rng(7)
     import warnings
     for _ in range(200):
-        coeffs = {tuple(int(a) for a in rng.integers(0, 9, 3)):
-                  Fraction(int(rng.integers(-10**6, 10**6)), int(rng.integers(1, 10**5)))
-                  for _ in range(int(rng.integers(1, 40)))}
-        poly = IntervalPoly(coeffs)
-        n = int(rng.integers(1, 40))
-        lo = np.abs(rng.standard_normal((n, 3))) * rng.choice([1e-300, 1e-3, 1.0, 1e3, 1e150])
-        lo[rng.random((n, 3)) < 0.2] = 0.0
-        hi = lo + np.abs(rng.standard_normal((n, 3))) * rng.choice([0.0, 1e-6, 1.0, 1e100])
+        poly, lo, hi = _random_case(rng)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")          # overflow to inf is part of what is compared
             fast, ref = poly.natural(lo, hi), poly.natural_numpy(lo, hi)
+        assert _same(fast[0], ref[0]) and _same(fast[1], ref[1])
+
+
+@needs_kernel
+def test_compiled_enclosure_is_bit_identical():
+    """The whole enclosure (natural extension and mean-value form in one compiled call) against the
+    numpy operations it replaces, on random polynomials and boxes (zero widths, huge and tiny ends)."""
+    rng = np.random.default_rng(11)
+    import warnings
+    for _ in range(400):
+        poly, lo, hi = _random_case(rng)
+        if rng.random() < 0.3:
+            j = int(rng.integers(0, 3))
+            hi[:, j] = lo[:, j]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            fast, ref = poly.enclose(lo, hi), poly.enclose_numpy(lo, hi)
         assert _same(fast[0], ref[0]) and _same(fast[1], ref[1])
 
 

@@ -50,6 +50,7 @@ class IntervalPoly:
         self.maxpow = [max((A[j] for A in self.A), default=0) for j in range(3)]
         self._deriv = {}
         self._packed = None
+        self._enclosure = None
 
     def derivative(self, j: int) -> "IntervalPoly":
         if j not in self._deriv:
@@ -66,12 +67,14 @@ class IntervalPoly:
         """Natural interval extension on boxes lo, hi (N x 3, 0 <= lo <= hi): compiled
         (:mod:`.natural_c`, bit-identical) when available, else :meth:`natural_numpy`."""
         fn = natural_c.kernel() if self.A else None
-        if fn is not None:
-            if self._packed is None:
-                self._packed = natural_c.PackedPoly(self.A, self.c, self.maxpow)
-            if self._packed.fits:
-                return natural_c.natural(fn, self._packed, lo, hi)
+        if fn is not None and self.packed().fits:
+            return natural_c.natural(fn, self._packed, lo, hi)
         return self.natural_numpy(lo, hi)
+
+    def packed(self) -> "natural_c.PackedPoly":
+        if self._packed is None:
+            self._packed = natural_c.PackedPoly(self.A, self.c, self.maxpow)
+        return self._packed
 
     def natural_numpy(self, lo, hi):
         """The natural extension by numpy, one vectorised operation per monomial and step."""
@@ -92,7 +95,21 @@ class IntervalPoly:
         return acc
 
     def enclose(self, lo, hi):
-        """Natural extension intersected with the mean-value form about the box centre."""
+        """Natural extension intersected with the mean-value form about the box centre: compiled
+        in one call (:func:`.natural_c.enclose`, the same operations in the same order, tested bit
+        for bit) when the kernel is available, else :meth:`enclose_numpy`."""
+        if self.A and natural_c.kernel() is not None:
+            if self._enclosure is None:
+                ds = [self.derivative(j) for j in range(3)]
+                self._enclosure = natural_c.PackedEnclosure([self.packed()] + [d.packed() for d in ds])
+                self._has_deriv = np.array([bool(d.A) for d in ds])
+            if self._enclosure.fits:
+                use = self._has_deriv & ((hi - lo) > 0).any(axis=0)
+                return natural_c.enclose(self._enclosure, lo, hi, use)
+        return self.enclose_numpy(lo, hi)
+
+    def enclose_numpy(self, lo, hi):
+        """:meth:`enclose` by numpy operations (each natural extension still compiled when it can be)."""
         nat = self.natural(lo, hi)
         if not self.A:
             return nat

@@ -4,9 +4,13 @@
 path of :meth:`IntervalPoly.natural` (every + and * rounded to nearest, ends moved outward by
 ``nextafter``), one box at a time instead of one numpy call per monomial and operation, so
 the ends are bit-identical (tested) and a proof's boxes, tree and verdict do not depend on
-which path ran.  It is built once per machine with ``gcc -O2 -ffp-contract=off`` into the
-compile cache (:mod:`exo_verify.compile_cache`); when gcc is missing or the build fails, or
-``EXO_VERIFY_NUMPY_INTERVALS=1`` is set, :func:`kernel` returns None and the numpy path runs.
+which path ran.  ``exo_enclose`` (:func:`enclose`) does a whole :meth:`IntervalPoly.enclose` in
+one call: the natural extension, the mean-value form about the box centre with the natural
+extensions of the three derivatives, their intersection, again in the numpy path's order (tested
+bit for bit against :meth:`IntervalPoly.enclose_numpy`).  It is built once per machine with
+``gcc -O2 -ffp-contract=off`` into the compile cache (:mod:`exo_verify.compile_cache`); when gcc
+is missing or the build fails, or ``EXO_VERIFY_NUMPY_INTERVALS=1`` is set, :func:`kernel` returns
+None and the numpy path runs.
 """
 
 from __future__ import annotations
@@ -31,6 +35,10 @@ def _build():
     fn.restype = ctypes.c_int
     fn.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p,
                    ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+    enc = dll.exo_enclose
+    enc.restype = ctypes.c_int
+    enc.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * 10
+    _STATE["enclose"] = enc
     return fn
 
 
@@ -67,6 +75,34 @@ class PackedPoly:
         # the arrays' addresses, read once (each ``.ctypes`` access builds an object; the arrays stay
         # alive as attributes, so the addresses stay valid)
         self.ptrs = (self.A.ctypes.data, self.clo.ctypes.data, self.chi.ctypes.data, self.maxpow.ctypes.data)
+
+
+class PackedEnclosure:
+    """A polynomial and its three derivatives packed for ``exo_enclose`` (see :func:`enclose`)."""
+
+    def __init__(self, polys):
+        self.polys = polys                     # PackedPoly of the polynomial, then of d/du1, d/du2, d/du3
+        self.fits = all(p.fits for p in polys)
+        self.ts = np.array([p.t for p in polys], dtype=np.int64)
+        self.ptrs = [np.array([p.ptrs[i] for p in polys], dtype=np.uintp) for i in range(4)]
+
+
+def enclose(packed: PackedEnclosure, lo, hi, use):
+    """Ends (lo, hi) of IntervalPoly.enclose on boxes lo, hi (N x 3) by the compiled kernel; ``use``
+    (3 ints): whether the derivative in u_j enters the mean-value form."""
+    fn = _STATE.get("enclose")
+    lo = np.ascontiguousarray(lo, dtype=np.float64)
+    hi = np.ascontiguousarray(hi, dtype=np.float64)
+    n = lo.shape[0]
+    out = np.empty((2, n))
+    flags = np.ascontiguousarray(use, dtype=np.intc)
+    base = out.ctypes.data
+    A, clo, chi, mp = packed.ptrs
+    rc = fn(n, lo.ctypes.data, hi.ctypes.data, packed.ts.ctypes.data, A.ctypes.data, clo.ctypes.data,
+            chi.ctypes.data, mp.ctypes.data, flags.ctypes.data, base, base + 8 * n)
+    if rc != 0:
+        raise RuntimeError("natural_kernel: exponent above its limit")
+    return out[0], out[1]
 
 
 def natural(fn, packed: PackedPoly, lo, hi):

@@ -31,6 +31,51 @@ static double upw(double x) { return step(x, 1); }
 /* numpy.maximum: NaN if either is NaN; the second operand when neither is greater */
 static double npmax(double a, double b) { return isnan(a) ? a : (a > b ? a : b); }
 
+
+/* The natural extension on one box l, h (3 each): ends into *o_lo, *o_hi. */
+static void nat_box(const double *l, const double *h, long t, const int *A, const double *clo,
+                    const double *chi, const int *maxpow, double *o_lo, double *o_hi)
+{
+    double plo[3][MAXPOW + 1], phi[3][MAXPOW + 1];
+    double acc_lo = 0.0, acc_hi = 0.0;
+    long k;
+    int j, p;
+    for (j = 0; j < 3; ++j) {
+        double xl = l[j], xh = h[j];
+        plo[j][0] = 1.0;
+        phi[j][0] = 1.0;
+        for (p = 1; p <= maxpow[j]; ++p) {
+            plo[j][p] = npmax(dn(plo[j][p - 1] * xl), 0.0);
+            phi[j][p] = upw(phi[j][p - 1] * xh);
+        }
+    }
+    for (k = 0; k < t; ++k) {
+        double m_lo = 1.0, m_hi = 1.0, s_lo, s_hi;
+        int first = 1;
+        for (j = 0; j < 3; ++j) {
+            int a = A[3 * k + j];
+            if (!a) continue;
+            if (first) { m_lo = plo[j][a]; m_hi = phi[j][a]; first = 0; }
+            else { m_lo = npmax(dn(m_lo * plo[j][a]), 0.0); m_hi = upw(m_hi * phi[j][a]); }
+        }
+        if (clo[k] >= 0.0) { s_lo = dn(clo[k] * m_lo); s_hi = upw(chi[k] * m_hi); }
+        else if (chi[k] <= 0.0) { s_lo = dn(clo[k] * m_hi); s_hi = upw(chi[k] * m_lo); }
+        else { s_lo = dn(clo[k] * m_hi); s_hi = upw(chi[k] * m_hi); }
+        acc_lo = dn(acc_lo + s_lo);
+        acc_hi = upw(acc_hi + s_hi);
+    }
+    *o_lo = acc_lo;
+    *o_hi = acc_hi;
+}
+
+static int pow_ok(const int *maxpow)
+{
+    int j;
+    for (j = 0; j < 3; ++j)
+        if (maxpow[j] > MAXPOW || maxpow[j] < 0) return 0;
+    return 1;
+}
+
 /* lo, hi: n x 3 row-major box corners (0 <= lo <= hi); A: t x 3 exponents; clo, chi: the
  * coefficient intervals; maxpow: 3 largest exponents; out_lo, out_hi: n ends.
  * Returns 0, or -1 when an exponent exceeds MAXPOW (the caller then uses numpy). */
@@ -38,39 +83,56 @@ int exo_natural(long n, const double *lo, const double *hi, long t, const int *A
                 const double *clo, const double *chi, const int *maxpow,
                 double *out_lo, double *out_hi)
 {
-    double plo[3][MAXPOW + 1], phi[3][MAXPOW + 1];
-    long i, k;
-    int j, p;
-    for (j = 0; j < 3; ++j)
-        if (maxpow[j] > MAXPOW || maxpow[j] < 0) return -1;
+    long i;
+    if (!pow_ok(maxpow)) return -1;
+    for (i = 0; i < n; ++i)
+        nat_box(lo + 3 * i, hi + 3 * i, t, A, clo, chi, maxpow, out_lo + i, out_hi + i);
+    return 0;
+}
+
+/* numpy.minimum (NaN if either is NaN; the second operand when neither is smaller), and the inner
+ * max and min of numpy.clip (the same rules, as in numpy's clip loops) */
+static double npmin(double a, double b) { return isnan(a) ? a : (a < b ? a : b); }
+#define cmax npmax
+#define cmin npmin
+
+/* IntervalPoly.enclose on n boxes: the natural extension of the polynomial intersected with its
+ * mean-value form about the box centre, the same operations in the same order as the numpy
+ * path.  polys: 4 packed polynomials (the polynomial, then its derivatives in u1, u2, u3), each
+ * as (t, A, clo, chi, maxpow) in the arrays ts, As, clos, chis, maxpows; use[j] != 0 when the
+ * derivative in u_j enters (some box of the batch has width in u_j and the derivative has terms).
+ * Returns 0, or -1 when an exponent exceeds MAXPOW. */
+int exo_enclose(long n, const double *lo, const double *hi, const long *ts, const int *const *As,
+                const double *const *clos, const double *const *chis, const int *const *maxpows,
+                const int *use, double *out_lo, double *out_hi)
+{
+    long i;
+    int j, q;
+    for (q = 0; q < 4; ++q)
+        if ((q == 0 || use[q - 1]) && !pow_ok(maxpows[q])) return -1;
     for (i = 0; i < n; ++i) {
-        double acc_lo = 0.0, acc_hi = 0.0;
+        const double *l = lo + 3 * i, *h = hi + 3 * i;
+        double nat_lo, nat_hi, mv_lo, mv_hi, mid[3];
+        nat_box(l, h, ts[0], As[0], clos[0], chis[0], maxpows[0], &nat_lo, &nat_hi);
         for (j = 0; j < 3; ++j) {
-            double xl = lo[3 * i + j], xh = hi[3 * i + j];
-            plo[j][0] = 1.0;
-            phi[j][0] = 1.0;
-            for (p = 1; p <= maxpow[j]; ++p) {
-                plo[j][p] = npmax(dn(plo[j][p - 1] * xl), 0.0);
-                phi[j][p] = upw(phi[j][p - 1] * xh);
-            }
+            double width = h[j] - l[j];
+            mid[j] = cmin(cmax(l[j] + 0.5 * width, l[j]), h[j]);
         }
-        for (k = 0; k < t; ++k) {
-            double m_lo = 1.0, m_hi = 1.0, s_lo, s_hi;
-            int first = 1;
-            for (j = 0; j < 3; ++j) {
-                int a = A[3 * k + j];
-                if (!a) continue;
-                if (first) { m_lo = plo[j][a]; m_hi = phi[j][a]; first = 0; }
-                else { m_lo = npmax(dn(m_lo * plo[j][a]), 0.0); m_hi = upw(m_hi * phi[j][a]); }
-            }
-            if (clo[k] >= 0.0) { s_lo = dn(clo[k] * m_lo); s_hi = upw(chi[k] * m_hi); }
-            else if (chi[k] <= 0.0) { s_lo = dn(clo[k] * m_hi); s_hi = upw(chi[k] * m_lo); }
-            else { s_lo = dn(clo[k] * m_hi); s_hi = upw(chi[k] * m_hi); }
-            acc_lo = dn(acc_lo + s_lo);
-            acc_hi = upw(acc_hi + s_hi);
+        nat_box(mid, mid, ts[0], As[0], clos[0], chis[0], maxpows[0], &mv_lo, &mv_hi);
+        for (j = 0; j < 3; ++j) {
+            double d_lo, d_hi, w_lo, w_hi, p0, p1, p2, p3, hl, hh;
+            if (!use[j]) continue;
+            nat_box(l, h, ts[j + 1], As[j + 1], clos[j + 1], chis[j + 1], maxpows[j + 1], &d_lo, &d_hi);
+            w_lo = dn(l[j] - mid[j]);
+            w_hi = upw(h[j] - mid[j]);
+            p0 = d_lo * w_lo; p1 = d_lo * w_hi; p2 = d_hi * w_lo; p3 = d_hi * w_hi;
+            hl = npmin(npmin(p0, p1), npmin(p2, p3));
+            hh = npmax(npmax(p0, p1), npmax(p2, p3));
+            mv_lo = dn(mv_lo + dn(hl));
+            mv_hi = upw(mv_hi + upw(hh));
         }
-        out_lo[i] = acc_lo;
-        out_hi[i] = acc_hi;
+        out_lo[i] = npmax(nat_lo, mv_lo);
+        out_hi[i] = npmin(nat_hi, mv_hi);
     }
     return 0;
 }
