@@ -120,6 +120,8 @@ def map_job(controller: str, k1: float, k2: float, k3: float, delta: float, fami
     gains = {"k1": k1, "k2": k2, "k3": k3}
     best = {"verdict": "not certified", "family": None}
     skip_ok = k3 / 4 <= 2 * delta     # verify_joint's fallback (k3/4 at most) cannot run either
+    # (states come only from searches past the necessary condition k3 > Delta, which is the same at
+    # every point of a map, so skipping families never hides a "refuted" by that condition)
     dead: dict = {}
     for fam in families:
         if use_proof and skip_ok:
