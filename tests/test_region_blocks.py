@@ -5,7 +5,9 @@
   3-STA at a fixed k2, and NOT affine in k2 of 3-STA (so the test can fail, and 3-STA blocks are
   rows only);
 * a certificate proven at a rectangle's corners is proven (by its own interval proof) inside;
-* a map by blocks has the verdicts of the same map point by point, where blocks are proven.
+* a map by blocks has the verdicts of the same map point by point, where blocks are proven, and
+  across the certified region's edge, where it skips searches that must fail (37 of 82 run);
+* a certificate searched for a block's four corners at once holds there and inside.
 """
 
 import numpy as np
@@ -88,3 +90,30 @@ def test_a_common_certificate_of_the_corners_is_proven_inside():
         proof, _ = prove_certificate("dic", {"k1": float(a), "k2": float(b), "k3": 2.0}, 1.0, terms, coeffs)
         assert proof.proven
     assert search_common_certificate("3sta", "gf4", [{"k1": 3.0, "k2": 2.0, "k3": 1.5}], 1.0) is None
+
+
+@pytest.mark.slow
+def test_skipping_what_must_fail_keeps_the_verdicts_of_the_point_map(monkeypatch):
+    """A 6 x 6 map across the certified region's edge: by blocks, families are skipped on a neighbour's
+    states (and neighbours' certificates that fail at a sample are not proven), so fewer searches
+    run; the verdicts and families are those of the map point by point."""
+    import importlib
+
+    rm = importlib.import_module("exo_verify.synthesis.region_map")
+    monkeypatch.setenv("EXO_VERIFY_WORKERS", "1")          # in this process, so the calls can be counted
+    calls = {"search": 0}
+    fast = rm._fast_proof
+
+    def counted(*a, **k):
+        calls["search"] += 1
+        return fast(*a, **k)
+
+    monkeypatch.setattr(rm, "_fast_proof", counted)
+    args = ("dic", 1.0, 2.0, (1.5, 6.0), (1.0, 5.0), 6, 6)
+    by_points = region_map(*args, families=("paper", "gf6"), blocks=False)
+    searches_points = calls["search"]
+    calls["search"] = 0
+    by_blocks = region_map(*args, families=("paper", "gf6"), blocks=True)
+    assert set(by_points.counts()) == {"not certified", "proven (gf6)"}
+    assert by_blocks.verdicts == by_points.verdicts and by_blocks.verdict_family == by_points.verdict_family
+    assert calls["search"] < searches_points, (calls["search"], searches_points)
