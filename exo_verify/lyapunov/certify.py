@@ -53,17 +53,20 @@ def family_infeasible_on(controller: str, family: str, gains: dict, delta: float
     ``states`` (normalised coordinates, as :func:`infeasible_states` gives them) -- then the
     family cannot certify ``gains`` -- and, if so, the states that carry it: all of them when there
     are at most 4 (n_free + 1), else the few of a basic solution (all when no smaller set does)."""
-    from .search.infeasibility import infeasible_on, infeasible_points
+    from .search.family import evaluate_rates
+    from .search.infeasibility import infeasible_points, no_margin
 
     kn = scaling.normalise(controller, gains, delta)
     fam = prepare_family(controller, family, kn)
     k = [kn["k1"], kn["k2"], kn["k3"]]
     x = np.asarray(states, float).reshape(-1, 3)
-    if not infeasible_on(fam, k, 1.0, x):
+    X = x / fam.scale
+    rows = evaluate_rates(fam, X, k)
+    if not no_margin(fam, rows, 1.0):
         return False, None
     if x.shape[0] <= 4 * (fam.basis.shape[1] + 1):
         return True, x
-    S = infeasible_points(fam, k, 1.0, x / fam.scale, checked=True)
+    S = infeasible_points(fam, k, 1.0, X, checked=True, rows=rows)
     return True, (x if S is None else S)
 
 

@@ -197,13 +197,14 @@ def block_map(controller, k1, k2, k3, delta, families, use_proof, refute, execut
     """Verdicts on the grid k1 (n1) x k2 (n2) by blocks; ``results[(i, j)]`` at (k1[j], k2[i])."""
     from concurrent.futures import ProcessPoolExecutor
 
+    from ..lyapunov.search.constraints import AFFINE_IN_GAINS
     from ..parallel import default_workers
 
     own = executor is None and default_workers() > 1
     pool = ProcessPoolExecutor(default_workers()) if own else executor
     try:
         bm = BlockMap(controller, k1, k2, k3, delta, families, use_proof, refute, pool, progress)
-        bm.run(rows_affine=(controller == "dic"))
+        bm.run(rows_affine=controller in AFFINE_IN_GAINS)
     finally:
         if own:
             pool.shutdown(cancel_futures=True)

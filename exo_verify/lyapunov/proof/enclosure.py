@@ -50,7 +50,8 @@ class IntervalPoly:
         self.maxpow = [max((A[j] for A in self.A), default=0) for j in range(3)]
         self._deriv = {}
         self._packed = None
-        self._enclosure = None
+        self._enclosure = None       # PackedEnclosure of this polynomial and its derivatives
+        self._has_deriv = None       # (3,) whether each derivative has terms
 
     def derivative(self, j: int) -> "IntervalPoly":
         if j not in self._deriv:

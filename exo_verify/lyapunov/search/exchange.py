@@ -95,6 +95,13 @@ class SearchResult:
     lp_infeasible: bool = False  # ended because the LP had no positive margin on ``working``
 
 
+def worst_violators(P: np.ndarray, V: np.ndarray, W: np.ndarray, t: float, most: int) -> np.ndarray:
+    """At most ``most`` rows of P, worst first, where V < t/2 or the worst-case V-dot W > -t/2."""
+    score = np.maximum(t / 2 - V, W + t / 2)            # > 0: violated
+    bad = np.argsort(-score)[:most]
+    return P[bad[score[bad] > 0]]
+
+
 def initial_working_set(controller: str, n: int = 6) -> np.ndarray:
     return cube_grid(controller, n)
 
@@ -146,9 +153,7 @@ def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = N
         Tf, Tdf, Gf = np.vstack([Tf, Tr]), np.vstack([Tdf, Tdr]), np.vstack([Gf, Gr])
         V, Gw = Tf @ w, Gf @ w
         W = Tdf @ w + delta * np.abs(Gw)
-        score = np.maximum(t / 2 - V, W + t / 2)            # > 0: violated
-        bad = np.argsort(-score)[:add_per_round]
-        new = [P[bad[score[bad] > 0]]]
+        new = [worst_violators(P, V, W, t, add_per_round)]
         starts_v = P[np.argsort(V)[:local_starts]]
         orderW = np.argsort(-W)[:2 * local_starts]
         loc = [local_worst(fam, k, delta, w, starts_v, "V")]

@@ -14,7 +14,7 @@ stored in the normalised problem's coordinates x (not the unit cube of one gain 
 mean the same state at every gain set of one Delta.
 
 * :func:`infeasible_points`: the points of a basic solution, checked to be infeasible on their own;
-* :func:`infeasible_on`: the LP at given gains on given points, True when it has no positive margin.
+* :func:`no_margin`: the LP on given rows (T, Tdot, G at some states), True when it has no positive margin.
 """
 
 from __future__ import annotations
@@ -28,45 +28,46 @@ from .family import Family, evaluate_rates
 from .lp import _scaled_rows, conic_data, solve_lp
 
 
-def _basic_support(fam: Family, X: np.ndarray, k, delta: float) -> Optional[np.ndarray]:
-    """Unit-cube points of X whose rows carry a non-zero multiplier in HiGHS' basic optimum."""
+def _basic_support(fam: Family, X: np.ndarray, rows, delta: float) -> Optional[np.ndarray]:
+    """Mask of the points of X whose LP rows (``rows`` = (T, Tdot, G) at X) carry a non-zero
+    multiplier in HiGHS' basic optimum, or None when HiGHS finds a positive margin or fails."""
     from scipy.optimize import linprog
 
-    scaled = _scaled_rows(fam, evaluate_rates(fam, X, k), None)
+    scaled = _scaled_rows(fam, rows, None)
     nf = fam.basis.shape[1]
     c, A, b, _ = conic_data(*scaled[2:], np.eye(nf) if scaled[0] else fam.basis, delta)
     res = linprog(c, A_ub=A, b_ub=b, bounds=(None, None), method="highs-ds")
     if res.status != 0 or not -res.fun <= T_INFEASIBLE:
         return None
     P = X.shape[0]
-    z = np.abs(np.asarray(res.ineqlin.marginals)[:3 * P]).reshape(3, P).max(axis=0)
-    return X[z > 0]
+    return np.abs(np.asarray(res.ineqlin.marginals)[:3 * P]).reshape(3, P).max(axis=0) > 0
 
 
-def infeasible_points(fam: Family, k, delta: float, X: np.ndarray, checked: bool = False) -> Optional[np.ndarray]:
+def infeasible_points(fam: Family, k, delta: float, X: np.ndarray, checked: bool = False,
+                      rows=None) -> Optional[np.ndarray]:
     """(Q, 3) states x = scale * X on which the family's LP has no positive margin, Q small.
 
     ``X`` (P, 3): unit-cube points of ``fam`` (its current scale) where the LP at gains ``k`` was
-    found without positive margin.  Returns the support of a basic optimal solution when the LP
-    on it alone has no positive margin either (checked with the search's own LP); None when it
-    has, or when the LP on X has a positive margin (not tested again when ``checked``: the
-    caller's LP on X just found none).  Where the support does not carry the verdict the LP is
-    barely without margin (t of order 1e-14) and such states seldom carry it at other gains
-    either, so none are kept.
+    found without positive margin; ``rows``: (T, Tdot, G) at X when the caller has them.  Returns
+    the support of a basic optimal solution when the LP on it alone has no positive margin either
+    (checked with the search's own LP); None when it has, or when the LP on X has a positive margin
+    (not tested again when ``checked``: the caller's LP on X just found none).  Where the support
+    does not carry the verdict the LP is barely without margin (t of order 1e-14) and such states
+    seldom carry it at other gains either, so none are kept.
     """
-    if not checked and not infeasible_on(fam, k, delta, X * fam.scale):
+    rows = evaluate_rates(fam, X, k) if rows is None else rows
+    if not checked and not no_margin(fam, rows, delta):
         return None
-    S = _basic_support(fam, X, k, delta)
-    if S is not None and S.shape[0] and infeasible_on(fam, k, delta, S * fam.scale):
-        return S * fam.scale
+    mask = _basic_support(fam, X, rows, delta)
+    if mask is not None and mask.any() and no_margin(fam, tuple(r[mask] for r in rows), delta):
+        return X[mask] * fam.scale
     return None
 
 
-def infeasible_on(fam: Family, k, delta: float, x: np.ndarray) -> bool:
-    """True when the LP at gains ``k`` on the states ``x`` (Q, 3) has no positive margin: no
-    coefficients of the family give V > 0 and worst-case V-dot < 0 at all of them."""
-    x = np.asarray(x, float).reshape(-1, 3)
-    if x.shape[0] == 0:
+def no_margin(fam: Family, rows, delta: float) -> bool:
+    """True when the LP on ``rows`` ((T, Tdot, G) at some states) has no positive margin."""
+    if rows[0].shape[0] == 0:
         return False
-    t, _, _ = solve_lp(fam, evaluate_rates(fam, x / fam.scale, k), delta)
+    t, _, _ = solve_lp(fam, rows, delta)
     return not t > T_INFEASIBLE
+

@@ -18,7 +18,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .exchange import T_INFEASIBLE, SearchResult, initial_working_set
+from .exchange import T_INFEASIBLE, SearchResult, initial_working_set, worst_violators
 from .family import Family, evaluate_rates
 from .lp import solve_lp
 from .sampling import cube_grid, random_face_points
@@ -51,9 +51,7 @@ def search_many(fam: Family, ks: Sequence, delta: float = 1.0, fine_n: int = 36,
         # rows are gain set by gain set: fine block of every gain set, then random block of every gain set
         states = np.vstack([np.tile(fine, (len(ks), 1)), np.tile(P[n_f:], (len(ks), 1))])
         V, W = T @ w, Td @ w + delta * np.abs(G @ w)
-        score = np.maximum(t / 2 - V, W + t / 2)
-        bad = np.argsort(-score)[:add_per_round]
-        new = states[bad[score[bad] > 0]]
+        new = worst_violators(states, V, W, t, add_per_round)
         if new.shape[0] == 0:
             return SearchResult(True, t, w, rnd, X.shape[0], "exchange loop converged at every gain set",
                                 float(V.min()), float(W.max()), working=X)
