@@ -28,11 +28,12 @@ def _finite(x):
     return float(x) if np.isfinite(x) else None
 
 
-def search_coefficients(controller: str, family: str, gains: dict, delta: float, working=None):
-    """LP + exchange at ``delta`` by normalising to Delta = 1; returns (Family, SearchResult)."""
+def search_coefficients(controller: str, family: str, gains: dict, delta: float, working=None, **options):
+    """LP + exchange at ``delta`` by normalising to Delta = 1; returns (Family, SearchResult).
+    ``options`` go to :func:`.search.search` (e.g. ``local_starts=0``: no IPOPT refinement)."""
     kn = scaling.normalise(controller, gains, delta)
     fam = prepare_family(controller, family, kn)
-    res = search(fam, [kn["k1"], kn["k2"], kn["k3"]], 1.0, working=working)
+    res = search(fam, [kn["k1"], kn["k2"], kn["k3"]], 1.0, working=working, **options)
     return fam, res
 
 

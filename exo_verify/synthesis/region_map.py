@@ -29,6 +29,10 @@ from ..parallel import run_jobs
 #: own proof needed (a budget in work, so the verdicts do not depend on the machine)
 CROSS_PROOF_FACTOR = 4
 
+#: options of the map's first search at a point (:func:`exo_verify.lyapunov.search.search`)
+FAST_SEARCH = {"staged": True}
+
+
 def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_states: bool = False):
     """First LP of the search, rounded to exact coefficients, then straight to the interval proof.
 
@@ -46,7 +50,7 @@ def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_st
 
     if not necessary_condition(gains, delta)[0]:
         return "open", None
-    fam_n, res = search_coefficients(controller, family, gains, delta)
+    fam_n, res = search_coefficients(controller, family, gains, delta, **FAST_SEARCH)
     if not res.feasible:
         return "infeasible", infeasible_states(controller, gains, delta, fam_n, res) if keep_states else None
     coeffs, _, sign_ok = exact_coefficients(controller, family, fam_n.terms, gains, delta, fam_n, res.w)

@@ -106,15 +106,42 @@ def initial_working_set(controller: str, n: int = 6) -> np.ndarray:
     return cube_grid(controller, n)
 
 
+def _violators(fam, k, delta, P, rows, t, w, add_per_round, local_starts):
+    """The points of the round that go into the working set, and (min V, max worst-case V-dot) seen."""
+    Tf, Tdf, Gf = rows
+    V, Gw = Tf @ w, Gf @ w
+    W = Tdf @ w + delta * np.abs(Gw)
+    new = [worst_violators(P, V, W, t, add_per_round)]
+    lv = lw = np.zeros(0)
+    if local_starts > 0:
+        starts_v = P[np.argsort(V)[:local_starts]]
+        orderW = np.argsort(-W)[:2 * local_starts]
+        loc = [local_worst(fam, k, delta, w, starts_v, "V")]
+        for sig, kind in ((1, "W+"), (-1, "W-")):
+            st = P[orderW[np.sign(Gw[orderW]) == sig]]
+            if len(st):
+                loc.append(local_worst(fam, k, delta, w, st, kind))
+        loc = np.vstack(loc)
+        if len(loc):
+            lv, lw = margins(fam, loc, k, delta, w)
+            new.append(loc[np.maximum(t / 4 - lv, lw + t / 4) > 0])
+    return np.vstack(new), min(V.min(), lv.min(initial=np.inf)), max(W.max(), lw.max(initial=-np.inf))
+
+
 def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = None,
            fine_n: int = 36, max_rounds: int = 15, add_per_round: int = 60,
-           local_starts: int = 8, n_random: int = 3000, seed: int = 1, adapt: int = 2) -> SearchResult:
+           local_starts: int = 8, n_random: int = 3000, seed: int = 1, adapt: int = 2,
+           staged: bool = False) -> SearchResult:
     """LP + exchange loop for one gain set; see the module docstring.
 
     Each round: solve the LP on the working set; evaluate the fine grid and fresh random
     points; refine the worst ones by IPOPT; add every point where V < t/2 or the worst-case
     V-dot > -t/2 (t/4 for the refined ones).  Converged when no point is added.  The first
     ``adapt`` feasible rounds also rebalance ``fam.scale`` (equal V on the three axes).
+    ``staged``: the rounds run without the IPOPT refinement until no grid or random point is
+    added, and with it from then on (the refinement costs about half of a round and rarely
+    changes a "family infeasible" ending; a search that converges has passed the same final
+    test as without ``staged``).  ``max_rounds`` counts the rounds of both stages.
     """
     rng = np.random.default_rng(seed)
     X = initial_working_set(fam.controller) if working is None else working
@@ -131,6 +158,7 @@ def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = N
 
     t, w = -np.inf, np.zeros(len(fam.terms))
     m = float(fam.terms[0].degree)
+    refine = 0 if staged else local_starts
     for rnd in range(1, max_rounds + 1):
         rows = rates(X)
         t, w, _ = solve_lp(fam, rows, delta)
@@ -150,24 +178,13 @@ def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = N
         P = np.vstack([fine, random_face_points(fam.controller, n_random, rng)])
         Tf, Tdf, Gf = rates(fine, "fine")
         Tr, Tdr, Gr = rates(P[fine.shape[0]:])
-        Tf, Tdf, Gf = np.vstack([Tf, Tr]), np.vstack([Tdf, Tdr]), np.vstack([Gf, Gr])
-        V, Gw = Tf @ w, Gf @ w
-        W = Tdf @ w + delta * np.abs(Gw)
-        new = [worst_violators(P, V, W, t, add_per_round)]
-        starts_v = P[np.argsort(V)[:local_starts]]
-        orderW = np.argsort(-W)[:2 * local_starts]
-        loc = [local_worst(fam, k, delta, w, starts_v, "V")]
-        for sig, kind in ((1, "W+"), (-1, "W-")):
-            st = P[orderW[np.sign(Gw[orderW]) == sig]]
-            if len(st):
-                loc.append(local_worst(fam, k, delta, w, st, kind))
-        loc = np.vstack(loc)
-        lv, lw = margins(fam, loc, k, delta, w) if len(loc) else (np.zeros(0), np.zeros(0))
-        new.append(loc[np.maximum(t / 4 - lv, lw + t / 4) > 0])
-        new = np.vstack(new)
+        rows = (np.vstack([Tf, Tr]), np.vstack([Tdf, Tdr]), np.vstack([Gf, Gr]))
+        new, worst_v, worst_vdot = _violators(fam, k, delta, P, rows, t, w, add_per_round, refine)
+        if new.shape[0] == 0 and refine < local_starts:
+            refine = local_starts
+            new, worst_v, worst_vdot = _violators(fam, k, delta, P, rows, t, w, add_per_round, refine)
         if new.shape[0] == 0:
-            return SearchResult(True, t, w, rnd, X.shape[0], "exchange loop converged",
-                                min(V.min(), lv.min(initial=np.inf)), max(W.max(), lw.max(initial=-np.inf)),
+            return SearchResult(True, t, w, rnd, X.shape[0], "exchange loop converged", worst_v, worst_vdot,
                                 working=X)
         X = np.vstack([X, new])
     return SearchResult(False, t, w, max_rounds, X.shape[0],

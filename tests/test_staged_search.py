@@ -1,0 +1,60 @@
+"""The staged search of the map's first search at a point (``search(..., staged=True)``,
+exo_verify/lyapunov/search/exchange.py; ``region_map.FAST_SEARCH``).
+
+* where the family cannot certify the point, the staged search ends "family infeasible" as the
+  full search does, without one IPOPT refinement, and an independent LP on its working set has no
+  margin either;
+* where the family certifies the point, it ends "converged" only after a round with the IPOPT
+  refinement found nothing to add, and its coefficients are proven by the interval proof;
+* the default search is unchanged (the certificate and proof fixtures of the other tests pin it).
+"""
+
+import numpy as np
+
+import exo_verify.lyapunov.search.exchange as exchange
+from exo_verify.lyapunov import exact_coefficients, prove_certificate
+from exo_verify.lyapunov.search.family import evaluate_rates, prepare_family
+from exo_verify.lyapunov.search.infeasibility import no_margin
+from exo_verify.synthesis.region_map import FAST_SEARCH
+
+INFEASIBLE = {"k1": 1.7208, "k2": 5.5012, "k3": 2.0}   # gf6 has no certificate here (4 rounds)
+FEASIBLE = {"k1": 13.004, "k2": 5.501, "k3": 2.0}      # gf6 proves this point (3 rounds)
+
+
+def _run(gains, monkeypatch, **options):
+    calls = []
+    real = exchange.local_worst
+
+    def counted(fam, k, delta, w, starts, kind):
+        calls.append(len(starts))
+        return real(fam, k, delta, w, starts, kind)
+
+    monkeypatch.setattr(exchange, "local_worst", counted)
+    fam = prepare_family("dic", "gf6", gains)
+    res = exchange.search(fam, [gains["k1"], gains["k2"], gains["k3"]], 1.0, **options)
+    return fam, res, calls
+
+
+def test_the_map_searches_in_stages():
+    assert FAST_SEARCH.get("staged") is True
+
+
+def test_staged_search_ends_infeasible_without_refinement(monkeypatch):
+    _, full, full_calls = _run(INFEASIBLE, monkeypatch)
+    fam, res, calls = _run(INFEASIBLE, monkeypatch, staged=True)
+    assert full.lp_infeasible and full_calls, "the full search refines before it ends"
+    assert res.lp_infeasible and not res.feasible and calls == []
+    k = [INFEASIBLE["k1"], INFEASIBLE["k2"], INFEASIBLE["k3"]]
+    assert no_margin(fam, evaluate_rates(fam, res.working, k), 1.0)
+
+
+def test_staged_search_converges_only_after_a_refined_round(monkeypatch):
+    fam, res, calls = _run(FEASIBLE, monkeypatch, staged=True)
+    assert res.feasible and res.reason == "exchange loop converged"
+    assert calls, "the last round ran the IPOPT refinement"
+    _, full, _ = _run(FEASIBLE, monkeypatch)
+    assert full.feasible
+    coeffs, _, sign_ok = exact_coefficients("dic", "gf6", fam.terms, FEASIBLE, 1.0, fam, res.w)
+    proof, _ = prove_certificate("dic", FEASIBLE, 1.0, fam.terms, coeffs)
+    assert sign_ok and proof is not None and proof.proven
+    assert np.isfinite(res.worst_v) and res.worst_v > 0 and res.worst_vdot < 0
