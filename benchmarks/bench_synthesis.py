@@ -11,7 +11,11 @@ Prints, in one run,
     12 x 12 sub-benchmark for the per-point rate), their verdict counts and whether they agree;
   * (full mode) one ``exo-verify`` process per grid point, on three points.
 
-Run:  python benchmarks/bench_synthesis.py [--quick] [--map-n N] [--skip-synthesis]
+  * (``--unstaged-baseline``) the same map with the default, unstaged search at each point
+    (``region_map.FAST_SEARCH = {}``), timed in the same run, with the ratio and whether the
+    verdicts agree.
+
+Run:  python benchmarks/bench_synthesis.py [--quick] [--map-n N] [--skip-synthesis] [--unstaged-baseline]
 Writes benchmarks/results/synthesis.json.
 """
 
@@ -53,7 +57,29 @@ def synthesis_figures(full: bool) -> dict:
     return out
 
 
-def map_figures(n: int, full: bool) -> dict:
+def _same(a, b) -> bool:
+    return a.verdicts == b.verdicts and a.verdict_family == b.verdict_family
+
+
+def unstaged_baseline(n: int, rmap, t_map: float) -> dict:
+    """The same map with the default (unstaged) search at each point: the map before the staged search."""
+    import importlib
+
+    rm = importlib.import_module("exo_verify.synthesis.region_map")
+    saved, rm.FAST_SEARCH = rm.FAST_SEARCH, {}
+    try:
+        t0 = time.perf_counter()
+        base = rm.region_map(*MAP, n, n)
+        t_base = time.perf_counter() - t0
+    finally:
+        rm.FAST_SEARCH = saved
+    same = _same(base, rmap)
+    print(f"baseline: the same map with the unstaged search at each point: {t_base:.1f} s -> {t_base / t_map:.2f}x "
+          f"the staged map's time, {'same verdicts and families' if same else 'VERDICTS DIFFER'}")
+    return {"unstaged_seconds": t_base, "ratio_unstaged": t_base / t_map, "unstaged_same_verdicts": same}
+
+
+def map_figures(n: int, full: bool, unstaged: bool = False) -> dict:
     from exo_verify.synthesis.region_map import region_map
 
     t0 = time.perf_counter()
@@ -63,16 +89,17 @@ def map_figures(n: int, full: bool) -> dict:
           f"counts {rmap.counts()}; {rmap.blocks}")
     out = {"n": n, "seconds": t_map, "seconds_per_point": t_map / n / n, "counts": rmap.counts(),
            "blocks": rmap.blocks}
+    if unstaged:
+        out.update(unstaged_baseline(n, rmap, t_map))
     m = n if not full else 12
     t0 = time.perf_counter()
     pmap = region_map(*MAP, m, m, blocks=False)
     t_pts = time.perf_counter() - t0
-    same = "" if m != n else (", same verdicts as by blocks" if pmap.verdicts == rmap.verdicts and
-                              pmap.verdict_family == rmap.verdict_family else ", VERDICTS DIFFER")
+    same = "" if m != n else (", same verdicts as by blocks" if _same(pmap, rmap) else ", VERDICTS DIFFER")
     print(f"{m}x{m} map point by point: {t_pts:.1f} s, {t_pts / m / m:.3f} s/point{same}")
     out.update(point_by_point_n=m, point_by_point_seconds=t_pts, point_by_point_seconds_per_point=t_pts / m / m)
     if m == n:
-        out["same_verdicts"] = pmap.verdicts == rmap.verdicts and pmap.verdict_family == rmap.verdict_family
+        out["same_verdicts"] = _same(pmap, rmap)
     if full:
         pts = [(float(rmap.k1[j]), float(rmap.k2[i])) for i, j in ((0, 0), (n // 2, n // 2), (n - 1, n - 1))]
         with tempfile.TemporaryDirectory() as tmp:
@@ -97,6 +124,8 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="6 x 6 map (both ways), no baselines")
     ap.add_argument("--map-n", type=int, default=None)
     ap.add_argument("--skip-synthesis", action="store_true")
+    ap.add_argument("--unstaged-baseline", action="store_true",
+                    help="also time the map with the default (unstaged) search at each point, in the same run")
     args = ap.parse_args(argv)
     from exo_verify.parallel import default_workers
 
@@ -104,7 +133,7 @@ def main(argv=None) -> int:
     figs = {"workers": default_workers()}
     if not args.skip_synthesis:
         figs["synthesis"] = synthesis_figures(not args.quick)
-    figs["map"] = map_figures(args.map_n or (6 if args.quick else 40), not args.quick)
+    figs["map"] = map_figures(args.map_n or (6 if args.quick else 40), not args.quick, args.unstaged_baseline)
     print(f"figures in {write_figures('synthesis', figs)}")
     return 0
 
