@@ -12,7 +12,7 @@ Prints, in one run,
   * (full mode) one ``exo-verify`` process per grid point, on three points.
 
   * (``--unstaged-baseline``) the same map with the default, unstaged search at each point
-    (``region_map.FAST_SEARCH = {}``), timed in the same run, with the ratio and whether the
+    (``EXO_VERIFY_UNSTAGED_MAP=1``), timed in the same run, with the ratio and whether the
     verdicts agree.
 
 Run:  python benchmarks/bench_synthesis.py [--quick] [--map-n N] [--skip-synthesis] [--unstaged-baseline]
@@ -63,16 +63,17 @@ def _same(a, b) -> bool:
 
 def unstaged_baseline(n: int, rmap, t_map: float) -> dict:
     """The same map with the default (unstaged) search at each point: the map before the staged search."""
-    import importlib
+    import os
 
-    rm = importlib.import_module("exo_verify.synthesis.region_map")
-    saved, rm.FAST_SEARCH = rm.FAST_SEARCH, {}
+    from exo_verify.synthesis.region_map import region_map
+
+    os.environ["EXO_VERIFY_UNSTAGED_MAP"] = "1"
     try:
         t0 = time.perf_counter()
-        base = rm.region_map(*MAP, n, n)
+        base = region_map(*MAP, n, n)
         t_base = time.perf_counter() - t0
     finally:
-        rm.FAST_SEARCH = saved
+        del os.environ["EXO_VERIFY_UNSTAGED_MAP"]
     same = _same(base, rmap)
     print(f"baseline: the same map with the unstaged search at each point: {t_base:.1f} s -> {t_base / t_map:.2f}x "
           f"the staged map's time, {'same verdicts and families' if same else 'VERDICTS DIFFER'}")

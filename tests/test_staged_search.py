@@ -6,6 +6,7 @@ exo_verify/lyapunov/search/exchange.py; ``region_map.FAST_SEARCH``).
   margin either;
 * where the family certifies the point, it ends "converged" only after a round with the IPOPT
   refinement found nothing to add, and its coefficients are proven by the interval proof;
+* ``EXO_VERIFY_UNSTAGED_MAP=1`` (the benchmark's baseline) gives the map the default search;
 * the default search is unchanged (the certificate and proof fixtures of the other tests pin it).
 """
 
@@ -15,7 +16,7 @@ import exo_verify.lyapunov.search.exchange as exchange
 from exo_verify.lyapunov import exact_coefficients, prove_certificate
 from exo_verify.lyapunov.search.family import evaluate_rates, prepare_family
 from exo_verify.lyapunov.search.infeasibility import no_margin
-from exo_verify.synthesis.region_map import FAST_SEARCH
+from exo_verify.synthesis.region_map import FAST_SEARCH, fast_search_options
 
 INFEASIBLE = {"k1": 1.7208, "k2": 5.5012, "k3": 2.0}   # gf6 has no certificate here (4 rounds)
 FEASIBLE = {"k1": 13.004, "k2": 5.501, "k3": 2.0}      # gf6 proves this point (3 rounds)
@@ -35,8 +36,10 @@ def _run(gains, monkeypatch, **options):
     return fam, res, calls
 
 
-def test_the_map_searches_in_stages():
-    assert FAST_SEARCH.get("staged") is True
+def test_the_map_searches_in_stages_unless_the_baseline_is_asked(monkeypatch):
+    assert FAST_SEARCH.get("staged") is True and fast_search_options() == FAST_SEARCH
+    monkeypatch.setenv("EXO_VERIFY_UNSTAGED_MAP", "1")
+    assert fast_search_options() == {}
 
 
 def test_staged_search_ends_infeasible_without_refinement(monkeypatch):

@@ -16,6 +16,7 @@ Delta_p" (exact correspondence, no approximation).
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, field
 from typing import List, Optional, Sequence
@@ -29,8 +30,15 @@ from ..parallel import run_jobs
 #: own proof needed (a budget in work, so the verdicts do not depend on the machine)
 CROSS_PROOF_FACTOR = 4
 
-#: options of the map's first search at a point (:func:`exo_verify.lyapunov.search.search`)
+#: options of the map's first search at a point (:func:`exo_verify.lyapunov.search.search`);
+#: ``EXO_VERIFY_UNSTAGED_MAP=1`` runs the default search instead (the benchmarks' baseline; read in
+#: each job, so it reaches worker processes however they are started)
 FAST_SEARCH = {"staged": True}
+
+
+def fast_search_options() -> dict:
+    """:data:`FAST_SEARCH`, or no options when ``EXO_VERIFY_UNSTAGED_MAP=1``."""
+    return {} if os.environ.get("EXO_VERIFY_UNSTAGED_MAP", "") == "1" else dict(FAST_SEARCH)
 
 
 def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_states: bool = False):
@@ -50,7 +58,7 @@ def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_st
 
     if not necessary_condition(gains, delta)[0]:
         return "open", None
-    fam_n, res = search_coefficients(controller, family, gains, delta, **FAST_SEARCH)
+    fam_n, res = search_coefficients(controller, family, gains, delta, **fast_search_options())
     if not res.feasible:
         return "infeasible", infeasible_states(controller, gains, delta, fam_n, res) if keep_states else None
     coeffs, _, sign_ok = exact_coefficients(controller, family, fam_n.terms, gains, delta, fam_n, res.w)
