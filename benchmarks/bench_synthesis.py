@@ -67,13 +67,17 @@ def unstaged_baseline(n: int, rmap, t_map: float) -> dict:
 
     from exo_verify.synthesis.region_map import region_map
 
+    saved = os.environ.get("EXO_VERIFY_UNSTAGED_MAP")
     os.environ["EXO_VERIFY_UNSTAGED_MAP"] = "1"
     try:
         t0 = time.perf_counter()
         base = region_map(*MAP, n, n)
         t_base = time.perf_counter() - t0
     finally:
-        del os.environ["EXO_VERIFY_UNSTAGED_MAP"]
+        if saved is None:
+            del os.environ["EXO_VERIFY_UNSTAGED_MAP"]
+        else:
+            os.environ["EXO_VERIFY_UNSTAGED_MAP"] = saved
     same = _same(base, rmap)
     print(f"baseline: the same map with the unstaged search at each point: {t_base:.1f} s -> {t_base / t_map:.2f}x "
           f"the staged map's time, {'same verdicts and families' if same else 'VERDICTS DIFFER'}")

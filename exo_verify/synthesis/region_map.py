@@ -42,13 +42,14 @@ def fast_search_options() -> dict:
 
 
 def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_states: bool = False):
-    """First LP of the search, rounded to exact coefficients, then straight to the interval proof.
+    """The family's search (in stages, :func:`fast_search_options`), its coefficients rounded to exact
+    ones, then straight to the interval proof.
 
     When the proof succeeds the dense re-check that :func:`verify_joint` runs first is
     redundant (the proof covers the whole cube), so a map skips it; anything not proven this
     way goes through the full :func:`verify_joint` path, so verdicts agree with ``exo-verify``.
     Returns (status, detail): status "proven" with the certificate (terms, coefficients, proof
-    boxes); "infeasible" (the LP that verify_joint would solve first has no positive margin: the
+    boxes); "infeasible" (the search's LP has no positive margin on its working set: the
     family cannot certify this point) with the few states that carry it when ``keep_states``
     (:func:`exo_verify.lyapunov.infeasible_states`; else or when there are none, None); or "open"
     with None.
