@@ -37,7 +37,7 @@ def _run(gains, monkeypatch, **options):
 
 
 def test_the_map_searches_in_stages_unless_the_baseline_is_asked(monkeypatch):
-    assert FAST_SEARCH.get("staged") is True and fast_search_options() == FAST_SEARCH
+    assert FAST_SEARCH == {"staged": True, "lp": "highs"} and fast_search_options() == FAST_SEARCH
     monkeypatch.setenv("EXO_VERIFY_UNSTAGED_MAP", "1")
     assert fast_search_options() == {}
 
@@ -61,3 +61,20 @@ def test_staged_search_converges_only_after_a_refined_round(monkeypatch):
     proof, _ = prove_certificate("dic", FEASIBLE, 1.0, fam.terms, coeffs)
     assert sign_ok and proof is not None and proof.proven
     assert np.isfinite(res.worst_v) and res.worst_v > 0 and res.worst_vdot < 0
+
+
+def test_a_search_that_does_not_converge_leaves_the_point_to_verify_joint(monkeypatch):
+    """Only an LP without margin skips the family; a search that ran out of rounds is no evidence."""
+    import importlib
+
+    import exo_verify.lyapunov as lyapunov
+    from exo_verify.lyapunov.search.exchange import SearchResult
+
+    rm = importlib.import_module("exo_verify.synthesis.region_map")
+    fam = prepare_family("dic", "gf6", FEASIBLE)
+    for infeasible, expected in ((False, "open"), (True, "infeasible")):
+        res = SearchResult(False, 1e-3 if not infeasible else 0.0, np.zeros(len(fam.terms)), 15, 900,
+                           "exchange loop did not converge in 15 rounds" if not infeasible else "family infeasible",
+                           working=np.zeros((0, 3)), lp_infeasible=infeasible)
+        monkeypatch.setattr(lyapunov, "search_coefficients", lambda *a, **k: (fam, res))
+        assert rm._fast_proof("dic", FEASIBLE, 1.0, "gf6")[0] == expected

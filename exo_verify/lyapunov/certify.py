@@ -46,7 +46,8 @@ def infeasible_states(controller: str, gains: dict, delta: float, fam, res):
     if not res.lp_infeasible or res.working.shape[0] == 0:
         return None
     kn = scaling.normalise(controller, gains, delta)
-    return infeasible_points(fam, [kn["k1"], kn["k2"], kn["k3"]], 1.0, res.working, checked=True)
+    return infeasible_points(fam, [kn["k1"], kn["k2"], kn["k3"]], 1.0, res.working, checked=True,
+                             support=res.support)
 
 
 def family_infeasible_on(controller: str, family: str, gains: dict, delta: float, states):

@@ -30,10 +30,11 @@ from ..parallel import run_jobs
 #: own proof needed (a budget in work, so the verdicts do not depend on the machine)
 CROSS_PROOF_FACTOR = 4
 
-#: options of the map's first search at a point (:func:`exo_verify.lyapunov.search.search`);
+#: options of the map's first search at a point (:func:`exo_verify.lyapunov.search.search`): in
+#: stages, its LP re-solved from the last round's basis (HiGHS);
 #: ``EXO_VERIFY_UNSTAGED_MAP=1`` runs the default search instead (the benchmarks' baseline; read in
 #: each job, so it reaches worker processes however they are started)
-FAST_SEARCH = {"staged": True}
+FAST_SEARCH = {"staged": True, "lp": "highs"}
 
 
 def fast_search_options() -> dict:
@@ -42,8 +43,8 @@ def fast_search_options() -> dict:
 
 
 def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_states: bool = False):
-    """The family's search (in stages, :func:`fast_search_options`), its coefficients rounded to exact
-    ones, then straight to the interval proof.
+    """The family's search (in stages, its LP warm-started: :func:`fast_search_options`), its
+    coefficients rounded to exact ones, then straight to the interval proof.
 
     When the proof succeeds the dense re-check that :func:`verify_joint` runs first is
     redundant (the proof covers the whole cube), so a map skips it; anything not proven this
@@ -52,7 +53,8 @@ def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_st
     boxes); "infeasible" (the search's LP has no positive margin on its working set: the
     family cannot certify this point) with the few states that carry it when ``keep_states``
     (:func:`exo_verify.lyapunov.infeasible_states`; else or when there are none, None); or "open"
-    with None.
+    with None (the necessary condition fails, the search did not converge within its rounds, or
+    the proof failed: :func:`verify_joint` decides).
     """
     from ..lyapunov import (exact_coefficients, infeasible_states, necessary_condition, prove_certificate,
                             search_coefficients)
@@ -60,8 +62,10 @@ def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_st
     if not necessary_condition(gains, delta)[0]:
         return "open", None
     fam_n, res = search_coefficients(controller, family, gains, delta, **fast_search_options())
-    if not res.feasible:
+    if res.lp_infeasible:
         return "infeasible", infeasible_states(controller, gains, delta, fam_n, res) if keep_states else None
+    if not res.feasible:                # e.g. not converged within its rounds: verify_joint decides
+        return "open", None
     coeffs, _, sign_ok = exact_coefficients(controller, family, fam_n.terms, gains, delta, fam_n, res.w)
     if not sign_ok:
         return "open", None

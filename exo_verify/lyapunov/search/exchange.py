@@ -18,6 +18,7 @@ import numpy as np
 from .family import Family, evaluate_rates, margins
 from .lp import solve_lp
 from .sampling import SWITCHING_COORD, cube_grid, random_face_points, regularise
+from .warm_lp import WarmLP
 
 T_INFEASIBLE = 1e-10
 
@@ -93,6 +94,8 @@ class SearchResult:
     worst_vdot: float = np.nan  # max worst-case V-dot there
     working: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     lp_infeasible: bool = False  # ended because the LP had no positive margin on ``working``
+    support: Optional[np.ndarray] = None   # then, with lp="highs": mask of ``working``, the points
+    # whose rows carry the final basic optimum's non-zero multipliers
 
 
 def worst_violators(P: np.ndarray, V: np.ndarray, W: np.ndarray, t: float, most: int) -> np.ndarray:
@@ -131,7 +134,7 @@ def _violators(fam, k, delta, P, rows, t, w, add_per_round, local_starts):
 def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = None,
            fine_n: int = 36, max_rounds: int = 15, add_per_round: int = 60,
            local_starts: int = 8, n_random: int = 3000, seed: int = 1, adapt: int = 2,
-           staged: bool = False) -> SearchResult:
+           staged: bool = False, lp: str = "clarabel") -> SearchResult:
     """LP + exchange loop for one gain set; see the module docstring.
 
     Each round: solve the LP on the working set; evaluate the fine grid and fresh random
@@ -142,7 +145,12 @@ def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = N
     added, and with it from then on (the refinement costs about half of a round and rarely
     changes a "family infeasible" ending; a search that converges has passed the same final
     test as without ``staged``).  ``max_rounds`` counts the rounds of both stages.
+    ``lp``: "clarabel" (:func:`.lp.solve_lp`, every round from scratch) or "highs" (the same LP
+    re-solved from the last round's basis, :class:`.warm_lp.WarmLP`: same optimal value, possibly
+    another optimal vertex).
     """
+    if lp not in ("clarabel", "highs"):
+        raise ValueError(f"lp must be 'clarabel' or 'highs', not {lp!r}")
     rng = np.random.default_rng(seed)
     X = initial_working_set(fam.controller) if working is None else working
     fine = cube_grid(fam.controller, fine_n, shift=0.0)
@@ -159,13 +167,15 @@ def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = N
     t, w = -np.inf, np.zeros(len(fam.terms))
     m = float(fam.terms[0].degree)
     refine = 0 if staged else local_starts
+    warm = WarmLP(fam, delta) if lp == "highs" else None
     for rnd in range(1, max_rounds + 1):
         rows = rates(X)
-        t, w, _ = solve_lp(fam, rows, delta)
+        t, w, _ = warm.solve(rows) if warm is not None else solve_lp(fam, rows, delta)
         if not t > T_INFEASIBLE:
             return SearchResult(False, t, w, rnd, X.shape[0],
                                 f"family infeasible: the LP has no positive margin on {X.shape[0]} points",
-                                working=X, lp_infeasible=True)
+                                working=X, lp_infeasible=True,
+                                support=None if warm is None else warm.support())
         if adapt > 0:
             axis = evaluate_rates(fam, np.eye(3), k)[0] @ w
             if np.all(axis > 0):
@@ -173,6 +183,8 @@ def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = N
                 if np.max(np.abs(np.log(factor))) > np.log(1.5):
                     fam.scale = fam.scale * factor
                     cache.clear()
+                    if warm is not None:
+                        warm.reset()
                     adapt -= 1
                     continue
         P = np.vstack([fine, random_face_points(fam.controller, n_random, rng)])

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from fractions import Fraction as Fr
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -49,15 +50,28 @@ def rates_function(controller: str, family: str, terms) -> ca.Function:
     return _RATES[key]
 
 
+@lru_cache(maxsize=None)
+def _family_terms(controller: str, family: str) -> tuple:
+    """The terms of a named family (immutable Terms), built once per process."""
+    return tuple(candidates.family_terms(controller, family))
+
+
 def prepare_family(controller: str, family: str, gains: dict, terms=None) -> Family:
     """Exact singular constraints and the free-coefficient basis for ``gains``."""
-    terms = list(terms) if terms is not None else candidates.family_terms(controller, family)
+    named = terms is None
+    terms = list(_family_terms(controller, family) if named else terms)
     g = {k: Fr(float(gains[k])) for k in ("k1", "k2", "k3")}
     eq, _ = singular_constraints(controller, terms, g)
     basis = nullspace(eq, len(terms))
     B = np.array([[float(v) for v in b] for b in basis]).T.reshape(len(terms), len(basis))
-    return Family(controller, family, terms, B, basis, eq, rates_function(controller, family, terms),
-                  initial_scale(controller, gains))
+    rates = _named_rates(controller, family) if named else rates_function(controller, family, terms)
+    return Family(controller, family, terms, B, basis, eq, rates, initial_scale(controller, gains))
+
+
+@lru_cache(maxsize=None)
+def _named_rates(controller: str, family: str) -> ca.Function:
+    """:func:`rates_function` of a named family's own terms (without hashing the terms each time)."""
+    return rates_function(controller, family, _family_terms(controller, family))
 
 
 def initial_scale(controller: str, gains: dict) -> np.ndarray:

@@ -44,7 +44,7 @@ def _basic_support(fam: Family, X: np.ndarray, rows, delta: float) -> Optional[n
 
 
 def infeasible_points(fam: Family, k, delta: float, X: np.ndarray, checked: bool = False,
-                      rows=None) -> Optional[np.ndarray]:
+                      rows=None, support: Optional[np.ndarray] = None) -> Optional[np.ndarray]:
     """(Q, 3) states x = scale * X on which the family's LP has no positive margin, Q small.
 
     ``X`` (P, 3): unit-cube points of ``fam`` (its current scale) where the LP at gains ``k`` was
@@ -53,12 +53,14 @@ def infeasible_points(fam: Family, k, delta: float, X: np.ndarray, checked: bool
     (checked with the search's own LP); None when it has, or when the LP on X has a positive margin
     (not tested again when ``checked``: the caller's LP on X just found none).  Where the support
     does not carry the verdict the LP is barely without margin (t of order 1e-14) and such states
-    seldom carry it at other gains either, so none are kept.
+    seldom carry it at other gains either, so none are kept.  ``support``: a mask of X from a basic
+    optimum the caller already has (the search's warm-started LP, :meth:`.warm_lp.WarmLP.support`),
+    used instead of solving the LP on X again; it is checked in the same way.
     """
     rows = evaluate_rates(fam, X, k) if rows is None else rows
     if not checked and not no_margin(fam, rows, delta):
         return None
-    mask = _basic_support(fam, X, rows, delta)
+    mask = _basic_support(fam, X, rows, delta) if support is None else support
     if mask is not None and mask.any() and no_margin(fam, tuple(r[mask] for r in rows), delta):
         return X[mask] * fam.scale
     return None
