@@ -11,9 +11,9 @@ Prints, in one run,
     12 x 12 sub-benchmark for the per-point rate), their verdict counts and whether they agree;
   * (full mode) one ``exo-verify`` process per grid point, on three points.
 
-  * (``--unstaged-baseline``) the same map with the default, unstaged search at each point
-    (``EXO_VERIFY_UNSTAGED_MAP=1``), timed in the same run, with the ratio and whether the
-    verdicts agree.
+  * (``--unstaged-baseline``) the same map with the default search at each point (unstaged, its
+    LP solved by Clarabel from scratch every round: ``EXO_VERIFY_UNSTAGED_MAP=1``), timed in the
+    same run, with the ratio and the points whose verdicts differ.
 
 Run:  python benchmarks/bench_synthesis.py [--quick] [--map-n N] [--skip-synthesis] [--unstaged-baseline]
 Writes benchmarks/results/synthesis.json.
@@ -61,6 +61,16 @@ def _same(a, b) -> bool:
     return a.verdicts == b.verdicts and a.verdict_family == b.verdict_family
 
 
+def _differences(a, b) -> list:
+    """Grid points where maps a and b differ: (k1, k2, a's verdict (family), b's verdict (family))."""
+    out = []
+    for i, (ra, rb, fa, fb) in enumerate(zip(a.verdicts, b.verdicts, a.verdict_family, b.verdict_family)):
+        for j in range(len(ra)):
+            if (ra[j], fa[j]) != (rb[j], fb[j]):
+                out.append((round(float(a.k1[j]), 4), round(float(a.k2[i]), 4), f"{ra[j]} ({fa[j]})", f"{rb[j]} ({fb[j]})"))
+    return out
+
+
 def unstaged_baseline(n: int, rmap, t_map: float) -> dict:
     """The same map with the default (unstaged) search at each point: the map before the staged search."""
     import os
@@ -78,10 +88,13 @@ def unstaged_baseline(n: int, rmap, t_map: float) -> dict:
             del os.environ["EXO_VERIFY_UNSTAGED_MAP"]
         else:
             os.environ["EXO_VERIFY_UNSTAGED_MAP"] = saved
-    same = _same(base, rmap)
-    print(f"baseline: the same map with the unstaged search at each point: {t_base:.1f} s -> {t_base / t_map:.2f}x "
-          f"the staged map's time, {'same verdicts and families' if same else 'VERDICTS DIFFER'}")
-    return {"unstaged_seconds": t_base, "ratio_unstaged": t_base / t_map, "unstaged_same_verdicts": same}
+    diff = _differences(rmap, base)
+    said = "same verdicts and families" if not diff else \
+        f"{len(diff)} of {n * n} points differ (k1, k2, this map, baseline): {diff}"
+    print(f"baseline: the same map with the default search at each point (unstaged, Clarabel from scratch): "
+          f"{t_base:.1f} s -> {t_base / t_map:.2f}x the map's time, {said}")
+    return {"unstaged_seconds": t_base, "ratio_unstaged": t_base / t_map, "unstaged_same_verdicts": not diff,
+            "differences_from_unstaged": diff}
 
 
 def map_figures(n: int, full: bool, unstaged: bool = False) -> dict:

@@ -22,6 +22,7 @@ aarch64; no x87 extended precision, no fused multiply-add contraction).
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 
 import numpy as np
@@ -41,19 +42,31 @@ def up(x):
 
 
 def fraction_interval(c: Fraction) -> tuple[float, float]:
-    """Floats ``(lo, hi)`` with ``lo <= c <= hi`` (equal when ``c`` is a binary float)."""
-    c = Fraction(c)
+    """Floats ``(lo, hi)`` with ``lo <= c <= hi`` (equal when ``c`` is a binary float).
+
+    In integers throughout: f = n / d is CPython's correctly rounded true division (what
+    ``float(Fraction)`` computes), and f = a / b exactly (``as_integer_ratio``) is compared with
+    n / d by a*d against n*b (b, d > 0), so no Fraction is built.
+    """
+    if isinstance(c, Fraction):
+        n, d = c.numerator, c.denominator
+    elif isinstance(c, int):
+        n, d = int(c), 1
+    else:
+        c = Fraction(c)
+        n, d = c.numerator, c.denominator
     try:
-        f = float(c)  # correctly rounded in CPython
+        f = n / d
     except OverflowError:
         big = float(np.finfo(np.float64).max)
-        return (big, _POS) if c > 0 else (_NEG, -big)
-    exact = Fraction(f)
-    if exact == c:
+        return (big, _POS) if n > 0 else (_NEG, -big)
+    a, b = f.as_integer_ratio()
+    lhs, rhs = a * d, n * b
+    if lhs == rhs:
         return f, f
-    if exact < c:
-        return f, float(np.nextafter(f, _POS))
-    return float(np.nextafter(f, _NEG)), f
+    if lhs < rhs:
+        return f, math.nextafter(f, _POS)
+    return math.nextafter(f, _NEG), f
 
 
 def add(a, b):

@@ -13,6 +13,7 @@ mean-value form about the box centre, with outward rounding (:mod:`exo_verify.in
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 from itertools import product
 
@@ -26,16 +27,30 @@ ZERO = Fraction(0)
 
 
 def fold(xpoly: list, s, t, sigma, scale=Fraction(1), into=None) -> dict:
-    """Fix the signs: dict A -> exact coefficient of prod u_j^A_j (u = |x|)."""
+    """Fix the signs: dict A -> exact coefficient of prod u_j^A_j (u = |x|).
+
+    Keys in the order of their first monomial in ``xpoly`` (after those already in ``into``).
+    The signed coefficients of one key are summed as integer numerators over the common
+    denominator of ``xpoly`` and turned into one Fraction per key (the same exact values as a
+    sum of Fractions, without normalising every partial sum).
+    """
     out = {} if into is None else into
-    for A, par, ps, c in xpoly:
+    coeffs = [c if isinstance(c, Fraction) else Fraction(c) for *_, c in xpoly]
+    den = math.lcm(*(c.denominator for c in coeffs)) if coeffs else 1
+    acc: dict = {}
+    for (A, par, ps, _), c in zip(xpoly, coeffs):
         sign = 1
         for j in range(3):
             if par[j]:
                 sign *= s[j] if A[j] > 0 else t[j]
         if ps:
             sign *= sigma
-        out[A] = out.get(A, ZERO) + c * sign * scale
+        num = c.numerator * (den // c.denominator)
+        acc[A] = acc.get(A, 0) + (num if sign > 0 else -num)
+    scale = Fraction(scale)
+    for A, num in acc.items():
+        value = Fraction(num, den) * scale
+        out[A] = out[A] + value if A in out else value
     return out
 
 
