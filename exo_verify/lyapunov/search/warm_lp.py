@@ -5,7 +5,7 @@ the rows of the earlier ones unchanged (until the family's scale is rebalanced, 
 row).  The LP of :func:`.lp.solve_lp` is ``max t`` over (t, v) with three rows per point and the
 fixed box and ``t <= 1`` rows, so a round adds rows and nothing else.  After rows are added the
 previous optimal basis stays dual feasible, and HiGHS' dual simplex (highspy, the HiGHS project's
-own Python interface) starts from it; a re-solve takes a few iterations (3-6 ms at 1,500-2,000
+own Python interface) starts from it; a re-solve takes a few iterations (2-8 ms at 1,500-2,000
 rows, against 35-100 ms for Clarabel's interior-point method from scratch).
 
 The LP is the same one, entry for entry (:func:`.lp.conic_data`), so its optimal value is the
