@@ -37,7 +37,8 @@ def _run(gains, monkeypatch, **options):
 
 
 def test_the_map_searches_in_stages_unless_the_baseline_is_asked(monkeypatch):
-    assert FAST_SEARCH == {"staged": True, "lp": "highs"} and fast_search_options() == FAST_SEARCH
+    assert FAST_SEARCH == {"staged": True, "lp": "highs", "refine": "stencil"}
+    assert fast_search_options() == FAST_SEARCH
     monkeypatch.setenv("EXO_VERIFY_UNSTAGED_MAP", "1")
     assert fast_search_options() == {}
 

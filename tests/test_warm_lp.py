@@ -13,8 +13,8 @@
 
 import numpy as np
 import pytest
+from search_checks import assert_proven
 
-from exo_verify.lyapunov import exact_coefficients, prove_certificate
 from exo_verify.lyapunov.search.exchange import T_INFEASIBLE, search
 from exo_verify.lyapunov.search.family import evaluate_rates, prepare_family
 from exo_verify.lyapunov.search.lp import achieved_margin, solve_lp
@@ -84,10 +84,7 @@ def test_search_with_the_warm_lp_ends_as_with_clarabel():
     _, b = run(INFEASIBLE, "clarabel")
     assert a.lp_infeasible and b.lp_infeasible
     fam, res = run(FEASIBLE, "highs")
-    assert res.feasible
-    coeffs, _, sign_ok = exact_coefficients("dic", "gf6", fam.terms, FEASIBLE, 1.0, fam, res.w)
-    proof, _ = prove_certificate("dic", FEASIBLE, 1.0, fam.terms, coeffs)
-    assert sign_ok and proof is not None and proof.proven
+    assert_proven("dic", "gf6", FEASIBLE, fam, res)
     with pytest.raises(ValueError, match="lp must be"):
         search(fam, [1.0, 1.0, 2.0], 1.0, lp="simplex")
 

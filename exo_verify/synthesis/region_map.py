@@ -31,10 +31,11 @@ from ..parallel import run_jobs
 CROSS_PROOF_FACTOR = 4
 
 #: options of the map's first search at a point (:func:`exo_verify.lyapunov.search.search`): in
-#: stages, its LP re-solved from the last round's basis (HiGHS);
+#: stages, its LP re-solved from the last round's basis (HiGHS), its worst states refined by the
+#: batched stencil instead of IPOPT;
 #: ``EXO_VERIFY_UNSTAGED_MAP=1`` runs the default search instead (the benchmarks' baseline; read in
 #: each job, so it reaches worker processes however they are started)
-FAST_SEARCH = {"staged": True, "lp": "highs"}
+FAST_SEARCH = {"staged": True, "lp": "highs", "refine": "stencil"}
 
 
 def fast_search_options() -> dict:
@@ -43,8 +44,9 @@ def fast_search_options() -> dict:
 
 
 def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_states: bool = False):
-    """The family's search (in stages, its LP warm-started: :func:`fast_search_options`), its
-    coefficients rounded to exact ones, then straight to the interval proof.
+    """The family's search (in stages, its LP warm-started, its refinement batched:
+    :func:`fast_search_options`), its coefficients rounded to exact ones, then straight to the
+    interval proof.
 
     When the proof succeeds the dense re-check that :func:`verify_joint` runs first is
     redundant (the proof covers the whole cube), so a map skips it; anything not proven this

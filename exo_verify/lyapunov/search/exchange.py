@@ -1,7 +1,8 @@
 """The exchange (cutting-plane) loop of the direct search, and its local maximisation.
 
 Each round solves the LP (:mod:`.lp`) on a working set of sample points, evaluates a fine grid
-and fresh random points, refines the worst by local optimisation (CasADi nlpsol / IPOPT) and adds
+and fresh random points, refines the worst by local optimisation (CasADi nlpsol / IPOPT, or the
+batched stencil of :mod:`.stencil`) and adds
 every violating point, until none violates (the loop converged) or the LP optimum t <= 0 shows
 that no coefficients of the family satisfy the conditions even on the finite working set.
 A successful search is a *search* result: it is evidence, not a proof.
@@ -18,6 +19,7 @@ import numpy as np
 from .family import Family, evaluate_rates, margins
 from .lp import solve_lp
 from .sampling import SWITCHING_COORD, cube_grid, random_face_points, regularise
+from .stencil import stencil_worst
 from .warm_lp import WarmLP
 
 T_INFEASIBLE = 1e-10
@@ -109,8 +111,10 @@ def initial_working_set(controller: str, n: int = 6) -> np.ndarray:
     return cube_grid(controller, n)
 
 
-def _violators(fam, k, delta, P, rows, t, w, add_per_round, local_starts):
-    """The points of the round that go into the working set, and (min V, max worst-case V-dot) seen."""
+def _violators(fam, k, delta, P, rows, t, w, add_per_round, local_starts, refiner=None):
+    """The points of the round that go into the working set, and (min V, max worst-case V-dot) seen;
+    ``refiner`` refines the worst states (default :func:`local_worst`)."""
+    refiner = local_worst if refiner is None else refiner
     Tf, Tdf, Gf = rows
     V, Gw = Tf @ w, Gf @ w
     W = Tdf @ w + delta * np.abs(Gw)
@@ -119,11 +123,11 @@ def _violators(fam, k, delta, P, rows, t, w, add_per_round, local_starts):
     if local_starts > 0:
         starts_v = P[np.argsort(V)[:local_starts]]
         orderW = np.argsort(-W)[:2 * local_starts]
-        loc = [local_worst(fam, k, delta, w, starts_v, "V")]
+        loc = [refiner(fam, k, delta, w, starts_v, "V")]
         for sig, kind in ((1, "W+"), (-1, "W-")):
             st = P[orderW[np.sign(Gw[orderW]) == sig]]
             if len(st):
-                loc.append(local_worst(fam, k, delta, w, st, kind))
+                loc.append(refiner(fam, k, delta, w, st, kind))
         loc = np.vstack(loc)
         if len(loc):
             lv, lw = margins(fam, loc, k, delta, w)
@@ -134,7 +138,7 @@ def _violators(fam, k, delta, P, rows, t, w, add_per_round, local_starts):
 def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = None,
            fine_n: int = 36, max_rounds: int = 15, add_per_round: int = 60,
            local_starts: int = 8, n_random: int = 3000, seed: int = 1, adapt: int = 2,
-           staged: bool = False, lp: str = "clarabel") -> SearchResult:
+           staged: bool = False, lp: str = "clarabel", refine: str = "ipopt") -> SearchResult:
     """LP + exchange loop for one gain set; see the module docstring.
 
     Each round: solve the LP on the working set; evaluate the fine grid and fresh random
@@ -147,10 +151,14 @@ def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = N
     test as without ``staged``).  ``max_rounds`` counts the rounds of both stages.
     ``lp``: "clarabel" (:func:`.lp.solve_lp`, every round from scratch) or "highs" (the same LP
     re-solved from the last round's basis, :class:`.warm_lp.WarmLP`: same optimal value, possibly
-    another optimal vertex).
+    another optimal vertex).  ``refine``: "ipopt" (:func:`local_worst`) or "stencil" (all worst
+    states at once by a shrinking stencil, :func:`.stencil.stencil_worst`).
     """
     if lp not in ("clarabel", "highs"):
         raise ValueError(f"lp must be 'clarabel' or 'highs', not {lp!r}")
+    if refine not in ("ipopt", "stencil"):
+        raise ValueError(f"refine must be 'ipopt' or 'stencil', not {refine!r}")
+    refiner = local_worst if refine == "ipopt" else stencil_worst
     rng = np.random.default_rng(seed)
     X = initial_working_set(fam.controller) if working is None else working
     fine = cube_grid(fam.controller, fine_n, shift=0.0)
@@ -166,7 +174,7 @@ def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = N
 
     t, w = -np.inf, np.zeros(len(fam.terms))
     m = float(fam.terms[0].degree)
-    refine = 0 if staged else local_starts
+    starts = 0 if staged else local_starts
     warm = WarmLP(fam, delta) if lp == "highs" else None
     for rnd in range(1, max_rounds + 1):
         rows = rates(X)
@@ -191,10 +199,10 @@ def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = N
         Tf, Tdf, Gf = rates(fine, "fine")
         Tr, Tdr, Gr = rates(P[fine.shape[0]:])
         rows = (np.vstack([Tf, Tr]), np.vstack([Tdf, Tdr]), np.vstack([Gf, Gr]))
-        new, worst_v, worst_vdot = _violators(fam, k, delta, P, rows, t, w, add_per_round, refine)
-        if new.shape[0] == 0 and refine < local_starts:
-            refine = local_starts
-            new, worst_v, worst_vdot = _violators(fam, k, delta, P, rows, t, w, add_per_round, refine)
+        new, worst_v, worst_vdot = _violators(fam, k, delta, P, rows, t, w, add_per_round, starts, refiner)
+        if new.shape[0] == 0 and starts < local_starts:
+            starts = local_starts
+            new, worst_v, worst_vdot = _violators(fam, k, delta, P, rows, t, w, add_per_round, starts, refiner)
         if new.shape[0] == 0:
             return SearchResult(True, t, w, rnd, X.shape[0], "exchange loop converged", worst_v, worst_vdot,
                                 working=X)
