@@ -104,3 +104,14 @@ def test_an_infeasible_ending_carries_the_basic_support_of_its_last_lp():
     assert S is not None and np.allclose(S, res.working[res.support] * fam.scale)
     clarabel = search(prepare_family("dic", "gf6", INFEASIBLE), k, 1.0, staged=True)
     assert clarabel.lp_infeasible and clarabel.support is None
+
+
+def test_a_failed_highs_solve_falls_back_to_clarabels_lp(monkeypatch):
+    fam, k, sets = _grown("dic", "gf6", FEASIBLE, rounds=1)
+    warm = WarmLP(fam, 1.0)
+    monkeypatch.setattr(WarmLP, "_add_and_run", lambda self, scaled, n_old, P: None)   # not optimal
+    rows = evaluate_rates(fam, sets[1], k)
+    t, w, y = warm.solve(rows)
+    t_ref, w_ref, y_ref = solve_lp(fam, rows, 1.0)
+    assert t == t_ref and np.array_equal(w, w_ref) and np.array_equal(y, y_ref)
+    assert warm.highs is None and warm.support() is None, "the next round starts a new model"
