@@ -13,10 +13,10 @@ exo_verify/lyapunov/search/exchange.py; ``region_map.FAST_SEARCH``).
 import numpy as np
 
 import exo_verify.lyapunov.search.exchange as exchange
-from exo_verify.lyapunov import exact_coefficients, prove_certificate
 from exo_verify.lyapunov.search.family import evaluate_rates, prepare_family
 from exo_verify.lyapunov.search.infeasibility import no_margin
 from exo_verify.synthesis.region_map import FAST_SEARCH, fast_search_options
+from search_checks import assert_proven
 
 INFEASIBLE = {"k1": 1.7208, "k2": 5.5012, "k3": 2.0}   # gf6 has no certificate here (4 rounds)
 FEASIBLE = {"k1": 13.004, "k2": 5.501, "k3": 2.0}      # gf6 proves this point (3 rounds)
@@ -58,9 +58,7 @@ def test_staged_search_converges_only_after_a_refined_round(monkeypatch):
     assert calls, "the last round ran the IPOPT refinement"
     _, full, _ = _run(FEASIBLE, monkeypatch)
     assert full.feasible
-    coeffs, _, sign_ok = exact_coefficients("dic", "gf6", fam.terms, FEASIBLE, 1.0, fam, res.w)
-    proof, _ = prove_certificate("dic", FEASIBLE, 1.0, fam.terms, coeffs)
-    assert sign_ok and proof is not None and proof.proven
+    assert_proven("dic", "gf6", FEASIBLE, fam, res)
     assert np.isfinite(res.worst_v) and res.worst_v > 0 and res.worst_vdot < 0
 
 

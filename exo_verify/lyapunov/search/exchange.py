@@ -18,7 +18,7 @@ import numpy as np
 
 from .family import Family, evaluate_rates, margins
 from .lp import solve_lp
-from .sampling import SWITCHING_COORD, cube_grid, random_face_points, regularise
+from .sampling import SWITCHING_COORD, cube_grid, face_states, random_face_points, regularise
 from .stencil import stencil_worst
 from .warm_lp import WarmLP
 
@@ -60,14 +60,11 @@ def local_worst(fam: Family, k, delta: float, w: np.ndarray, starts: np.ndarray,
     sc = SWITCHING_COORD[fam.controller]
     out = []
     p = np.concatenate([w, np.asarray(k, float), [delta], fam.scale])
-    for x0 in starts:
-        j = int(np.argmax(np.abs(x0)))
-        v = float(np.sign(x0[j])) or 1.0
-        if j == sc and v < 0:
-            continue
-        solver, others = _face_nlp(fam, j, v, kind)
+    X, face = face_states(fam.controller, starts)
+    for x, j in zip(X, face):
+        solver, others = _face_nlp(fam, int(j), float(x[j]), kind)
         lb = [0.0 if i == sc else -1.0 for i in others]
-        start = np.clip(x0[others] + 1e-6 * (np.abs(x0[others]) < 1e-6), lb, 1.0)
+        start = np.clip(x[others] + 1e-6 * (np.abs(x[others]) < 1e-6), lb, 1.0)
         try:
             res = solver(x0=start, p=p, lbx=lb, ubx=[1.0, 1.0])
             yopt = np.array(res["x"]).ravel()
@@ -75,8 +72,6 @@ def local_worst(fam: Family, k, delta: float, w: np.ndarray, starts: np.ndarray,
             continue
         if not np.all(np.isfinite(yopt)):
             continue
-        x = np.array(x0, float)
-        x[j] = v
         x[others] = np.clip(yopt, lb, 1.0)
         out.append(x)
     return regularise(fam.controller, np.array(out).reshape(-1, 3))

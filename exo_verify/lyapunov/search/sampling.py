@@ -82,3 +82,18 @@ def regularise(controller: str, P: np.ndarray) -> np.ndarray:
         P = P.copy()
         P[small, 0] = np.where(P[small, 0] < 0, -SINGULAR_MIN_X1, SINGULAR_MIN_X1)
     return P
+
+
+def face_states(controller: str, starts: np.ndarray):
+    """(states on their faces, index of each one's face coordinate): every start pushed onto the face
+    of its largest coordinate; starts on the negative switching face are dropped (that face is the
+    positive one's mirror).  Shared by the local refinements (IPOPT's and the stencil's)."""
+    sc = SWITCHING_COORD[controller]
+    X = np.array(starts, float).reshape(-1, 3)
+    face = np.argmax(np.abs(X), axis=1)
+    side = np.sign(X[np.arange(X.shape[0]), face])
+    side[side == 0] = 1.0
+    keep = ~((face == sc) & (side < 0))
+    X, face, side = X[keep], face[keep], side[keep]
+    X[np.arange(X.shape[0]), face] = side
+    return X, face

@@ -21,26 +21,11 @@ from __future__ import annotations
 import numpy as np
 
 from .family import Family, evaluate_rates
-from .sampling import SWITCHING_COORD, regularise
+from .sampling import SWITCHING_COORD, face_states, regularise
 
 #: offsets of one stencil level, in units of its radius (the centre included)
 _STEPS = np.array([(a, b) for a in (-1.0, -0.5, 0.0, 0.5, 1.0) for b in (-1.0, -0.5, 0.0, 0.5, 1.0)])
 _CENTRE = 12            # the row (0, 0) of _STEPS
-
-
-def face_states(controller: str, starts: np.ndarray):
-    """(states on their faces, index of each one's face coordinate): every start pushed onto the face
-    of its largest coordinate; starts on the negative switching face are dropped (as by
-    :func:`.exchange.local_worst`: that face is the positive one's mirror)."""
-    sc = SWITCHING_COORD[controller]
-    X = np.array(starts, float).reshape(-1, 3)
-    face = np.argmax(np.abs(X), axis=1)
-    side = np.sign(X[np.arange(X.shape[0]), face])
-    side[side == 0] = 1.0
-    keep = ~((face == sc) & (side < 0))
-    X, face, side = X[keep], face[keep], side[keep]
-    X[np.arange(X.shape[0]), face] = side
-    return X, face
 
 
 def stencil_worst(fam: Family, k, delta: float, w: np.ndarray, starts: np.ndarray, kind: str,
