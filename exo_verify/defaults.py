@@ -20,6 +20,9 @@ SUPPORTED_GAIN_RANGE = (1e-6, 1e6)
 PROOF_MAX_BOXES = 2_000_000
 #: ... and the smallest box side that may still be split, relative to the section (the depth).
 PROOF_MIN_WIDTH = 1e-9
+#: The side an undecided box of a proof is halved along: "widest", or "smear" (the side along which
+#: V and V-dot vary most; fewer boxes).  The map's proofs use "smear" (region_map.MAP_PROOF_SPLIT).
+PROOF_SPLIT = "widest"
 #: Boxes bounded per vectorised batch (no effect on the verdict, only on memory).
 PROOF_BATCH = 20000
 #: Optional wall-time safety net of one proof, seconds (None: off).

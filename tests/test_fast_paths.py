@@ -61,10 +61,16 @@ def test_compiled_enclosure_is_bit_identical():
         if rng.random() < 0.3:
             j = int(rng.integers(0, 3))
             hi[:, j] = lo[:, j]
+        start = np.abs(rng.standard_normal(lo.shape)) * rng.choice([0.0, 1.0, 1e200])
+        sm_fast, sm_ref = start.copy(), start.copy()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             fast, ref = poly.enclose(lo, hi), poly.enclose_numpy(lo, hi)
+            fast_s, ref_s = poly.enclose(lo, hi, sm_fast), poly.enclose_numpy(lo, hi, sm_ref)
         assert _same(fast[0], ref[0]) and _same(fast[1], ref[1])
+        assert _same(fast_s[0], fast[0]) and _same(fast_s[1], fast[1]) and _same(ref_s[0], ref[0])   # ends unchanged
+        assert _same(sm_fast, sm_ref)                                      # the split measure, bit for bit
+        assert np.all(sm_fast[(hi - lo) == 0] == start[(hi - lo) == 0])    # no measure along a flat side
 
 
 @needs_kernel
@@ -84,6 +90,13 @@ def test_proof_identical_with_either_interval_path():
     assert fast.proven and ref.proven
     assert (fast.n_boxes, fast.v_min, fast.vdot_max, fast.tree) == (ref.n_boxes, ref.v_min, ref.vdot_max, ref.tree)
     assert candidates.family_terms("dic", "gf5") == list(cs.terms)
+    fast = prove("dic", gains, 1.0, cs.terms, cs.coefficients, split="smear")
+    try:
+        natural_c.use_numpy(True)
+        ref = prove("dic", gains, 1.0, cs.terms, cs.coefficients, split="smear")
+    finally:
+        natural_c.use_numpy(False)
+    assert fast.proven and (fast.n_boxes, fast.tree) == (ref.n_boxes, ref.tree)
 
 
 def _rows(controller, family, gains, n=6):

@@ -189,3 +189,18 @@ def test_duplicate_json_keys_are_refused(tmp_path, capsys):
     assert main(["check", str(p)]) == 2
     err = capsys.readouterr().err
     assert _one_line(err) and "'delta' given twice" in err
+
+
+@pytest.mark.parametrize("path", [DIC, STA], ids=["dic", "3sta"])
+def test_smear_split_proof_replays(path):
+    """The smear rule halves boxes along other sides than the widest: its tree is a different proof
+    of the same claim, and the independent checker accepts it (it replays whichever side each node
+    was halved along)."""
+    from exo_verify.lyapunov.proof import prove
+
+    e = _entry(path)
+    widest = prove(e["controller"], e["gains"], e["delta"], e["terms"], e["coefficients"])
+    smear = prove(e["controller"], e["gains"], e["delta"], e["terms"], e["coefficients"], split="smear")
+    assert widest.proven and smear.proven and smear.tree != widest.tree
+    out = _replay(e, smear.tree)
+    assert out.ok and out.n_leaves == sum(code.count("L") for code in smear.tree["roots"])

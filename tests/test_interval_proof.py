@@ -158,14 +158,14 @@ def test_budget_exhausted_is_not_proven(cert):
 
 @pytest.mark.parametrize("bad", [
     dict(controller="ntsmc"), dict(gains={"k1": 1.0, "k2": 1.0}), dict(gains={"k1": 1.0, "k2": -1.0, "k3": 2.0}),
-    dict(delta=0.0), dict(delta=float("nan")), dict(coeffs=[1, 2]), dict(coeffs=["1"]),
+    dict(delta=0.0), dict(delta=float("nan")), dict(coeffs=[1, 2]), dict(coeffs=["1"]), dict(split="longest"),
 ])
 def test_bad_input_raises_input_error(bad):
     args = dict(controller="dic", gains={"k1": 2.0, "k2": 1.0, "k3": 3.0}, delta=1.0,
-                terms=[Term((0, 0, 4), (A, A, A))], coeffs=[1])
+                terms=[Term((0, 0, 4), (A, A, A))], coeffs=[1], split="widest")
     args.update(bad)
     with pytest.raises(InputError):
-        prove(args["controller"], args["gains"], args["delta"], args["terms"], args["coeffs"])
+        prove(args["controller"], args["gains"], args["delta"], args["terms"], args["coeffs"], split=args["split"])
 
 
 STA_FIXTURE = Path(__file__).parent / "fixtures" / "sta_gf5_certificate.json"

@@ -19,7 +19,8 @@ from typing import Callable, Optional
 import numpy as np
 
 from . import scaling
-from .proof import ProofBudget, ProofResult, prove
+from ..defaults import PROOF_SPLIT
+from .proof import ProofBudget, ProofResult, check_split, prove
 from .search import dense_check, prepare_family, search
 from .search.constraints import satisfied
 
@@ -204,10 +205,13 @@ def search_certificate(controller: str, family: str, gains: dict, delta: float, 
     return out
 
 
-def prove_certificate(controller, gains, delta, terms, coeffs, budget: ProofBudget = ProofBudget()):
-    """(ProofResult or None, note): the interval proof of the exact coefficients."""
+def prove_certificate(controller, gains, delta, terms, coeffs, budget: ProofBudget = ProofBudget(),
+                      split: str = PROOF_SPLIT):
+    """(ProofResult or None, note): the interval proof of the exact coefficients (``split``: the rule
+    of :func:`exo_verify.lyapunov.proof.prove`)."""
+    check_split(split)
     try:
-        res: ProofResult = prove(controller, dict(gains), float(delta), list(terms), list(coeffs), budget)
+        res: ProofResult = prove(controller, dict(gains), float(delta), list(terms), list(coeffs), budget, split)
     except Exception as exc:  # noqa: BLE001 - a failure to run is "not proven", stated, never "proven"
         return None, f"interval proof failed to run ({type(exc).__name__}: {exc})"
     return res, str(res.reason)

@@ -37,10 +37,26 @@ CROSS_PROOF_FACTOR = 4
 #: each job, so it reaches worker processes however they are started)
 FAST_SEARCH = {"staged": True, "lp": "highs", "refine": "stencil"}
 
+#: the split rule of the map's interval proofs (:func:`exo_verify.lyapunov.proof.prove`): halve a box
+#: along the side where V and V-dot vary most (2-5x fewer boxes at the region's edge than the widest
+#: side, the default of ``exo-verify``); ``EXO_VERIFY_UNSTAGED_MAP=1`` gives the default rule as well
+MAP_PROOF_SPLIT = "smear"
+
+
+def _baseline() -> bool:
+    return os.environ.get("EXO_VERIFY_UNSTAGED_MAP", "") == "1"
+
 
 def fast_search_options() -> dict:
     """:data:`FAST_SEARCH`, or no options when ``EXO_VERIFY_UNSTAGED_MAP=1``."""
-    return {} if os.environ.get("EXO_VERIFY_UNSTAGED_MAP", "") == "1" else dict(FAST_SEARCH)
+    return {} if _baseline() else dict(FAST_SEARCH)
+
+
+def map_proof_split() -> str:
+    """:data:`MAP_PROOF_SPLIT`, or the default rule when ``EXO_VERIFY_UNSTAGED_MAP=1``."""
+    from ..defaults import PROOF_SPLIT
+
+    return PROOF_SPLIT if _baseline() else MAP_PROOF_SPLIT
 
 
 def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_states: bool = False):
@@ -71,7 +87,7 @@ def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_st
     coeffs, _, sign_ok = exact_coefficients(controller, family, fam_n.terms, gains, delta, fam_n, res.w)
     if not sign_ok:
         return "open", None
-    proof, _ = prove_certificate(controller, gains, delta, fam_n.terms, coeffs)
+    proof, _ = prove_certificate(controller, gains, delta, fam_n.terms, coeffs, split=map_proof_split())
     if proof is not None and proof.proven:
         return "proven", (list(fam_n.terms), list(coeffs), proof.n_boxes)
     return "open", None
@@ -95,7 +111,7 @@ def prove_neighbour(controller: str, family: str, gains: dict, delta: float, ter
     if violated_at_samples(controller, family, gains, delta, terms, coeffs):
         return None
     budget = ProofBudget(max_boxes=min(PROOF_MAX_BOXES, CROSS_PROOF_FACTOR * max(int(boxes), 1000)))
-    proof, _ = prove_certificate(controller, gains, delta, terms, coeffs, budget)
+    proof, _ = prove_certificate(controller, gains, delta, terms, coeffs, budget, split=map_proof_split())
     return proof.n_boxes if proof is not None and proof.proven else None
 
 

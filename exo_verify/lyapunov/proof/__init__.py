@@ -12,6 +12,6 @@ Modules, in the order a proof uses them:
     res = prove("dic", gains, delta, terms, coefficients, ProofBudget(max_boxes=10**6))
 """
 
-from .branch_and_bound import ProofBudget, ProofResult, enclose_boxes, prove, section
+from .branch_and_bound import SPLIT_RULES, ProofBudget, ProofResult, check_split, enclose_boxes, prove, section
 
-__all__ = ["ProofBudget", "ProofResult", "enclose_boxes", "prove", "section"]
+__all__ = ["SPLIT_RULES", "ProofBudget", "ProofResult", "check_split", "enclose_boxes", "prove", "section"]

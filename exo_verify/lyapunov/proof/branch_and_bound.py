@@ -28,7 +28,7 @@ from typing import Mapping, Optional, Sequence
 
 import numpy as np
 
-from ...defaults import PROOF_BATCH, PROOF_MAX_BOXES, PROOF_MIN_WIDTH
+from ...defaults import PROOF_BATCH, PROOF_MAX_BOXES, PROOF_MIN_WIDTH, PROOF_SPLIT
 from ...errors import InputError
 from ..closed_loop import CONTROLLERS
 from ..terms import WEIGHTS, Term
@@ -159,11 +159,32 @@ def section(delta: float) -> tuple:
     return (d ** (1.0 / 3.0), d ** 0.5, d)
 
 
-class BoxSearch:
-    """State of one branch and bound: the stack of undecided boxes and the bounds proven so far."""
+#: the rules that choose the side along which an undecided box is halved (:meth:`BoxSearch.split`)
+SPLIT_RULES = ("widest", "smear")
 
-    def __init__(self, ev: Evaluator, boxes, budget: ProofBudget, min_width: float, on_proven=None):
+
+def check_split(split: str) -> str:
+    """``split`` when it names a rule of :data:`SPLIT_RULES`, else InputError."""
+    if split not in SPLIT_RULES:
+        raise InputError(f"unknown split rule {split!r} for the interval proof: choose one of {', '.join(SPLIT_RULES)}")
+    return split
+
+
+class BoxSearch:
+    """State of one branch and bound: the stack of undecided boxes and the bounds proven so far.
+
+    ``split``: "widest" halves a box along its widest side; "smear" along the side u_j of largest
+    max |dP/du_j| * w_j over V and the W polynomials of the box (the enclosures of the derivatives
+    the mean-value form already computes: the side along which the polynomials vary most), among
+    the sides at least ``min_width`` wide; a box where that measure is 0 on all of them is halved
+    along its widest side.  Either rule gives a valid proof (the checker replays whichever side
+    each node was halved along); the smear rule needs 2-5x fewer boxes on the certificates of a
+    region's edge (docs/map.md)."""
+
+    def __init__(self, ev: Evaluator, boxes, budget: ProofBudget, min_width: float, on_proven=None,
+                 split: str = "widest"):
         self.ev, self.budget, self.min_width, self.on_proven = ev, budget, min_width, on_proven
+        self.rule = check_split(split)
         n = boxes[0].shape[0]
         self.stack = [(*boxes, np.arange(n))]
         self.tree = SplitTree(n)
@@ -179,8 +200,10 @@ class BoxSearch:
         return lo, hi, sg, ids
 
     def bound(self, lo, hi, sg, ids):
-        """Bound a batch; returns the undecided boxes (with their node ids) and their bounds."""
-        vlo, wup = self.ev.bounds(lo, hi, sg)
+        """Bound a batch; returns the undecided boxes (with their node ids), their bounds and the
+        smear measure of each (None under the widest-side rule)."""
+        smear = np.zeros((lo.shape[0], 3)) if self.rule == "smear" else None
+        vlo, wup = self.ev.bounds(lo, hi, sg) if smear is None else self.ev.bounds(lo, hi, sg, smear=smear)
         self.n_boxes += lo.shape[0]
         ok = (vlo > 0) & (wup < 0)
         if ok.any():
@@ -189,7 +212,7 @@ class BoxSearch:
             if self.on_proven is not None:
                 self.on_proven(lo[ok], hi[ok], sg[ok], vlo[ok], wup[ok])
         bad = np.nonzero(~ok)[0]
-        return lo[bad], hi[bad], sg[bad], ids[bad], vlo[bad], wup[bad]
+        return lo[bad], hi[bad], sg[bad], ids[bad], vlo[bad], wup[bad], None if smear is None else smear[bad]
 
     def over_budget(self, pending: int) -> Optional[str]:
         """Why the proof stops here (budget spent), or None."""
@@ -203,10 +226,14 @@ class BoxSearch:
                     f"budget alone is deterministic)")
         return None
 
-    def split(self, lo, hi, sg, ids):
+    def split(self, lo, hi, sg, ids, smear=None):
         width = hi - lo
         j = np.argmax(width, axis=1)
         rows = np.arange(lo.shape[0])
+        if smear is not None:
+            measure = np.where(width >= self.min_width, np.nan_to_num(smear, nan=np.inf), 0.0)
+            best = np.argmax(measure, axis=1)
+            j = np.where(measure[rows, best] > 0, best, j)
         cut = lo[rows, j] + 0.5 * width[rows, j]
         hi_a = hi.copy()
         hi_a[rows, j] = cut
@@ -258,15 +285,17 @@ class SectionOutcome:
 
 
 def search_section(ev, d, even: bool, sec, budget: ProofBudget, on_proven=None,
-                   record: bool = False) -> SectionOutcome:
+                   record: bool = False, split: str = "widest") -> SectionOutcome:
     """Branch and bound of ``ev`` (lower(V) > 0 and upper(W) < 0 on every box) over the section
     box ``sec``; ``ev`` has ``bounds`` and ``point_values`` as :class:`Evaluator`, ``d`` the
     coordinates (``d.coords``); ``on_proven(lo, hi, signs, vlo, wup)`` sees every proven box; with
     ``record`` a proven outcome carries the bisection tree (:class:`SplitTree`, one string per initial
-    box of :func:`initial_boxes`)."""
-    run = BoxSearch(ev, initial_boxes(half=even, section_box=sec), budget, budget.min_width * min(sec), on_proven)
+    box of :func:`initial_boxes`); ``split``: the rule of :class:`BoxSearch` ("smear" needs ``ev.bounds``
+    to take ``smear=``, as :meth:`Evaluator.bounds` does)."""
+    run = BoxSearch(ev, initial_boxes(half=even, section_box=sec), budget, budget.min_width * min(sec), on_proven,
+                    split)
     while run.stack:
-        lo, hi, sg, ids, vlo, wup = run.bound(*run.pop())
+        lo, hi, sg, ids, vlo, wup, smear = run.bound(*run.pop())
         if lo.shape[0] == 0:
             continue
         v_all, w_all = min(run.v_min, float(vlo.min())), max(run.w_max, float(wup.max()))
@@ -283,20 +312,22 @@ def search_section(ev, d, even: bool, sec, budget: ProofBudget, on_proven=None,
         if spent is not None:
             i = int(np.argmax(wup))
             return SectionOutcome(False, v_all, w_all, run.n_boxes, spent, to_e_box(lo[i], hi[i], sg[i]))
-        run.split(lo, hi, sg, ids)
+        run.split(lo, hi, sg, ids, smear)
     return SectionOutcome(True, run.v_min, run.w_max, run.n_boxes, tree=run.tree.encode() if record else None)
 
 
 def prove(controller: str, gains: Mapping, delta: float, terms: Sequence[Term], coeffs: Sequence,
-          budget: ProofBudget = ProofBudget()) -> ProofResult:
+          budget: ProofBudget = ProofBudget(), split: str = PROOF_SPLIT) -> ProofResult:
     """Prove V > 0 and worst-case V-dot < 0 on the Delta-scaled homogeneous section (:func:`section`).
 
     controller: "dic" | "3sta"; gains: {"k1","k2","k3"} floats (exact binary values); delta: bound on
     |df/dt| (rad/s^3); terms/coeffs: V = sum coeffs[i] * terms[i], coeffs exact (Fraction or int; floats
-    are taken as their exact binary value); budget: :class:`ProofBudget`.  Bad input raises InputError.
+    are taken as their exact binary value); budget: :class:`ProofBudget`; split: the rule that picks the
+    side a box is halved along (:data:`SPLIT_RULES`, see :class:`BoxSearch`).  Bad input raises InputError.
     """
     t0 = time.perf_counter()
     coeffs = validate(controller, gains, delta, terms, coeffs)
+    check_split(split)
 
     def result(proven, v, w, n, reason, box=None):
         margin = min(v, -w) if not (math.isnan(v) or math.isnan(w)) else -math.inf
@@ -309,7 +340,7 @@ def prove(controller: str, gains: Mapping, delta: float, terms: Sequence[Term], 
         return result(False, math.nan, math.nan, 0, f"not provable: {exc}")
     ev = Evaluator(d)
     even, sec = is_even(terms, coeffs), section(delta)
-    out = search_section(ev, d, even, sec, budget, record=True)
+    out = search_section(ev, d, even, sec, budget, record=True, split=split)
     if not out.proven:
         return result(False, out.v_min, out.w_max, out.n_boxes, out.reason, out.box)
     res = result(True, out.v_min, out.w_max, out.n_boxes,

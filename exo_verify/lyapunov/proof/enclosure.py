@@ -110,10 +110,15 @@ class IntervalPoly:
             acc = iv.add(acc, iv.scale_nonneg(c, m))
         return acc
 
-    def enclose(self, lo, hi):
+    def enclose(self, lo, hi, smear=None):
         """Natural extension intersected with the mean-value form about the box centre: compiled
         in one call (:func:`.natural_c.enclose`, the same operations in the same order, tested bit
-        for bit) when the kernel is available, else :meth:`enclose_numpy`."""
+        for bit) when the kernel is available, else :meth:`enclose_numpy`.
+
+        ``smear``: None, or a C-contiguous float64 (N, 3) array; where the derivative in u_j has
+        terms and a box has width w_j > 0, ``smear[i, j]`` becomes the larger of itself and
+        max |enclosure of dP/du_j| * w_j, the measure of the smear split rule
+        (:func:`.branch_and_bound.search_section`)."""
         if self.A and natural_c.kernel() is not None:
             if self._enclosure is None:
                 ds = [self.derivative(j) for j in range(3)]
@@ -121,10 +126,10 @@ class IntervalPoly:
                 self._has_deriv = np.array([bool(d.A) for d in ds])
             if self._enclosure.fits:
                 use = self._has_deriv & ((hi - lo) > 0).any(axis=0)
-                return natural_c.enclose(self._enclosure, lo, hi, use)
-        return self.enclose_numpy(lo, hi)
+                return natural_c.enclose(self._enclosure, lo, hi, use, smear)
+        return self.enclose_numpy(lo, hi, smear)
 
-    def enclose_numpy(self, lo, hi):
+    def enclose_numpy(self, lo, hi, smear=None):
         """:meth:`enclose` by numpy operations (each natural extension still compiled when it can be)."""
         nat = self.natural(lo, hi)
         if not self.A:
@@ -139,6 +144,10 @@ class IntervalPoly:
             if not dj.A:
                 continue
             d = dj.natural(lo, hi)
+            if smear is not None:
+                wide = width[:, j] > 0
+                m = np.maximum(np.abs(d[0]), np.abs(d[1])) * width[:, j]
+                smear[wide, j] = np.maximum(smear[wide, j], m[wide])
             w = (iv.down(lo[:, j] - mid[:, j]), iv.up(hi[:, j] - mid[:, j]))
             mv = iv.add(mv, iv.mul(d, w))
         return np.maximum(nat[0], mv[0]), np.minimum(nat[1], mv[1])
@@ -170,19 +179,25 @@ class Evaluator:
         """All (t, sigma) sign assignments a box with side signs s and contact flags must satisfy."""
         return sign_combos(s, touch, self.zero_sign, self.d.sw, self.has_sigma)
 
-    def bounds(self, lo, hi, signs):
-        """(lower bound of V, upper bound of worst V-dot) for boxes in u with side signs (N x 3)."""
+    def bounds(self, lo, hi, signs, smear=None):
+        """(lower bound of V, upper bound of worst V-dot) for boxes in u with side signs (N x 3).
+
+        ``smear``: None, or an (N, 3) array that receives, per box and coordinate, the largest
+        max |dP/du_j| * w_j over V and every W polynomial of the box (:meth:`IntervalPoly.enclose`)."""
         n = lo.shape[0]
         vlo = np.empty(n)
         wup = np.empty(n)
         for idx, s, tch in sign_groups(lo, signs):
             l, h = lo[idx], hi[idx]
-            vlo[idx] = self.poly("V", s, s, 1).enclose(l, h)[0]
+            sm = None if smear is None else np.zeros((idx.size, 3))
+            vlo[idx] = self.poly("V", s, s, 1).enclose(l, h, sm)[0]
             best = np.full(idx.size, -np.inf)
             for t, sg in self.combos(s, tch):
                 for pm in (1, -1):
-                    best = np.maximum(best, self.poly("W", s, t, sg, pm).enclose(l, h)[1])
+                    best = np.maximum(best, self.poly("W", s, t, sg, pm).enclose(l, h, sm)[1])
             wup[idx] = best
+            if smear is not None:
+                smear[idx] = sm
         return vlo, wup
 
     def side_bounds(self, lo, hi, signs, form: str = "enclose"):

@@ -37,7 +37,7 @@ def _build():
                    ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
     enc = dll.exo_enclose
     enc.restype = ctypes.c_int
-    enc.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * 10
+    enc.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * 11
     _STATE["enclose"] = enc
     return fn
 
@@ -87,9 +87,10 @@ class PackedEnclosure:
         self.ptrs = [np.array([p.ptrs[i] for p in polys], dtype=np.uintp) for i in range(4)]
 
 
-def enclose(packed: PackedEnclosure, lo, hi, use):
+def enclose(packed: PackedEnclosure, lo, hi, use, smear=None):
     """Ends (lo, hi) of IntervalPoly.enclose on boxes lo, hi (N x 3) by the compiled kernel; ``use``
-    (3 ints): whether the derivative in u_j enters the mean-value form."""
+    (3 ints): whether the derivative in u_j enters the mean-value form; ``smear``: None, or a
+    C-contiguous float64 (N, 3) array updated in place (see :meth:`IntervalPoly.enclose`)."""
     fn = _STATE.get("enclose")
     lo = np.ascontiguousarray(lo, dtype=np.float64)
     hi = np.ascontiguousarray(hi, dtype=np.float64)
@@ -99,7 +100,8 @@ def enclose(packed: PackedEnclosure, lo, hi, use):
     base = out.ctypes.data
     A, clo, chi, mp = packed.ptrs
     rc = fn(n, lo.ctypes.data, hi.ctypes.data, packed.ts.ctypes.data, A.ctypes.data, clo.ctypes.data,
-            chi.ctypes.data, mp.ctypes.data, flags.ctypes.data, base, base + 8 * n)
+            chi.ctypes.data, mp.ctypes.data, flags.ctypes.data, base, base + 8 * n,
+            None if smear is None else smear.ctypes.data)
     if rc != 0:
         raise RuntimeError("natural_kernel: exponent above its limit")
     return out[0], out[1]

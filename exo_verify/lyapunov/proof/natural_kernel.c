@@ -101,10 +101,13 @@ static double npmin(double a, double b) { return isnan(a) ? a : (a < b ? a : b);
  * path.  polys: 4 packed polynomials (the polynomial, then its derivatives in u1, u2, u3), each
  * as (t, A, clo, chi, maxpow) in the arrays ts, As, clos, chis, maxpows; use[j] != 0 when the
  * derivative in u_j enters (some box of the batch has width in u_j and the derivative has terms).
+ * smear: NULL, or n x 3 row-major; where the derivative in u_j enters and the box has width w_j > 0,
+ * smear[i][j] becomes npmax(smear[i][j], npmax(|d_lo|, |d_hi|) * w_j) (the split rule's measure,
+ * the same operations as IntervalPoly.enclose_numpy).
  * Returns 0, or -1 when an exponent exceeds MAXPOW. */
 int exo_enclose(long n, const double *lo, const double *hi, const long *ts, const int *const *As,
                 const double *const *clos, const double *const *chis, const int *const *maxpows,
-                const int *use, double *out_lo, double *out_hi)
+                const int *use, double *out_lo, double *out_hi, double *smear)
 {
     long i;
     int j, q;
@@ -130,6 +133,10 @@ int exo_enclose(long n, const double *lo, const double *hi, const long *ts, cons
             hh = npmax(npmax(p0, p1), npmax(p2, p3));
             mv_lo = dn(mv_lo + dn(hl));
             mv_hi = upw(mv_hi + upw(hh));
+            if (smear && h[j] - l[j] > 0.0) {
+                double m = npmax(fabs(d_lo), fabs(d_hi)) * (h[j] - l[j]);
+                smear[3 * i + j] = npmax(smear[3 * i + j], m);
+            }
         }
         out_lo[i] = npmax(nat_lo, mv_lo);
         out_hi[i] = npmin(nat_hi, mv_hi);
