@@ -106,6 +106,43 @@ def initial_working_set(controller: str, n: int = 6) -> np.ndarray:
     return cube_grid(controller, n)
 
 
+def extend_rates(fam: Family, k, rows, X: np.ndarray):
+    """The term rates of X (P, 3), given ``rows``: those of its first rows (None: none).
+
+    Only the new points are evaluated; the result has :func:`.family.evaluate_rates`' values and
+    memory layout ((P, n) views of C-ordered (n, P) arrays), so products with it are bit for bit
+    those with ``evaluate_rates(fam, X, k)``."""
+    n = 0 if rows is None else rows[0].shape[0]
+    if rows is not None and n == X.shape[0]:
+        return rows
+    new = evaluate_rates(fam, X[n:], k)
+    if rows is None:
+        return new
+    return tuple(np.ascontiguousarray(np.hstack([a.T, b.T])).T for a, b in zip(rows, new))
+
+
+class StackedRates:
+    """The rates of the fine grid followed by a round's random points, in one C-ordered buffer per
+    output (the array ``np.vstack`` would build), the fine grid's part written once."""
+
+    def __init__(self):
+        self.bufs, self.n_fine = None, -1
+
+    def stack(self, fine_rows, rand_rows):
+        nf, nr = fine_rows[0].shape[0], rand_rows[0].shape[0]
+        if self.bufs is None or self.n_fine != nf or self.bufs[0].shape[0] != nf + nr:
+            self.bufs = tuple(np.empty((nf + nr, a.shape[1])) for a in fine_rows)
+            self.n_fine = nf
+            for b, a in zip(self.bufs, fine_rows):
+                b[:nf] = a
+        for b, a in zip(self.bufs, rand_rows):
+            b[nf:] = a
+        return self.bufs
+
+    def reset(self):
+        self.bufs = None
+
+
 def _violators(fam, k, delta, P, rows, t, w, add_per_round, local_starts, refiner=None):
     """The points of the round that go into the working set, and (min V, max worst-case V-dot) seen;
     ``refiner`` refines the worst states (default :func:`local_worst`)."""
@@ -171,8 +208,9 @@ def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = N
     m = float(fam.terms[0].degree)
     starts = 0 if staged else local_starts
     warm = WarmLP(fam, delta) if lp == "highs" else None
+    xrows, stacked = None, StackedRates()
     for rnd in range(1, max_rounds + 1):
-        rows = rates(X)
+        rows = xrows = extend_rates(fam, k, xrows, X)
         t, w, _ = warm.solve(rows) if warm is not None else solve_lp(fam, rows, delta)
         if not t > T_INFEASIBLE:
             return SearchResult(False, t, w, rnd, X.shape[0],
@@ -186,6 +224,8 @@ def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = N
                 if np.max(np.abs(np.log(factor))) > np.log(1.5):
                     fam.scale = fam.scale * factor
                     cache.clear()
+                    xrows = None
+                    stacked.reset()
                     if warm is not None:
                         warm.reset()
                     adapt -= 1
@@ -193,7 +233,7 @@ def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = N
         P = np.vstack([fine, random_face_points(fam.controller, n_random, rng)])
         Tf, Tdf, Gf = rates(fine, "fine")
         Tr, Tdr, Gr = rates(P[fine.shape[0]:])
-        rows = (np.vstack([Tf, Tr]), np.vstack([Tdf, Tdr]), np.vstack([Gf, Gr]))
+        rows = stacked.stack((Tf, Tdf, Gf), (Tr, Tdr, Gr))
         new, worst_v, worst_vdot = _violators(fam, k, delta, P, rows, t, w, add_per_round, starts, refiner)
         if new.shape[0] == 0 and starts < local_starts:
             starts = local_starts
