@@ -206,12 +206,13 @@ def search_certificate(controller: str, family: str, gains: dict, delta: float, 
 
 
 def prove_certificate(controller, gains, delta, terms, coeffs, budget: ProofBudget = ProofBudget(),
-                      split: str = PROOF_SPLIT):
-    """(ProofResult or None, note): the interval proof of the exact coefficients (``split``: the rule
-    of :func:`exo_verify.lyapunov.proof.prove`)."""
+                      split: str = PROOF_SPLIT, record: bool = True):
+    """(ProofResult or None, note): the interval proof of the exact coefficients (``split``, ``record``:
+    as :func:`exo_verify.lyapunov.proof.prove`)."""
     check_split(split)
     try:
-        res: ProofResult = prove(controller, dict(gains), float(delta), list(terms), list(coeffs), budget, split)
+        res: ProofResult = prove(controller, dict(gains), float(delta), list(terms), list(coeffs), budget, split,
+                                 record)
     except Exception as exc:  # noqa: BLE001 - a failure to run is "not proven", stated, never "proven"
         return None, f"interval proof failed to run ({type(exc).__name__}: {exc})"
     return res, str(res.reason)

@@ -87,7 +87,8 @@ def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_st
     coeffs, _, sign_ok = exact_coefficients(controller, family, fam_n.terms, gains, delta, fam_n, res.w)
     if not sign_ok:
         return "open", None
-    proof, _ = prove_certificate(controller, gains, delta, fam_n.terms, coeffs, split=map_proof_split())
+    proof, _ = prove_certificate(controller, gains, delta, fam_n.terms, coeffs, split=map_proof_split(),
+                                 record=False)
     if proof is not None and proof.proven:
         return "proven", (list(fam_n.terms), list(coeffs), proof.n_boxes)
     return "open", None
@@ -111,7 +112,7 @@ def prove_neighbour(controller: str, family: str, gains: dict, delta: float, ter
     if violated_at_samples(controller, family, gains, delta, terms, coeffs):
         return None
     budget = ProofBudget(max_boxes=min(PROOF_MAX_BOXES, CROSS_PROOF_FACTOR * max(int(boxes), 1000)))
-    proof, _ = prove_certificate(controller, gains, delta, terms, coeffs, budget, split=map_proof_split())
+    proof, _ = prove_certificate(controller, gains, delta, terms, coeffs, budget, split=map_proof_split(), record=False)
     return proof.n_boxes if proof is not None and proof.proven else None
 
 

@@ -317,13 +317,14 @@ def search_section(ev, d, even: bool, sec, budget: ProofBudget, on_proven=None,
 
 
 def prove(controller: str, gains: Mapping, delta: float, terms: Sequence[Term], coeffs: Sequence,
-          budget: ProofBudget = ProofBudget(), split: str = PROOF_SPLIT) -> ProofResult:
+          budget: ProofBudget = ProofBudget(), split: str = PROOF_SPLIT, record: bool = True) -> ProofResult:
     """Prove V > 0 and worst-case V-dot < 0 on the Delta-scaled homogeneous section (:func:`section`).
 
     controller: "dic" | "3sta"; gains: {"k1","k2","k3"} floats (exact binary values); delta: bound on
     |df/dt| (rad/s^3); terms/coeffs: V = sum coeffs[i] * terms[i], coeffs exact (Fraction or int; floats
     are taken as their exact binary value); budget: :class:`ProofBudget`; split: the rule that picks the
-    side a box is halved along (:data:`SPLIT_RULES`, see :class:`BoxSearch`).  Bad input raises InputError.
+    side a box is halved along (:data:`SPLIT_RULES`, see :class:`BoxSearch`); record: False leaves
+    a proven result without its tree (for callers that write no certificate).  Bad input raises InputError.
     """
     t0 = time.perf_counter()
     coeffs = validate(controller, gains, delta, terms, coeffs)
@@ -340,12 +341,13 @@ def prove(controller: str, gains: Mapping, delta: float, terms: Sequence[Term], 
         return result(False, math.nan, math.nan, 0, f"not provable: {exc}")
     ev = Evaluator(d)
     even, sec = is_even(terms, coeffs), section(delta)
-    out = search_section(ev, d, even, sec, budget, record=True, split=split)
+    out = search_section(ev, d, even, sec, budget, record=record, split=split)
     if not out.proven:
         return result(False, out.v_min, out.w_max, out.n_boxes, out.reason, out.box)
     res = result(True, out.v_min, out.w_max, out.n_boxes,
                  _proven_reason(d, delta, even, sec, out.n_boxes, out.v_min, out.w_max))
-    res.tree = {"section": [float(a) for a in sec], "half": bool(even), "roots": out.tree}
+    if record:
+        res.tree = {"section": [float(a) for a in sec], "half": bool(even), "roots": out.tree}
     return res
 
 def enclose_boxes(controller, gains, delta, terms, coeffs, x_lo, x_hi):

@@ -23,7 +23,6 @@ from ... import intervals as iv
 from . import natural_c
 from .field import Derived
 
-ZERO = Fraction(0)
 
 
 def fold(xpoly: list, s, t, sigma, scale=Fraction(1), into=None) -> dict:
@@ -75,7 +74,7 @@ class IntervalPoly:
                 if A[j] > 0:
                     B = list(A)
                     B[j] -= 1
-                    d[tuple(B)] = d.get(tuple(B), ZERO) + c * A[j]
+                    d[tuple(B)] = c * A[j]      # A -> A - e_j is one to one: no two monomials meet
             self._deriv[j] = IntervalPoly(d)
         return self._deriv[j]
 

@@ -85,6 +85,21 @@ class PackedEnclosure:
         self.fits = all(p.fits for p in polys)
         self.ts = np.array([p.t for p in polys], dtype=np.int64)
         self.ptrs = [np.array([p.ptrs[i] for p in polys], dtype=np.uintp) for i in range(4)]
+        # the addresses of these arrays, read once (as PackedPoly.ptrs)
+        self.addrs = (self.ts.ctypes.data,) + tuple(a.ctypes.data for a in self.ptrs)
+
+
+#: the 8 possible ``use`` flag arrays of :func:`enclose` and their addresses, built once
+_FLAGS = {}
+
+
+def _flags(use):
+    key = np.asarray(use, dtype=np.bool_).tobytes()
+    hit = _FLAGS.get(key)
+    if hit is None:
+        arr = np.frombuffer(key, dtype=np.bool_).astype(np.intc)
+        hit = _FLAGS[key] = (arr, arr.ctypes.data)
+    return hit[1]
 
 
 def enclose(packed: PackedEnclosure, lo, hi, use, smear=None):
@@ -96,11 +111,9 @@ def enclose(packed: PackedEnclosure, lo, hi, use, smear=None):
     hi = np.ascontiguousarray(hi, dtype=np.float64)
     n = lo.shape[0]
     out = np.empty((2, n))
-    flags = np.ascontiguousarray(use, dtype=np.intc)
     base = out.ctypes.data
-    A, clo, chi, mp = packed.ptrs
-    rc = fn(n, lo.ctypes.data, hi.ctypes.data, packed.ts.ctypes.data, A.ctypes.data, clo.ctypes.data,
-            chi.ctypes.data, mp.ctypes.data, flags.ctypes.data, base, base + 8 * n,
+    ts, A, clo, chi, mp = packed.addrs
+    rc = fn(n, lo.ctypes.data, hi.ctypes.data, ts, A, clo, chi, mp, _flags(use), base, base + 8 * n,
             None if smear is None else smear.ctypes.data)
     if rc != 0:
         raise RuntimeError("natural_kernel: exponent above its limit")

@@ -25,13 +25,26 @@ import numpy as np
 
 from .exchange import T_INFEASIBLE
 from .family import Family, evaluate_rates
-from .lp import _scaled_rows, conic_data, solve_lp
+from .lp import NORMALISED_FAMILIES, _scaled_rows, conic_data, solve_lp
+from .warm_lp import WarmLP
 
 
 def _basic_support(fam: Family, X: np.ndarray, rows, delta: float) -> Optional[np.ndarray]:
     """Mask of the points of X whose LP rows (``rows`` = (T, Tdot, G) at X) carry a non-zero
-    multiplier in HiGHS' basic optimum, or None when HiGHS finds a positive margin or fails."""
+    multiplier in HiGHS' basic optimum, or None when HiGHS finds a positive margin or fails.
+
+    The dual simplex of highspy (:class:`.warm_lp.WarmLP`, one cold solve) where it takes the family,
+    else (columns normalised, or a HiGHS failure) scipy's HiGHS dual simplex on the same LP."""
     from scipy.optimize import linprog
+
+    if fam.name not in NORMALISED_FAMILIES and fam.basis.shape[1] > 0:
+        lp = WarmLP(fam, delta)
+        t, _, _ = lp.solve(rows)
+        if not t <= T_INFEASIBLE:
+            return None
+        mask = lp.support()
+        if mask is not None:
+            return mask
 
     scaled = _scaled_rows(fam, rows, None)
     nf = fam.basis.shape[1]
