@@ -17,7 +17,8 @@ import pytest
 from exo_verify.lyapunov import (candidates, family_infeasible_on, infeasible_states, prove_certificate,
                                  search_coefficients)
 from exo_verify.lyapunov.search.constraints import never_singular
-from exo_verify.lyapunov.search.family import margins, prepare_family
+from exo_verify.lyapunov.search.family import evaluate_rates, margins, prepare_family
+from exo_verify.lyapunov.search.infeasibility import no_margin
 from exo_verify.lyapunov.vdot import term_vdots
 from exo_verify.synthesis.region_map import map_job
 
@@ -32,6 +33,22 @@ def test_a_failed_search_leaves_few_states_that_carry_it():
     assert S is not None and 0 < S.shape[0] <= fam.basis.shape[1] + 1 < res.working.shape[0]
     infeasible, again = family_infeasible_on("dic", "gf6", NC, 1.0, S)
     assert infeasible and again.shape[0] <= S.shape[0]
+
+
+def test_both_ways_to_the_basic_support_give_states_without_margin(monkeypatch):
+    """highspy's dual simplex (the default for paper..gf6) and scipy's (normalised families) each
+    return a mask whose LP alone has no margin, of at most n_free + 1 points per vertex."""
+    from exo_verify.lyapunov.search import infeasibility
+
+    fam, res = search_coefficients("dic", "gf6", NC, 1.0)
+    k = [NC["k1"], NC["k2"], NC["k3"]]
+    rows = evaluate_rates(fam, res.working, k)
+    masks = [infeasibility._basic_support(fam, res.working, rows, 1.0)]
+    monkeypatch.setattr(infeasibility, "NORMALISED_FAMILIES", (fam.name,))
+    masks.append(infeasibility._basic_support(fam, res.working, rows, 1.0))
+    for mask in masks:
+        assert mask is not None and 0 < mask.sum() <= fam.basis.shape[1] + 1
+        assert no_margin(fam, tuple(r[mask] for r in rows), 1.0)
 
 
 def test_states_where_a_proven_certificate_holds_never_refute_it():

@@ -57,6 +57,13 @@ def test_valid_certificate_is_proven(valid_result):
     assert res.reason.startswith("proven by interval branch and bound")
 
 
+def test_a_proof_without_its_tree_is_the_same_proof(cert, valid_result):
+    bare = prove(cert["controller"], cert["gains"], cert["delta"], cert["terms"], cert["coefficients"], record=False)
+    assert bare.proven and bare.tree is None and valid_result.tree is not None
+    assert (bare.n_boxes, bare.v_min, bare.vdot_max) == (valid_result.n_boxes, valid_result.v_min,
+                                                         valid_result.vdot_max)
+
+
 def test_homogeneity_scaling_law_keeps_the_proof(cert):
     """(k1, k2, k3, delta) -> (L^(2/3) k1, L^(1/2) k2, L k3, L delta), V(e) -> V(e / L); L = 64 keeps
     everything exact (16, 8, 64) and the prover must agree."""
