@@ -37,7 +37,7 @@ def _run(gains, monkeypatch, **options):
 
 
 def test_the_map_searches_in_stages_unless_the_baseline_is_asked(monkeypatch):
-    assert FAST_SEARCH == {"staged": True, "lp": "highs", "refine": "stencil"}
+    assert FAST_SEARCH == {"staged": True, "lp": "highs", "refine": "stencil", "stage_grid_n": 18}
     assert fast_search_options() == FAST_SEARCH
     monkeypatch.setenv("EXO_VERIFY_UNSTAGED_MAP", "1")
     assert fast_search_options() == {}
@@ -77,3 +77,29 @@ def test_a_search_that_does_not_converge_leaves_the_point_to_verify_joint(monkey
                            working=np.zeros((0, 3)), lp_infeasible=infeasible)
         monkeypatch.setattr(lyapunov, "search_coefficients", lambda *a, **k: (fam, res))
         assert rm._fast_proof("dic", FEASIBLE, 1.0, "gf6")[0] == expected
+
+
+def test_a_coarse_first_stage_ends_on_the_fine_grid(monkeypatch):
+    """With ``stage_grid_n`` the rounds without refinement see the coarse grid only, and the round
+    that converges (with the refinement) sees the fine grid: the same final test.  An infeasible
+    ending rests on its LP alone, checked independently."""
+    sizes = []
+    real = exchange._violators
+
+    def seen(fam, k, delta, P, rows, t, w, most, starts, refiner=None):
+        sizes.append((P.shape[0], starts))
+        return real(fam, k, delta, P, rows, t, w, most, starts, refiner)
+
+    monkeypatch.setattr(exchange, "_violators", seen)
+    options = dict(staged=True, stage_grid_n=18)
+    fam, res, _ = _run(FEASIBLE, monkeypatch, **options)
+    fine = exchange.cube_grid("dic", 36, shift=0.0).shape[0] + 3000
+    coarse = exchange.cube_grid("dic", 18, shift=0.0).shape[0] + 3000
+    assert res.feasible and sizes[-1] == (fine, 8)
+    assert all(n == coarse for n, starts in sizes if starts == 0) and any(starts == 0 for _, starts in sizes)
+    assert_proven("dic", "gf6", FEASIBLE, fam, res)
+    sizes.clear()
+    fam, res, calls = _run(INFEASIBLE, monkeypatch, **options)
+    assert res.lp_infeasible and calls == [] and all(n == coarse for n, _ in sizes)
+    k = [INFEASIBLE["k1"], INFEASIBLE["k2"], INFEASIBLE["k3"]]
+    assert no_margin(fam, evaluate_rates(fam, res.working, k), 1.0)

@@ -31,11 +31,12 @@ from ..parallel import run_jobs
 CROSS_PROOF_FACTOR = 4
 
 #: options of the map's first search at a point (:func:`exo_verify.lyapunov.search.search`): in
-#: stages, its LP re-solved from the last round's basis (HiGHS), its worst states refined by the
-#: batched stencil instead of IPOPT;
+#: stages (the first stage on a grid of 18 steps, the fine grid of 36 from the switch to the
+#: refinement on), its LP re-solved from the last round's basis (HiGHS), its worst states refined
+#: by the batched stencil instead of IPOPT;
 #: ``EXO_VERIFY_UNSTAGED_MAP=1`` runs the default search instead (the benchmarks' baseline; read in
 #: each job, so it reaches worker processes however they are started)
-FAST_SEARCH = {"staged": True, "lp": "highs", "refine": "stencil"}
+FAST_SEARCH = {"staged": True, "lp": "highs", "refine": "stencil", "stage_grid_n": 18}
 
 #: the split rule of the map's interval proofs (:func:`exo_verify.lyapunov.proof.prove`): halve a box
 #: along the side where V and V-dot vary most (2-5x fewer boxes at the region's edge than the widest

@@ -170,7 +170,8 @@ def _violators(fam, k, delta, P, rows, t, w, add_per_round, local_starts, refine
 def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = None,
            fine_n: int = 36, max_rounds: int = 15, add_per_round: int = 60,
            local_starts: int = 8, n_random: int = 3000, seed: int = 1, adapt: int = 2,
-           staged: bool = False, lp: str = "clarabel", refine: str = "ipopt") -> SearchResult:
+           staged: bool = False, lp: str = "clarabel", refine: str = "ipopt",
+           stage_grid_n: Optional[int] = None) -> SearchResult:
     """LP + exchange loop for one gain set; see the module docstring.
 
     Each round: solve the LP on the working set; evaluate the fine grid and fresh random
@@ -184,7 +185,11 @@ def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = N
     ``lp``: "clarabel" (:func:`.lp.solve_lp`, every round from scratch) or "highs" (the same LP
     re-solved from the last round's basis, :class:`.warm_lp.WarmLP`: same optimal value, possibly
     another optimal vertex).  ``refine``: "ipopt" (:func:`local_worst`) or "stencil" (all worst
-    states at once by a shrinking stencil, :func:`.stencil.stencil_worst`).
+    states at once by a shrinking stencil, :func:`.stencil.stencil_worst`).  ``stage_grid_n`` (with
+    ``staged``): the rounds without refinement evaluate a grid of this many steps instead of the fine
+    one (its rates cost a fraction; a search ending "family infeasible" rests on its LP alone); the
+    round that switches to the refinement and every round after it use the fine grid, so a search
+    that converges has passed the same final test.
     """
     if lp not in ("clarabel", "highs"):
         raise ValueError(f"lp must be 'clarabel' or 'highs', not {lp!r}")
@@ -194,6 +199,7 @@ def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = N
     rng = np.random.default_rng(seed)
     X = initial_working_set(fam.controller) if working is None else working
     fine = cube_grid(fam.controller, fine_n, shift=0.0)
+    coarse = cube_grid(fam.controller, stage_grid_n, shift=0.0) if staged and stage_grid_n else fine
     cache = {}
 
     def rates(P, key=None):
@@ -230,13 +236,15 @@ def search(fam: Family, k, delta: float = 1.0, working: Optional[np.ndarray] = N
                         warm.reset()
                     adapt -= 1
                     continue
-        P = np.vstack([fine, random_face_points(fam.controller, n_random, rng)])
-        Tf, Tdf, Gf = rates(fine, "fine")
-        Tr, Tdr, Gr = rates(P[fine.shape[0]:])
-        rows = stacked.stack((Tf, Tdf, Gf), (Tr, Tdr, Gr))
+        rand = random_face_points(fam.controller, n_random, rng)
+        rand_rows = rates(rand)
+        grid = coarse if starts < local_starts else fine
+        P, rows = np.vstack([grid, rand]), stacked.stack(rates(grid, "fine" if grid is fine else "coarse"), rand_rows)
         new, worst_v, worst_vdot = _violators(fam, k, delta, P, rows, t, w, add_per_round, starts, refiner)
         if new.shape[0] == 0 and starts < local_starts:
             starts = local_starts
+            if grid is not fine:
+                P, rows = np.vstack([fine, rand]), stacked.stack(rates(fine, "fine"), rand_rows)
             new, worst_v, worst_vdot = _violators(fam, k, delta, P, rows, t, w, add_per_round, starts, refiner)
         if new.shape[0] == 0:
             return SearchResult(True, t, w, rnd, X.shape[0], "exchange loop converged", worst_v, worst_vdot,
