@@ -152,3 +152,38 @@ def test_chunked_rates_equal_a_plain_call():
     ref = fam.rates.map(X.shape[0])((X * fam.scale).T, np.tile([[3.0], [3.0], [1.5]], (1, 700)), 1.0)
     for a, b in zip(got, ref):
         assert np.array_equal(a, np.array(b).T)
+
+
+@needs_kernel
+def test_compiled_bounds_of_a_batch_are_bit_identical():
+    """Evaluator.bounds in one compiled call (every group of side signs and contacts at once) against
+    the group-by-group enclosures, compiled and numpy, on random boxes of the section's faces (some
+    touching the coordinate planes, some flat), with the smear measure."""
+    from exo_verify.lyapunov.certify import search_certificate
+    from exo_verify.lyapunov.proof.enclosure import Evaluator
+    from exo_verify.lyapunov.proof.field import derive
+
+    gains = {"k1": 28.5, "k2": 20.2, "k3": 25.3}
+    cs = search_certificate("dic", "gf5", gains, 1.0)
+    ev = Evaluator(derive("dic", gains, 1.0, list(cs.terms), list(cs.coefficients)))
+    rng = np.random.default_rng(5)
+    n = 500
+    lo = rng.uniform(0, 1, (n, 3)) * (rng.random((n, 3)) > 0.25)
+    hi = np.minimum(lo + rng.uniform(0, 0.3, (n, 3)) * (rng.random((n, 3)) > 0.1), 1.0)
+    face = rng.integers(0, 3, n)
+    lo[np.arange(n), face] = hi[np.arange(n), face] = 1.0
+    signs = rng.choice([-1, 1], (n, 3))
+    outs = []
+    for how in ("compiled", "groups", "numpy"):
+        sm = np.zeros((n, 3))
+        if how == "numpy":
+            natural_c.use_numpy(True)
+        try:
+            got = ev.compiled_bounds(lo, hi, signs, sm) if how == "compiled" else ev.group_bounds(lo, hi, signs, sm)
+        finally:
+            natural_c.use_numpy(False)
+        outs.append((got, sm))
+    (c, cs_), (g, gs), (u, us) = outs
+    for a, b in ((c, g), (c, u)):
+        assert _same(a[0], b[0]) and _same(a[1], b[1])
+    assert _same(cs_, gs) and _same(cs_, us) and (cs_ > 0).any()

@@ -119,14 +119,20 @@ class IntervalPoly:
         max |enclosure of dP/du_j| * w_j, the measure of the smear split rule
         (:func:`.branch_and_bound.search_section`)."""
         if self.A and natural_c.kernel() is not None:
-            if self._enclosure is None:
-                ds = [self.derivative(j) for j in range(3)]
-                self._enclosure = natural_c.PackedEnclosure([self.packed()] + [d.packed() for d in ds])
-                self._has_deriv = np.array([bool(d.A) for d in ds])
+            self.packed_enclosure()
             if self._enclosure.fits:
                 use = self._has_deriv & ((hi - lo) > 0).any(axis=0)
                 return natural_c.enclose(self._enclosure, lo, hi, use, smear)
         return self.enclose_numpy(lo, hi, smear)
+
+    def packed_enclosure(self) -> "natural_c.PackedEnclosure":
+        """This polynomial and its three derivatives packed for the compiled kernel (built once);
+        ``self._has_deriv`` says which derivatives have terms."""
+        if self._enclosure is None:
+            ds = [self.derivative(j) for j in range(3)]
+            self._enclosure = natural_c.PackedEnclosure([self.packed()] + [d.packed() for d in ds])
+            self._has_deriv = np.array([bool(d.A) for d in ds])
+        return self._enclosure
 
     def enclose_numpy(self, lo, hi, smear=None):
         """:meth:`enclose` by numpy operations (each natural extension still compiled when it can be)."""
@@ -160,6 +166,9 @@ class Evaluator:
         self.zero_sign = [any(par[j] and A[j] == 0 for A, par, _, _ in d.nominal + d.g) for j in range(3)]
         self.has_sigma = any(ps for _, _, ps, _ in d.nominal)
         self._cache = {}
+        self._groups = {}                 # (side signs, contact flags) -> table indices, or None
+        self._table = natural_c.BoundsTable()
+        self._index = {}                  # id of a polynomial of the cache -> its table index
 
     def poly(self, kind, s, t, sigma, pm=1) -> IntervalPoly:
         """V (``kind`` "V") or P+- = nominal V-dot + pm Delta dV/de3 ("W") with the signs fixed:
@@ -182,7 +191,52 @@ class Evaluator:
         """(lower bound of V, upper bound of worst V-dot) for boxes in u with side signs (N x 3).
 
         ``smear``: None, or an (N, 3) array that receives, per box and coordinate, the largest
-        max |dP/du_j| * w_j over V and every W polynomial of the box (:meth:`IntervalPoly.enclose`)."""
+        max |dP/du_j| * w_j over V and every W polynomial of the box (:meth:`IntervalPoly.enclose`).
+        One compiled call for the whole batch when the kernel takes every polynomial
+        (:meth:`compiled_bounds`, the same operations in the same order), else one enclosure per
+        polynomial and group of boxes (:meth:`group_bounds`)."""
+        fast = self.compiled_bounds(lo, hi, signs, smear)
+        return fast if fast is not None else self.group_bounds(lo, hi, signs, smear)
+
+    def compiled_bounds(self, lo, hi, signs, smear=None):
+        """:meth:`bounds` by one call of ``exo_bounds`` (:func:`.natural_c.bounds`), or None when the
+        kernel is unavailable or a polynomial of the batch is empty or beyond its exponent limit."""
+        if natural_c.kernel() is None or lo.shape[0] == 0:
+            return None
+        touch = lo == 0.0
+        code = ((signs > 0).astype(np.int64) * np.array([1, 2, 4])).sum(1) \
+            + (touch.astype(np.int64) * np.array([8, 16, 32])).sum(1)
+        uniq, at, grp = np.unique(code, return_index=True, return_inverse=True)
+        members, first, count = [], [], []
+        for i in at:
+            key = (tuple(int(x) for x in signs[i]), tuple(bool(x) for x in touch[i]))
+            if key not in self._groups:
+                self._groups[key] = self._register(*key)
+            ids = self._groups[key]
+            if ids is None:
+                return None
+            first.append(len(members))
+            count.append(len(ids))
+            members.extend(ids)
+        sm = None if smear is None else np.zeros((lo.shape[0], 3))
+        vlo, wup = natural_c.bounds(self._table, lo, hi, grp.reshape(-1), first, count, members, sm)
+        if smear is not None:
+            smear[:] = sm
+        return vlo, wup
+
+    def _register(self, s, touch):
+        """Table indices of a group's polynomials (V, then W over its sign assignments), or None."""
+        polys = [self.poly("V", s, s, 1)] + [self.poly("W", s, t, sg, pm) for t, sg in self.combos(s, touch)
+                                              for pm in (1, -1)]
+        if any(not p.A or not p.packed_enclosure().fits for p in polys):
+            return None
+        for p in polys:
+            if id(p) not in self._index:
+                self._index[id(p)] = self._table.add(p.packed_enclosure(), p._has_deriv)
+        return [self._index[id(p)] for p in polys]
+
+    def group_bounds(self, lo, hi, signs, smear=None):
+        """:meth:`bounds` group by group, one :meth:`IntervalPoly.enclose` per polynomial."""
         n = lo.shape[0]
         vlo = np.empty(n)
         wup = np.empty(n)

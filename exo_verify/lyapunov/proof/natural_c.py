@@ -39,6 +39,11 @@ def _build():
     enc.restype = ctypes.c_int
     enc.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * 11
     _STATE["enclose"] = enc
+    bnd = dll.exo_bounds
+    bnd.restype = ctypes.c_int
+    bnd.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long] + \
+        [ctypes.c_void_p] * 13
+    _STATE["bounds"] = bnd
     return fn
 
 
@@ -133,3 +138,53 @@ def natural(fn, packed: PackedPoly, lo, hi):
     if rc != 0:
         raise RuntimeError("natural_kernel: exponent above its limit")
     return out_lo, out_hi
+
+
+class BoundsTable:
+    """The packed polynomials one :class:`~.enclosure.Evaluator` has handed to ``exo_bounds``
+    (:func:`bounds`), as the flat arrays of addresses the kernel reads."""
+
+    def __init__(self):
+        self.packed, self.has = [], []
+        self._arrays = None
+
+    def add(self, packed: PackedEnclosure, has_deriv) -> int:
+        """Index of a polynomial (with its derivatives) in the table."""
+        self.packed.append(packed)
+        self.has.extend(int(bool(h)) for h in has_deriv)
+        self._arrays = None
+        return len(self.packed) - 1
+
+    def arrays(self):
+        if self._arrays is None:
+            ts = np.ascontiguousarray(np.concatenate([p.ts for p in self.packed]), dtype=np.int64)
+            ptrs = [np.ascontiguousarray(np.concatenate([p.ptrs[i] for p in self.packed]), dtype=np.uintp)
+                    for i in range(4)]
+            has = np.ascontiguousarray(self.has, dtype=np.intc)
+            keep = (ts, *ptrs, has)
+            self._arrays = (keep, tuple(a.ctypes.data for a in keep))
+        return self._arrays[1]
+
+
+def bounds(table: BoundsTable, lo, hi, grp, first, count, members, smear=None):
+    """(lower end of V, upper end of the worst W) on boxes lo, hi (N x 3) by ``exo_bounds`` in one
+    call: box i is in group ``grp[i]``, whose polynomials are ``members[first[g]:first[g] +
+    count[g]]`` (indices of ``table``, V first); ``smear``: None or a zeroed C-contiguous (N, 3)
+    float64 array updated as by :meth:`~.enclosure.IntervalPoly.enclose`."""
+    fn = _STATE.get("bounds")
+    lo = np.ascontiguousarray(lo, dtype=np.float64)
+    hi = np.ascontiguousarray(hi, dtype=np.float64)
+    grp = np.ascontiguousarray(grp, dtype=np.int64)
+    first = np.ascontiguousarray(first, dtype=np.int64)
+    count = np.ascontiguousarray(count, dtype=np.int64)
+    members = np.ascontiguousarray(members, dtype=np.int64)
+    n, n_groups = lo.shape[0], first.shape[0]
+    out = np.empty((2, n))
+    work = np.empty(3 * n_groups, dtype=np.intc)
+    base = out.ctypes.data
+    rc = fn(n, lo.ctypes.data, hi.ctypes.data, grp.ctypes.data, n_groups, first.ctypes.data, count.ctypes.data,
+            members.ctypes.data, *table.arrays(), work.ctypes.data, base, base + 8 * n,
+            None if smear is None else smear.ctypes.data)
+    if rc != 0:
+        raise RuntimeError("natural_kernel: exponent above its limit")
+    return out[0], out[1]

@@ -96,50 +96,108 @@ static double npmin(double a, double b) { return isnan(a) ? a : (a < b ? a : b);
 #define cmax npmax
 #define cmin npmin
 
-/* IntervalPoly.enclose on n boxes: the natural extension of the polynomial intersected with its
- * mean-value form about the box centre, the same operations in the same order as the numpy
- * path.  polys: 4 packed polynomials (the polynomial, then its derivatives in u1, u2, u3), each
- * as (t, A, clo, chi, maxpow) in the arrays ts, As, clos, chis, maxpows; use[j] != 0 when the
- * derivative in u_j enters (some box of the batch has width in u_j and the derivative has terms).
- * smear: NULL, or n x 3 row-major; where the derivative in u_j enters and the box has width w_j > 0,
- * smear[i][j] becomes npmax(smear[i][j], npmax(|d_lo|, |d_hi|) * w_j) (the split rule's measure,
- * the same operations as IntervalPoly.enclose_numpy).
+/* IntervalPoly.enclose on one box l, h: the natural extension of the polynomial intersected with
+ * its mean-value form about the box centre, the same operations in the same order as the numpy
+ * path.  The polynomial and its derivatives in u1, u2, u3: (t, A, clo, chi, maxpow) at index 0..3 of
+ * ts, As, clos, chis, maxpows; use[j] != 0 when the derivative in u_j enters; smear: NULL or 3
+ * values, where the derivative in u_j enters and the box has width w_j > 0 smear[j] becomes
+ * npmax(smear[j], npmax(|d_lo|, |d_hi|) * w_j) (the split rule's measure). */
+static void enc_box(const double *l, const double *h, const long *ts, const int *const *As,
+                    const double *const *clos, const double *const *chis, const int *const *maxpows,
+                    const int *use, double *o_lo, double *o_hi, double *smear)
+{
+    double nat_lo, nat_hi, mv_lo, mv_hi, mid[3];
+    int j;
+    nat_box(l, h, ts[0], As[0], clos[0], chis[0], maxpows[0], &nat_lo, &nat_hi);
+    for (j = 0; j < 3; ++j) {
+        double width = h[j] - l[j];
+        mid[j] = cmin(cmax(l[j] + 0.5 * width, l[j]), h[j]);
+    }
+    nat_box(mid, mid, ts[0], As[0], clos[0], chis[0], maxpows[0], &mv_lo, &mv_hi);
+    for (j = 0; j < 3; ++j) {
+        double d_lo, d_hi, w_lo, w_hi, p0, p1, p2, p3, hl, hh;
+        if (!use[j]) continue;
+        nat_box(l, h, ts[j + 1], As[j + 1], clos[j + 1], chis[j + 1], maxpows[j + 1], &d_lo, &d_hi);
+        w_lo = dn(l[j] - mid[j]);
+        w_hi = upw(h[j] - mid[j]);
+        p0 = d_lo * w_lo; p1 = d_lo * w_hi; p2 = d_hi * w_lo; p3 = d_hi * w_hi;
+        hl = npmin(npmin(p0, p1), npmin(p2, p3));
+        hh = npmax(npmax(p0, p1), npmax(p2, p3));
+        mv_lo = dn(mv_lo + dn(hl));
+        mv_hi = upw(mv_hi + upw(hh));
+        if (smear && h[j] - l[j] > 0.0) {
+            double m = npmax(fabs(d_lo), fabs(d_hi)) * (h[j] - l[j]);
+            smear[j] = npmax(smear[j], m);
+        }
+    }
+    *o_lo = npmax(nat_lo, mv_lo);
+    *o_hi = npmin(nat_hi, mv_hi);
+}
+
+static int polys_ok(const int *const *maxpows, const int *use)
+{
+    int q;
+    for (q = 0; q < 4; ++q)
+        if ((q == 0 || use[q - 1]) && !pow_ok(maxpows[q])) return -1;
+    return 0;
+}
+
+/* IntervalPoly.enclose on n boxes (lo, hi: n x 3 row-major), see enc_box; smear: NULL or n x 3.
  * Returns 0, or -1 when an exponent exceeds MAXPOW. */
 int exo_enclose(long n, const double *lo, const double *hi, const long *ts, const int *const *As,
                 const double *const *clos, const double *const *chis, const int *const *maxpows,
                 const int *use, double *out_lo, double *out_hi, double *smear)
 {
     long i;
-    int j, q;
-    for (q = 0; q < 4; ++q)
-        if ((q == 0 || use[q - 1]) && !pow_ok(maxpows[q])) return -1;
+    if (polys_ok(maxpows, use)) return -1;
+    for (i = 0; i < n; ++i)
+        enc_box(lo + 3 * i, hi + 3 * i, ts, As, clos, chis, maxpows, use, out_lo + i, out_hi + i,
+                smear ? smear + 3 * i : NULL);
+    return 0;
+}
+
+/* Evaluator.bounds on n boxes in one call: box i belongs to group grp[i]; group g evaluates the
+ * polynomials list[first[g]], ..., list[first[g] + count[g] - 1], the first being V and the others
+ * the W polynomials.  Polynomial q is packed as exo_enclose's arguments at ts + 4q, As + 4q, ...,
+ * has[3q..3q+2] (whether each derivative has terms).  As in the per-group numpy path, the
+ * derivative in u_j of a polynomial enters for the boxes of a group when it has terms and some box
+ * of the group has width in u_j.  Out: vlo[i] (lower end of V), wup[i] (numpy.maximum of -inf and
+ * the W polynomials' upper ends, in list order), smear (NULL or n x 3, zeroed by the caller).
+ * work: 3 * n_groups ints.  Returns 0, or -1 when an exponent exceeds MAXPOW. */
+int exo_bounds(long n, const double *lo, const double *hi, const long *grp, long n_groups,
+               const long *first, const long *count, const long *list, const long *ts,
+               const int *const *As, const double *const *clos, const double *const *chis,
+               const int *const *maxpows, const int *has, int *work, double *vlo, double *wup,
+               double *smear)
+{
+    long i, g, k;
+    int j;
+    memset(work, 0, sizeof(int) * 3 * n_groups);
+    for (i = 0; i < n; ++i)
+        for (j = 0; j < 3; ++j)
+            if (hi[3 * i + j] - lo[3 * i + j] > 0.0) work[3 * grp[i] + j] = 1;
+    for (g = 0; g < n_groups; ++g)
+        for (k = first[g]; k < first[g] + count[g]; ++k) {
+            long q = list[k];
+            int use[3];
+            for (j = 0; j < 3; ++j) use[j] = has[3 * q + j] && work[3 * g + j];
+            if (polys_ok(maxpows + 4 * q, use)) return -1;
+        }
     for (i = 0; i < n; ++i) {
         const double *l = lo + 3 * i, *h = hi + 3 * i;
-        double nat_lo, nat_hi, mv_lo, mv_hi, mid[3];
-        nat_box(l, h, ts[0], As[0], clos[0], chis[0], maxpows[0], &nat_lo, &nat_hi);
-        for (j = 0; j < 3; ++j) {
-            double width = h[j] - l[j];
-            mid[j] = cmin(cmax(l[j] + 0.5 * width, l[j]), h[j]);
+        double *sm = smear ? smear + 3 * i : NULL;
+        double best = -INFINITY, e_lo, e_hi;
+        g = grp[i];
+        for (k = first[g]; k < first[g] + count[g]; ++k) {
+            long q = list[k];
+            int use[3];
+            for (j = 0; j < 3; ++j) use[j] = has[3 * q + j] && work[3 * g + j];
+            enc_box(l, h, ts + 4 * q, As + 4 * q, clos + 4 * q, chis + 4 * q, maxpows + 4 * q, use,
+                    &e_lo, &e_hi, sm);
+            if (k == first[g]) vlo[i] = e_lo;
+            else best = npmax(best, e_hi);
         }
-        nat_box(mid, mid, ts[0], As[0], clos[0], chis[0], maxpows[0], &mv_lo, &mv_hi);
-        for (j = 0; j < 3; ++j) {
-            double d_lo, d_hi, w_lo, w_hi, p0, p1, p2, p3, hl, hh;
-            if (!use[j]) continue;
-            nat_box(l, h, ts[j + 1], As[j + 1], clos[j + 1], chis[j + 1], maxpows[j + 1], &d_lo, &d_hi);
-            w_lo = dn(l[j] - mid[j]);
-            w_hi = upw(h[j] - mid[j]);
-            p0 = d_lo * w_lo; p1 = d_lo * w_hi; p2 = d_hi * w_lo; p3 = d_hi * w_hi;
-            hl = npmin(npmin(p0, p1), npmin(p2, p3));
-            hh = npmax(npmax(p0, p1), npmax(p2, p3));
-            mv_lo = dn(mv_lo + dn(hl));
-            mv_hi = upw(mv_hi + upw(hh));
-            if (smear && h[j] - l[j] > 0.0) {
-                double m = npmax(fabs(d_lo), fabs(d_hi)) * (h[j] - l[j]);
-                smear[3 * i + j] = npmax(smear[3 * i + j], m);
-            }
-        }
-        out_lo[i] = npmax(nat_lo, mv_lo);
-        out_hi[i] = npmin(nat_hi, mv_hi);
+        wup[i] = best;
     }
     return 0;
 }
