@@ -95,3 +95,23 @@ def test_a_map_point_with_a_neighbours_states_keeps_its_verdict(gains, verdict):
     proof, _ = prove_certificate("dic", gains, 1.0, given["terms"], given["coefficients"]) if verdict == "proven" \
         else (None, None)
     assert verdict != "proven" or proof.proven
+
+
+def test_the_sample_precheck_answers_as_the_whole_grid_does():
+    """violated_at_samples (every 8th grid point first, then the rest) gives the answer of one pass
+    over the whole grid, at the certificate's own gains (no violation) and at others."""
+    from exo_verify.lyapunov import exact_coefficients, violated_at_samples
+    from exo_verify.lyapunov.certify import SAMPLE_STEPS, _violated
+    from exo_verify.lyapunov.search.sampling import cube_grid
+
+    fam_n, res = search_coefficients("dic", "gf6", PROVEN, 1.0)
+    coeffs, _, _ = exact_coefficients("dic", "gf6", fam_n.terms, PROVEN, 1.0, fam_n, res.w)
+    w = np.array([float(c) for c in coeffs])
+    answers = []
+    for f1, f2 in ((1.0, 1.0), (1.1, 1.0), (0.8, 1.25), (0.4, 1.0), (0.2, 2.0), (3.0, 0.5)):
+        g = dict(PROVEN, k1=PROVEN["k1"] * f1, k2=PROVEN["k2"] * f2)
+        fam = prepare_family("dic", "gf6", g, fam_n.terms)
+        whole = _violated(evaluate_rates(fam, cube_grid("dic", SAMPLE_STEPS), [g["k1"], g["k2"], g["k3"]]), w, 1.0)
+        assert violated_at_samples("dic", "gf6", g, 1.0, fam_n.terms, coeffs) == whole
+        answers.append(whole)
+    assert answers[0] is False and any(answers)

@@ -109,7 +109,23 @@ def violated_at_samples(controller: str, family: str, gains: dict, delta: float,
 
     fam = prepare_family(controller, family, gains, terms)
     w = np.array([float(c) for c in coeffs])
-    T, Td, G = evaluate_rates(fam, cube_grid(controller, SAMPLE_STEPS), [gains["k1"], gains["k2"], gains["k3"]])
+    k = [gains["k1"], gains["k2"], gains["k3"]]
+    grid = cube_grid(controller, SAMPLE_STEPS)
+    first = np.zeros(grid.shape[0], dtype=bool)
+    first[::SAMPLE_STRIDE] = True
+    # every SAMPLE_STRIDE-th point first: most certificates that fail here fail there already, and
+    # the answer is the same as the whole grid's (any point of it violating)
+    return any(_violated(evaluate_rates(fam, grid[part], k), w, delta) for part in (first, ~first))
+
+
+#: stride of the first pass of :func:`violated_at_samples` over its grid
+SAMPLE_STRIDE = 8
+
+
+def _violated(rates, w, delta) -> bool:
+    """V < 0 or worst-case V-dot > 0 at one of the points of ``rates`` = (T, Tdot, G), beyond 1e-9 of
+    the terms' summed magnitudes there."""
+    T, Td, G = rates
     V, W = T @ w, Td @ w + delta * np.abs(G @ w)
     aw = np.abs(w)
     tol_v, tol_w = 1e-9 * (np.abs(T) @ aw), 1e-9 * (np.abs(Td) @ aw + delta * (np.abs(G) @ aw))
