@@ -43,9 +43,9 @@ def test_both_ways_to_the_basic_support_give_states_without_margin(monkeypatch):
     fam, res = search_coefficients("dic", "gf6", NC, 1.0)
     k = [NC["k1"], NC["k2"], NC["k3"]]
     rows = evaluate_rates(fam, res.working, k)
-    masks = [infeasibility._basic_support(fam, res.working, rows, 1.0)]
+    masks = [infeasibility.basic_support(fam, res.working, rows, 1.0)]
     monkeypatch.setattr(infeasibility, "NORMALISED_FAMILIES", (fam.name,))
-    masks.append(infeasibility._basic_support(fam, res.working, rows, 1.0))
+    masks.append(infeasibility.basic_support(fam, res.working, rows, 1.0))
     for mask in masks:
         assert mask is not None and 0 < mask.sum() <= fam.basis.shape[1] + 1
         assert no_margin(fam, tuple(r[mask] for r in rows), 1.0)
@@ -101,8 +101,14 @@ def test_the_sample_precheck_answers_as_the_whole_grid_does():
     """violated_at_samples (every 8th grid point first, then the rest) gives the answer of one pass
     over the whole grid, at the certificate's own gains (no violation) and at others."""
     from exo_verify.lyapunov import exact_coefficients, violated_at_samples
-    from exo_verify.lyapunov.certify import SAMPLE_STEPS, _violated
+    from exo_verify.lyapunov.certify import SAMPLE_STEPS
     from exo_verify.lyapunov.search.sampling import cube_grid
+
+    def whole_grid(g):          # one pass over every point, written out here
+        fam = prepare_family("dic", "gf6", g, fam_n.terms)
+        T, Td, G = evaluate_rates(fam, cube_grid("dic", SAMPLE_STEPS), [g["k1"], g["k2"], g["k3"]])
+        V, W, aw = T @ w, Td @ w + np.abs(G @ w), np.abs(w)
+        return bool(np.any(V < -1e-9 * (np.abs(T) @ aw)) or np.any(W > 1e-9 * (np.abs(Td) @ aw + np.abs(G) @ aw)))
 
     fam_n, res = search_coefficients("dic", "gf6", PROVEN, 1.0)
     coeffs, _, _ = exact_coefficients("dic", "gf6", fam_n.terms, PROVEN, 1.0, fam_n, res.w)
@@ -110,8 +116,7 @@ def test_the_sample_precheck_answers_as_the_whole_grid_does():
     answers = []
     for f1, f2 in ((1.0, 1.0), (1.1, 1.0), (0.8, 1.25), (0.4, 1.0), (0.2, 2.0), (3.0, 0.5)):
         g = dict(PROVEN, k1=PROVEN["k1"] * f1, k2=PROVEN["k2"] * f2)
-        fam = prepare_family("dic", "gf6", g, fam_n.terms)
-        whole = _violated(evaluate_rates(fam, cube_grid("dic", SAMPLE_STEPS), [g["k1"], g["k2"], g["k3"]]), w, 1.0)
+        whole = whole_grid(g)
         assert violated_at_samples("dic", "gf6", g, 1.0, fam_n.terms, coeffs) == whole
         answers.append(whole)
     assert answers[0] is False and any(answers)

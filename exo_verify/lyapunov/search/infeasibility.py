@@ -29,7 +29,7 @@ from .lp import NORMALISED_FAMILIES, _scaled_rows, conic_data, solve_lp
 from .warm_lp import WarmLP
 
 
-def _basic_support(fam: Family, X: np.ndarray, rows, delta: float) -> Optional[np.ndarray]:
+def basic_support(fam: Family, X: np.ndarray, rows, delta: float) -> Optional[np.ndarray]:
     """Mask of the points of X whose LP rows (``rows`` = (T, Tdot, G) at X) carry a non-zero
     multiplier in HiGHS' basic optimum, or None when HiGHS finds a positive margin or fails.
 
@@ -73,7 +73,7 @@ def infeasible_points(fam: Family, k, delta: float, X: np.ndarray, checked: bool
     rows = evaluate_rates(fam, X, k) if rows is None else rows
     if not checked and not no_margin(fam, rows, delta):
         return None
-    mask = _basic_support(fam, X, rows, delta) if support is None else support
+    mask = basic_support(fam, X, rows, delta) if support is None else support
     if mask is not None and mask.any() and no_margin(fam, tuple(r[mask] for r in rows), delta):
         return X[mask] * fam.scale
     return None
