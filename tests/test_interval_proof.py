@@ -222,3 +222,19 @@ def test_proven_certificates_pass_an_independent_dense_check(cert, sta_cert, whi
     w = np.maximum(np.array(fW.map(n)(e, s, d * np.ones((1, n)))).ravel(),
                    np.array(fW.map(n)(e, s, -d * np.ones((1, n)))).ravel())
     assert v.min() > 0 and w.max() < 0
+
+
+def test_verify_joint_proves_with_either_split_rule():
+    """verify_joint's ``split`` reaches the proof: the same certificate, proven both ways, the smear
+    rule on fewer boxes, and a rule it does not know is an InputError."""
+    from exo_verify.lyapunov import verify_joint
+
+    gains = {"k1": 28.5, "k2": 20.2, "k3": 25.3}
+    kw = dict(bisect=False, paper=False, refute_sim=False)
+    widest = verify_joint("dic", gains, 1.0, 3, "gf5", **kw)
+    smear = verify_joint("dic", gains, 1.0, 3, "gf5", split="smear", **kw)
+    assert widest.verdict == smear.verdict == "proven"
+    assert list(widest.coefficients) == list(smear.coefficients)
+    assert smear.proof.n_boxes < widest.proof.n_boxes
+    with pytest.raises(InputError):
+        verify_joint("dic", gains, 1.0, 3, "gf5", split="longest", **kw)

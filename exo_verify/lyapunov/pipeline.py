@@ -20,7 +20,7 @@ from typing import Callable, List, Optional
 
 import numpy as np
 
-from ..defaults import FAMILY_ORDER, LARGEST_DELTA_MAX_SEARCHES, LARGEST_DELTA_REL_TOL
+from ..defaults import FAMILY_ORDER, LARGEST_DELTA_MAX_SEARCHES, LARGEST_DELTA_REL_TOL, PROOF_SPLIT
 from .candidates import FAMILIES
 from .certify import prove_certificate, search_certificate, search_coefficients
 from .deltas import check_range
@@ -135,10 +135,10 @@ def _mark_proven(rep, origin: str = "") -> None:
                     f"margin {rep.proof.margin:.3g}, exact rational coefficients{origin}")
 
 
-def _prove(rep, budget, say) -> None:
+def _prove(rep, budget, say, split: str = PROOF_SPLIT) -> None:
     say(f"joint {rep.joint}: interval proof")
     rep.proof, rep.proof_note = prove_certificate(rep.controller, rep.gains, rep.delta, rep.terms,
-                                                  rep.coefficients, budget)
+                                                  rep.coefficients, budget, split)
     if rep.proof is not None and rep.proof.proven:
         _mark_proven(rep)
     else:
@@ -228,14 +228,15 @@ def _bracket(rep, fams, say) -> None:
 def verify_joint(controller: str, gains: dict, delta: float, joint: int = 1, family: str = "auto",
                  use_proof: bool = True, budget: ProofBudget = ProofBudget(), bisect: bool = True,
                  paper: bool = True, refute_sim: bool = True, bracket: bool = False,
-                 progress: Optional[Callable[[str], None]] = None, given=()) -> JointReport:
+                 progress: Optional[Callable[[str], None]] = None, given=(), split: str = PROOF_SPLIT) -> JointReport:
     """Verify one joint (gains k1, k2, k3 at Delta, rad/s^3); see :mod:`.report` for the verdicts.
 
     ``bisect``: the largest Delta of the search (numerical level); ``bracket`` (implies it): the
     proven and refuted ends of the Delta bracket (:mod:`.bracket`), which also decides the refutation.
     ``given``: certificates (family, terms, exact coefficients) proven first; the first one proven
     makes the joint "proven" without a search (synthesis hands over the scaled certificate of the
-    normalised gains this way).
+    normalised gains this way).  ``split``: the proof's split rule of the searched certificate
+    (:func:`exo_verify.lyapunov.proof.prove`; the certified-region map passes "smear").
     """
     t0 = time.perf_counter()
     say = progress or (lambda msg: None)
@@ -254,7 +255,7 @@ def verify_joint(controller: str, gains: dict, delta: float, joint: int = 1, fam
         _search_families(rep, fams, say)
     if rep.certified and use_proof:
         if rep.proof is None:           # a given certificate already carries its proof
-            _prove(rep, budget, say)
+            _prove(rep, budget, say, split)
     elif rep.certified:
         rep.proof_note = "interval proof not requested"
     if bracket:

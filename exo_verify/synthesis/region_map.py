@@ -175,7 +175,7 @@ def map_job(controller: str, k1: float, k2: float, k3: float, delta: float, fami
             dead[fam] = None if detail is None else detail.tolist()
             continue
         rep = verify_joint(controller, gains, delta, 1, fam, use_proof=use_proof,
-                           bisect=False, paper=False, refute_sim=False)
+                           bisect=False, paper=False, refute_sim=False, split=map_proof_split())
         if rep.verdict == "refuted":  # necessary condition
             return {"verdict": "refuted", "family": None}
         if rep.verdict == "proven":
