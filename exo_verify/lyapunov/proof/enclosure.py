@@ -24,7 +24,6 @@ from . import natural_c
 from .field import Derived
 
 
-
 def fold(xpoly: list, s, t, sigma, scale=Fraction(1), into=None) -> dict:
     """Fix the signs: dict A -> exact coefficient of prod u_j^A_j (u = |x|).
 
@@ -203,10 +202,8 @@ class Evaluator:
         kernel is unavailable or a polynomial of the batch is empty or beyond its exponent limit."""
         if natural_c.kernel() is None or lo.shape[0] == 0:
             return None
-        touch = lo == 0.0
-        code = ((signs > 0).astype(np.int64) * np.array([1, 2, 4])).sum(1) \
-            + (touch.astype(np.int64) * np.array([8, 16, 32])).sum(1)
-        uniq, at, grp = np.unique(code, return_index=True, return_inverse=True)
+        touch, code = group_codes(lo, signs)
+        _, at, grp = np.unique(code, return_index=True, return_inverse=True)
         members, first, count = [], [], []
         for i in at:
             key = (tuple(int(x) for x in signs[i]), tuple(bool(x) for x in touch[i]))
@@ -285,12 +282,19 @@ def sign_combos(s, touch, zero_sign, sw: int, has_sigma: bool) -> list:
     return [(t, sg) for t in product(*opts) for sg in sig]
 
 
-def sign_groups(lo, signs):
-    """Yield (indices, side signs, contact flags) of the groups of boxes (lower corners ``lo``,
-    side signs ``signs``, both N x 3) that share side signs and which coordinates touch 0."""
+def group_codes(lo, signs):
+    """(contact flags, group code) of boxes with lower corners ``lo`` and side signs ``signs`` (both
+    N x 3): boxes share a code when they share side signs and which coordinates touch 0."""
     touch = lo == 0.0
     code = ((signs > 0).astype(np.int64) * np.array([1, 2, 4])).sum(1) \
         + (touch.astype(np.int64) * np.array([8, 16, 32])).sum(1)
+    return touch, code
+
+
+def sign_groups(lo, signs):
+    """Yield (indices, side signs, contact flags) of the groups of boxes (lower corners ``lo``,
+    side signs ``signs``, both N x 3) of one :func:`group_codes` code."""
+    touch, code = group_codes(lo, signs)
     for c in np.unique(code):
         idx = np.nonzero(code == c)[0]
         yield idx, tuple(int(x) for x in signs[idx[0]]), tuple(bool(x) for x in touch[idx[0]])
