@@ -67,3 +67,102 @@ def run_jobs(fn: Callable, jobs: Iterable, executor: Optional[Executor] = None,
         if own:
             pool.shutdown(cancel_futures=True)
     return results
+
+
+class JobQueue:
+    """Jobs submitted one at a time and their results taken as they finish, on one set of workers kept
+    for a whole sequence of decisions (a gain synthesis decides what to certify next from what has
+    been certified so far).
+
+    The workers are a local pool of ``workers`` processes (default :func:`default_workers`), or the
+    given ``executor`` (e.g. Dask's), or, with one worker and no executor, this process: then a job
+    runs only when its result is asked for, oldest first.  :meth:`close` abandons the jobs still
+    running (a local pool's processes are terminated), so work started speculatively never delays
+    the caller.  Use it as a context manager.
+    """
+
+    def __init__(self, executor: Optional[Executor] = None, workers: Optional[int] = None):
+        import queue
+
+        self.capacity = workers or default_workers()
+        self._own = executor is None and self.capacity > 1
+        self._executor = ProcessPoolExecutor(self.capacity) if self._own else executor
+        self._finished: "queue.Queue" = queue.Queue()
+        self._waiting: list = []          # this process's jobs, not yet run (key, fn, args)
+        self.running = 0
+
+    def submit(self, key, fn: Callable, *args) -> None:
+        """Start ``fn(*args)``; its result comes back from :meth:`next_result` with ``key``."""
+        self.running += 1
+        if self._executor is None:
+            self._waiting.append((key, fn, args))
+            return
+        fut = self._executor.submit(fn, *args)
+        finished = self._finished           # abandon() replaces it: late results go nowhere
+        fut.add_done_callback(lambda f: finished.put((key, f)))
+
+    def next_result(self):
+        """(key, result) of the next job to finish (blocks); a job's exception is raised here."""
+        if self.running == 0:
+            raise RuntimeError("no job is running")
+        if self._waiting:
+            key, fn, args = self._waiting.pop(0)
+            self.running -= 1
+            return key, fn(*args)
+        key, fut = self._finished.get()
+        self.running -= 1
+        return key, fut.result()
+
+    def map(self, fn: Callable, jobs: Iterable, progress: Optional[Callable[[int, int], None]] = None) -> List:
+        """``[fn(*job) for job in jobs]`` on these workers, results in job order (the results of jobs
+        submitted before that finish meanwhile are dropped)."""
+        jobs = list(jobs)
+        tag = object()
+        for i, job in enumerate(jobs):
+            self.submit((tag, i), fn, *job)
+        results: List = [None] * len(jobs)
+        done = 0
+        while done < len(jobs):
+            key, res = self.next_result()
+            if isinstance(key, tuple) and len(key) == 2 and key[0] is tag:
+                results[key[1]] = res
+                done += 1
+                if progress:
+                    progress(done, len(jobs))
+        return results
+
+    def abandon(self) -> None:
+        """Drop the jobs still running (their results will not be asked for): a local pool whose
+        workers are busy with them is replaced by a fresh one, so the next jobs start at once."""
+        if self.running and self._own and self._executor is not None:
+            self._stop()
+            self._executor = ProcessPoolExecutor(self.capacity)
+        self._finished = type(self._finished)()
+        self._waiting.clear()
+        self.running = 0
+
+    def close(self) -> None:
+        """Abandon what is still running and release the workers."""
+        self._waiting.clear()
+        if self._own and self._executor is not None:
+            self._stop()
+            self._executor = None
+
+    def _stop(self) -> None:
+        pool = self._executor
+        procs = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        if self.running:
+            # the standard pool has no public way to stop a running job; its worker processes are
+            # terminated (the pool is discarded), else the caller would wait for work it abandoned
+            for proc in procs:
+                proc.terminate()
+        pool.shutdown(wait=True)
+        self.running = 0
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False

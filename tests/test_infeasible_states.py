@@ -1,5 +1,5 @@
 """States on which a family has no certificate, reused at neighbouring gains
-(exo_verify/lyapunov/search/infeasibility.py, the map's refuters in synthesis/region_map.py).
+(exo_verify/lyapunov/search/infeasibility.py, the map's refuters in synthesis/point_verdict.py).
 
 * a failed search's states are few (at most n_free + 1) and the LP on them alone has no margin;
 * soundness against an independent computation: on states where a proven certificate has V > 0
@@ -20,7 +20,7 @@ from exo_verify.lyapunov.search.constraints import never_singular
 from exo_verify.lyapunov.search.family import evaluate_rates, margins, prepare_family
 from exo_verify.lyapunov.search.infeasibility import no_margin
 from exo_verify.lyapunov.vdot import term_vdots
-from exo_verify.synthesis.region_map import map_job
+from exo_verify.synthesis.point_verdict import map_job
 
 NC = {"k1": 0.7837160139451262, "k2": 3.331511044689649, "k3": 2.0}       # not certified by gf6
 PROVEN = {"k1": 10.5, "k2": 8.0, "k3": 2.0}                                 # proven by gf6

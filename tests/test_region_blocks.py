@@ -99,7 +99,7 @@ def test_skipping_what_must_fail_keeps_the_verdicts_of_the_point_map(monkeypatch
     run; the verdicts and families are those of the map point by point."""
     import importlib
 
-    rm = importlib.import_module("exo_verify.synthesis.region_map")
+    rm = importlib.import_module("exo_verify.synthesis.point_verdict")
     monkeypatch.setenv("EXO_VERIFY_WORKERS", "1")          # in this process, so the calls can be counted
     calls = {"search": 0}
     fast = rm._fast_proof

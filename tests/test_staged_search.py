@@ -1,5 +1,5 @@
 """The staged search of the map's first search at a point (``search(..., staged=True)``,
-exo_verify/lyapunov/search/exchange.py; ``region_map.FAST_SEARCH``).
+exo_verify/lyapunov/search/exchange.py; ``point_verdict.FAST_SEARCH``).
 
 * where the family cannot certify the point, the staged search ends "family infeasible" as the
   full search does, without one IPOPT refinement, and an independent LP on its working set has no
@@ -15,7 +15,7 @@ import numpy as np
 import exo_verify.lyapunov.search.exchange as exchange
 from exo_verify.lyapunov.search.family import evaluate_rates, prepare_family
 from exo_verify.lyapunov.search.infeasibility import no_margin
-from exo_verify.synthesis.region_map import FAST_SEARCH, fast_search_options
+from exo_verify.synthesis.point_verdict import FAST_SEARCH, fast_search_options
 from search_checks import assert_proven
 
 INFEASIBLE = {"k1": 1.7208, "k2": 5.5012, "k3": 2.0}   # gf6 has no certificate here (4 rounds)
@@ -69,7 +69,7 @@ def test_a_search_that_does_not_converge_leaves_the_point_to_verify_joint(monkey
     import exo_verify.lyapunov as lyapunov
     from exo_verify.lyapunov.search.exchange import SearchResult
 
-    rm = importlib.import_module("exo_verify.synthesis.region_map")
+    rm = importlib.import_module("exo_verify.synthesis.point_verdict")
     fam = prepare_family("dic", "gf6", FEASIBLE)
     for infeasible, expected in ((False, "open"), (True, "infeasible")):
         res = SearchResult(False, 1e-3 if not infeasible else 0.0, np.zeros(len(fam.terms)), 15, 900,

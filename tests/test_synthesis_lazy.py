@@ -31,7 +31,7 @@ def _eager_choice(cands, default_model):
 
 
 @pytest.mark.slow
-def test_lazy_synthesis_chooses_what_certifying_everything_would(default_model):
+def test_lazy_synthesis_chooses_what_certifying_everything_would(default_model, monkeypatch):
     res = synthesise("dic", DELTAS, family="gf6", objective="torque", grid=GRID, model=default_model)
     grid = grid_candidates("dic", GRID)
     first = _eager_choice(grid, default_model)
@@ -44,3 +44,22 @@ def test_lazy_synthesis_chooses_what_certifying_everything_would(default_model):
     # every joint's evidence is the chosen certificate scaled by the law and proven at the joint's own gains
     assert all("given, not searched" in r.rests_on for r in res.reports)
     assert len(res.candidates) <= len(pool)
+    # what was certified ahead of time depends on the workers' speed; the choice and the record do not
+    monkeypatch.setenv("EXO_VERIFY_WORKERS", "1")
+    serial = synthesise("dic", DELTAS, family="gf6", objective="torque", grid=GRID, model=default_model)
+    assert serial.normalised == res.normalised and serial.notes == res.notes
+    assert serial.objective_values == res.objective_values
+    assert [c["gains"] for c in serial.candidates] == [c["gains"] for c in res.candidates]
+
+
+@pytest.mark.slow
+def test_a_candidate_proven_by_verify_joint_is_certified_by_the_synthesis():
+    """The synthesis certifies by the map's per-point procedure, which proves at least what
+    ``verify_joint`` with --family auto proves (and here, at Delta = 1, exactly that)."""
+    from exo_verify.lyapunov import verify_joint
+
+    for g in ({"k1": 2.0, "k2": 3.0, "k3": 1.5}, {"k1": 2.0, "k2": 1.5, "k3": 1.5}, {"k1": 8.0, "k2": 3.0, "k3": 2.5}):
+        rep = verify_joint("dic", g, 1.0, 1, "auto", use_proof=True, bisect=False, paper=False, refute_sim=False)
+        job = certify_job("dic", g["k1"], g["k2"], g["k3"], 1.0, "auto", "proof", False)
+        assert job["ok"] == (rep.verdict == "proven"), (g, rep.verdict, job["verdict"])
+        assert job["family"] == rep.family

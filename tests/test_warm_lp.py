@@ -6,7 +6,8 @@
 * the returned coefficients really reach the returned margin on the rows;
 * rows that are not the model's rows plus new ones (a rescaled family) make it build a new model;
 * for 3-STA too (a basis with singular constraints, so the box is on basis @ v);
-* a family whose LP rescales its columns (gf8) goes to Clarabel's LP unchanged;
+* a family whose LP rescales its columns (gf7, gf8) keeps its model while the scales change, with
+  Clarabel's margin and each round's own box; its search's certificate is proven;
 * in a search: the same ending as the Clarabel LP at a point gf6 cannot certify, and a proven
   certificate at a point it can.
 """
@@ -17,12 +18,13 @@ from search_checks import assert_proven
 
 from exo_verify.lyapunov.search.exchange import T_INFEASIBLE, search
 from exo_verify.lyapunov.search.family import evaluate_rates, prepare_family
-from exo_verify.lyapunov.search.lp import achieved_margin, solve_lp
+from exo_verify.lyapunov.search.lp import NORMALISED_FAMILIES, achieved_margin, column_scales, solve_lp
 from exo_verify.lyapunov.search.sampling import cube_grid, random_face_points
 from exo_verify.lyapunov.search.warm_lp import WarmLP
 
 INFEASIBLE = {"k1": 1.7208, "k2": 5.5012, "k3": 2.0}   # gf6 has no certificate here
 FEASIBLE = {"k1": 13.004, "k2": 5.501, "k3": 2.0}      # gf6 proves this point
+SYNTHESIS = {"k1": 2.5, "k2": 3.75, "k3": 1.5}         # a synthesis candidate only gf7 and gf8 prove
 
 
 def _grown(controller, family, gains, rounds=5, per_round=120, seed=3):
@@ -39,7 +41,8 @@ def _grown(controller, family, gains, rounds=5, per_round=120, seed=3):
 
 @pytest.mark.parametrize("controller,family,gains", [
     ("dic", "gf6", FEASIBLE), ("dic", "gf6", INFEASIBLE), ("dic", "gf4", FEASIBLE),
-    ("3sta", "gf6", {"k1": 6.0, "k2": 4.0, "k3": 2.0})])
+    ("3sta", "gf6", {"k1": 6.0, "k2": 4.0, "k3": 2.0}),
+    ("dic", "gf8", FEASIBLE), ("dic", "gf7", FEASIBLE), ("dic", "gf8", SYNTHESIS)])
 def test_warm_margin_is_clarabels_margin_on_a_growing_working_set(controller, family, gains):
     fam, k, sets = _grown(controller, family, gains)
     warm = WarmLP(fam, 1.0)
@@ -52,7 +55,12 @@ def test_warm_margin_is_clarabels_margin_on_a_growing_working_set(controller, fa
         assert np.allclose(w, fam.basis @ y)
         TB, DB, GB = (r @ fam.basis for r in rows)
         assert achieved_margin(TB, DB, GB, 1.0, y) >= t - 1e-8
-        assert np.max(np.abs(w)) <= 1 + 1e-8          # the box on w = basis @ y
+        if family in NORMALISED_FAMILIES:
+            # this round's box: each term's largest |V| on the working set at most 1 (lp.column_scales),
+            # though the scales changed every round and the model was kept
+            assert np.max(np.abs(column_scales(TB, DB) * y)) <= 1 + 1e-8
+        else:
+            assert np.max(np.abs(w)) <= 1 + 1e-8          # the box on w = basis @ y
     assert warm.rebuilds == 1, "every later round added rows to the first model"
 
 
@@ -67,12 +75,12 @@ def test_changed_rows_build_a_new_model():
     assert abs(t - solve_lp(fam, rows, 1.0)[0]) <= 1e-8
 
 
-def test_a_normalised_family_uses_clarabels_lp():
-    fam, k, sets = _grown("dic", "gf8", FEASIBLE, rounds=1)
-    rows = evaluate_rates(fam, sets[1], k)
-    t, w, _ = WarmLP(fam, 1.0).solve(rows)
-    t_ref, w_ref, _ = solve_lp(fam, rows, 1.0)
-    assert t == t_ref and np.array_equal(w, w_ref)
+def test_a_gf8_search_with_the_warm_lp_is_proven():
+    from exo_verify.synthesis.point_verdict import FAST_SEARCH
+
+    fam = prepare_family("dic", "gf8", SYNTHESIS)
+    res = search(fam, [SYNTHESIS["k1"], SYNTHESIS["k2"], SYNTHESIS["k3"]], 1.0, **FAST_SEARCH)
+    assert_proven("dic", "gf8", SYNTHESIS, fam, res)
 
 
 def test_search_with_the_warm_lp_ends_as_with_clarabel():

@@ -116,12 +116,12 @@ def _search_families(rep, fams, say) -> None:
                 break
 
 
-def _prove_given(rep, hints, budget, say) -> None:
+def _prove_given(rep, hints, budget, say, split: str = PROOF_SPLIT) -> None:
     """Prove given certificates (family, terms, exact coefficients) before any search; the first
     proven one is the joint's certificate (its proof is the whole evidence, no search is needed)."""
     for fam, terms, coeffs in hints:
         say(f"joint {rep.joint}: interval proof of the given {fam} coefficients")
-        proof, _ = prove_certificate(rep.controller, rep.gains, rep.delta, terms, coeffs, budget)
+        proof, _ = prove_certificate(rep.controller, rep.gains, rep.delta, terms, coeffs, budget, split)
         if proof is not None and proof.proven:
             rep.family, rep.terms, rep.coefficients, rep.proof = fam, list(terms), list(coeffs), proof
             rep.families_tried.append(fam)
@@ -235,8 +235,8 @@ def verify_joint(controller: str, gains: dict, delta: float, joint: int = 1, fam
     proven and refuted ends of the Delta bracket (:mod:`.bracket`), which also decides the refutation.
     ``given``: certificates (family, terms, exact coefficients) proven first; the first one proven
     makes the joint "proven" without a search (synthesis hands over the scaled certificate of the
-    normalised gains this way).  ``split``: the proof's split rule of the searched certificate
-    (:func:`exo_verify.lyapunov.proof.prove`; the certified-region map passes "smear").
+    normalised gains this way).  ``split``: the proofs' split rule (:func:`exo_verify.lyapunov.proof.prove`;
+    the certified-region map and gain synthesis pass "smear").
     """
     t0 = time.perf_counter()
     say = progress or (lambda msg: None)
@@ -250,7 +250,7 @@ def verify_joint(controller: str, gains: dict, delta: float, joint: int = 1, fam
         rep.paper = evaluate(controller, gains, delta)
     fams = families_for(family)
     if ok and use_proof and given:
-        _prove_given(rep, given, budget, say)
+        _prove_given(rep, given, budget, say, split)
     if ok and not rep.proven:
         _search_families(rep, fams, say)
     if rep.certified and use_proof:

@@ -35,7 +35,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..lyapunov import scaling
-from ..parallel import run_jobs
+from ..parallel import JobQueue
 from .certify_jobs import LazyCertifier, certify_all, certify_job, level_ok  # noqa: F401 (public here too)
 
 #: coarse grid of normalised gains (Delta = 1)
@@ -110,7 +110,19 @@ def _simulate_candidates(controller, certified, deltas, objective, model, durati
         values.append(np.where(np.isfinite(v), v, np.inf))
         if progress:
             progress(i + 1, len(certified))
-    return np.array(values)
+    return np.array(values).reshape(len(certified), len(deltas))
+
+
+def _simulate_on(queue, controller, cands, deltas, objective, model, duration, progress):
+    """:func:`_simulate_candidates` split into one chunk per worker of ``queue`` (rows in order)."""
+    n = max(1, min(queue.capacity, len(cands)))
+    chunks = [cands[i::n] for i in range(n)]
+    rows = queue.map(_simulate_candidates, [(controller, c, deltas, objective, model, duration, None) for c in chunks],
+                     progress and (lambda done, total: progress(done * len(cands) // total, len(cands))))
+    out = np.empty((len(cands), len(deltas)))
+    for i, r in enumerate(rows):
+        out[i::n] = r
+    return out
 
 
 def _neighbours(c: dict) -> List[dict]:
@@ -146,16 +158,19 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
     deltas = np.asarray(deltas, float)
     joints = list(joints or range(1, len(deltas) + 1))
     cands = grid_candidates(controller, grid)
-    if objective == "margin":
-        chosen, values, results, notes = _by_margin(controller, cands, joints, family, require, executor, say, bar)
-    else:
-        chosen, values, results, notes = _by_simulation(controller, cands, deltas, joints, family, require, objective,
-                                                        model, duration, executor, say, bar)
-    normalised = [c["gains"] for c in chosen]
-    per_joint = [_scaled(controller, c, deltas[j - 1]) for c, j in zip(normalised, joints)]
-    gains = {k: np.array([g[k] for g in per_joint]) for k in ("k1", "k2", "k3")}
-    say("verifying the chosen gains at each joint's Delta")
-    reports = final_reports(controller, gains, deltas[np.array(joints) - 1], joints, chosen, require, executor)
+    with JobQueue(executor) as queue:       # one set of workers for every stage
+        if objective == "margin":
+            chosen, values, results, notes = _by_margin(controller, cands, joints, family, require, queue, say, bar)
+            lazy = None
+        else:
+            chosen, values, results, notes, lazy = _by_simulation(controller, cands, deltas, joints, family, require,
+                                                                  objective, model, duration, queue, say, bar)
+        normalised = [c["gains"] for c in chosen]
+        per_joint = [_scaled(controller, c, deltas[j - 1]) for c, j in zip(normalised, joints)]
+        gains = {k: np.array([g[k] for g in per_joint]) for k in ("k1", "k2", "k3")}
+        say("verifying the chosen gains at each joint's Delta")
+        reports = final_reports(controller, gains, deltas[np.array(joints) - 1], joints, chosen, require, queue,
+                                lazy)
     bad = [f"{r.joint} ({r.verdict})" for r in reports if not level_ok(r.verdict, require)]
     if bad:
         raise SynthesisFailed(f"the chosen gains of joint(s) {', '.join(bad)} did not reach '{require}' when "
@@ -169,10 +184,10 @@ def _none_certified(n, family, require):
                            f"with family {family}; try --family gf6 or --require numeric")
 
 
-def _by_margin(controller, cands, joints, family, require, executor, say, bar):
+def _by_margin(controller, cands, joints, family, require, queue, say, bar):
     """Every candidate certified (with its largest Delta); the one with the largest for every joint."""
     say(f"certifying {len(cands)} normalised candidates at Delta = 1 ({family}, require {require})")
-    results = certify_all(controller, cands, family, require, True, executor, bar("certify", len(cands)))
+    results = certify_all(controller, cands, family, require, True, queue, bar("certify", len(cands)))
     certified = [r for r in results if r["ok"]]
     if not certified:
         raise _none_certified(len(cands), family, require)
@@ -181,7 +196,7 @@ def _by_margin(controller, cands, joints, family, require, executor, say, bar):
             [f"{len(certified)} of {len(cands)} grid candidates certified ({require})"])
 
 
-def _by_simulation(controller, cands, deltas, joints, family, require, objective, model, duration, executor, say, bar):
+def _by_simulation(controller, cands, deltas, joints, family, require, objective, model, duration, queue, say, bar):
     """Every candidate simulated (cheap), then certified lazily in the order of each joint's objective;
     one refinement round around each joint's choice.  The same choice as certifying every candidate
     first and taking each joint's best certified one."""
@@ -189,28 +204,43 @@ def _by_simulation(controller, cands, deltas, joints, family, require, objective
 
     model = build_model() if model is None else model
     say(f"simulating {len(cands)} normalised candidates scaled to each joint's Delta ({objective})")
-    vals = _simulate_candidates(controller, cands, deltas, objective, model, duration, bar("simulate", len(cands)))
-    lazy = LazyCertifier(controller, family, require, executor)
+    vals = _simulate_on(queue, controller, cands, deltas, objective, model, duration, bar("simulate", len(cands)))
+    simulated = {}      # neighbours simulated ahead of the refinement, by gains
+
+    def simulate(cs):
+        todo = [c for c in cs if LazyCertifier.key(c) not in simulated]
+        if todo:
+            rows = _simulate_candidates(controller, todo, deltas, objective, model, duration, None)
+            simulated.update(zip(map(LazyCertifier.key, todo), rows))
+        return np.array([simulated[LazyCertifier.key(c)] for c in cs])
+
+    lazy = LazyCertifier(controller, family, require, queue)
     say(f"certifying candidates at Delta = 1 in the order of each joint's {objective} ({family}, require {require})")
-    choice = lazy.choose(cands, vals, joints)
+    choice = lazy.choose(cands, vals, joints, ahead=lambda c: list(zip(_neighbours(c), simulate(_neighbours(c)))))
     if any(i is None for i in choice.values()):
         raise _none_certified(len(cands), family, require)
-    n_grid = len(lazy.order)
-    notes = [f"{sum(r['ok'] for r in lazy.order)} of {n_grid} grid candidates certified ({require}; "
-             f"certified in the order of each joint's objective until one was: {len(cands) - n_grid} of "
+    first = lazy.needed(cands, vals, joints, choice)
+    notes = [f"{sum(r['ok'] for r in first)} of {len(first)} grid candidates certified ({require}; "
+             f"certified in the order of each joint's objective until one was: {len(cands) - len(first)} of "
              f"{len(cands)} never needed)"]
     extra = [n for i in sorted(set(choice.values())) for n in _neighbours(cands[i])]
     say(f"refining: {len(extra)} neighbours of the chosen candidates")
     pool = cands + extra
-    vals = np.vstack([vals, _simulate_candidates(controller, extra, deltas, objective, model, duration,
-                                                 bar("simulate", len(extra)))])
-    choice = lazy.choose(pool, vals, joints)
-    more = lazy.order[n_grid:]
+    vals = np.vstack([vals, simulate(extra)])
+
+    def final(j, i):
+        job = _final_args(controller, lazy.done[lazy.key(pool[i])], deltas[j - 1], j, require)
+        return _final_key(job), _final_job, job
+
+    choice = lazy.choose(pool, vals, joints, final=final)
+    used = lazy.needed(pool, vals, joints, choice)
+    grid_keys = {lazy.key(c) for c in cands}
+    more = [r for r in used if lazy.key(r["gains"]) not in grid_keys]
     notes.append(f"refinement: {sum(r['ok'] for r in more)} of {len(more)} neighbours certified "
                  f"({len(extra) - len(more)} never needed)")
     chosen = [lazy.done[lazy.key(pool[choice[j]])] for j in joints]
     values = [float(vals[choice[j], j - 1]) for j in joints]
-    return chosen, values, lazy.order, notes
+    return chosen, values, used, notes, lazy
 
 
 class SynthesisFailed(Exception):
@@ -232,30 +262,47 @@ def scaled_certificate(controller, candidate: dict, gains: dict, delta: float) -
 
 def _final_job(controller, gains, delta, joint, candidate, require):
     from ..lyapunov import verify_joint
+    from .point_verdict import map_proof_split
 
     given = scaled_certificate(controller, candidate, gains, delta) if require == "proof" else []
     return verify_joint(controller, gains, delta, joint, candidate.get("family") or "auto",
-                        use_proof=(require == "proof"), bisect=False, paper=False, refute_sim=False, given=given)
+                        use_proof=(require == "proof"), bisect=False, paper=False, refute_sim=False, given=given,
+                        split=map_proof_split())
 
 
-def final_reports(controller, gains, deltas, joints, candidates, require, executor=None):
+def _final_key(job) -> tuple:
+    """Final jobs with the same gains, Delta and candidate give the same report (up to the joint)."""
+    controller, gains, delta, _, candidate, require = job
+    return ("final", controller, tuple(gains.values()), delta, repr(candidate.get("gains")), candidate.get("family"),
+            require)
+
+
+def _final_args(controller, candidate, delta, joint, require) -> tuple:
+    """The arguments of :func:`_final_job` for ``joint`` (its Delta ``delta``) given ``candidate``."""
+    gains = {k: float(v) for k, v in _scaled(controller, candidate["gains"], delta).items()}
+    return controller, gains, float(delta), joint, candidate, require
+
+
+def final_reports(controller, gains, deltas, joints, candidates, require, queue, lazy=None):
     """verify_joint for every synthesised joint at its own Delta (the evidence), the chosen candidate's
     certificate scaled to the joint's gains proven first (:func:`scaled_certificate`).  Joints with the
-    same gains, Delta and candidate share one verification (the report is copied, joint renumbered)."""
+    same gains, Delta and candidate share one verification (the report is copied, joint renumbered).
+    With ``lazy`` (the search's :class:`LazyCertifier`) the verifications it ran ahead are used."""
     import copy
 
     jobs = [(controller, {k: float(v[i]) for k, v in gains.items()}, float(deltas[i]), joints[i], candidates[i],
              require) for i in range(len(joints))]
-    same = lambda job: (tuple(job[1].values()), job[2], repr(job[4].get("gains")), job[4].get("family"))  # noqa: E731
-    first = {}
-    for i, job in enumerate(jobs):
-        first.setdefault(same(job), i)
-    unique = sorted(set(first.values()))
-    done = dict(zip(unique, run_jobs(_final_job, [jobs[i] for i in unique], executor)))
+    unique = {}
+    for job in jobs:
+        unique.setdefault(_final_key(job), job)
+    if lazy is None:
+        done = dict(zip(unique, queue.map(_final_job, list(unique.values()))))
+    else:
+        done = lazy.run_finals(_final_job, unique)
     out = []
-    for i, job in enumerate(jobs):
-        rep = done[first[same(job)]]
-        if first[same(job)] != i:
+    for job in jobs:
+        rep = done[_final_key(job)]
+        if rep.joint != job[3]:
             rep = copy.deepcopy(rep)
             rep.joint = job[3]
         out.append(rep)

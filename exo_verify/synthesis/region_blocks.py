@@ -10,7 +10,7 @@ section, which depends on Delta only) at every corner of a rectangle of (k1, k2)
 segment of k1 at one k2 (3-STA), it is proven at every gain set inside (docs/map.md).
 
 :func:`block_map` uses this on the grid: a quadtree of index blocks, each evaluated at its
-corners by the per-point procedure (:func:`.region_map.map_job`); a block whose corners are
+corners by the per-point procedure (:func:`.point_verdict.map_job`); a block whose corners are
 all proven by one family is tried with the corners' certificates (the proof of one corner's
 coefficients at the other corners, :func:`cross_prove_job`); if one holds at all of them
 every grid point of the block is "proven" with that family and no further work; otherwise
@@ -40,10 +40,10 @@ def cross_prove_job(controller: str, corners: list, k3: float, delta: float, cer
     (terms, coefficients) searched for all corners at once and proven at each, else None.
 
     ``certificates``: (corner index it came from, terms, coefficients, boxes of its own proof), all of
-    ``family``; each proof at a corner has the budget of :func:`.region_map.prove_neighbour`.
+    ``family``; each proof at a corner has the budget of :func:`.point_verdict.prove_neighbour`.
     """
     from ..lyapunov import search_common_certificate
-    from .region_map import prove_neighbour
+    from .point_verdict import prove_neighbour
 
     gains = [{"k1": k1, "k2": k2, "k3": k3} for k1, k2 in corners]
     for idx, (own, terms, coeffs, boxes) in enumerate(certificates):
@@ -128,7 +128,7 @@ class BlockMap:
 
     def evaluate(self, points) -> None:
         """The per-point procedure at every point not yet known."""
-        from .region_map import map_job
+        from .point_verdict import map_job
 
         todo = sorted(set(points) - set(self.results))
         if not todo:

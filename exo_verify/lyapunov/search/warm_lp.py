@@ -14,9 +14,14 @@ Clarabel a point inside it, so the coefficients, and the rounds after them, may 
 where that is harmless (the certified-region map's first search at a point, whose converged
 certificates count only when their interval proof succeeds; see ``docs/map.md``).
 
-Families of :data:`.lp.NORMALISED_FAMILIES` (column scales that change with the working set) and
-any HiGHS status other than optimal go to :func:`.lp.solve_lp` instead, and the next round starts
-a new model.
+Families of :data:`.lp.NORMALISED_FAMILIES` scale each free coefficient by its column's size on
+the working set, which changes every row when the working set grows.  Their model keeps the scales
+c0 of the round it was built in: its variables are v = c0 * y, so the rows already in it stay
+valid, and the round's own bound |c_j y_j| <= 1 becomes the column bound |v_j| <= c0_j / c_j.  That
+is the LP of :func:`.lp.solve_lp` after a change of variables (the same feasible y, the same
+objective), so the same optimal value; the margin returned is, as there, the one the coefficients
+reach on the rows.  Any HiGHS status other than optimal goes to :func:`.lp.solve_lp` instead, and
+the next round starts a new model.
 """
 
 from __future__ import annotations
@@ -44,10 +49,12 @@ class WarmLP:
         self.known = None          # (T, Tdot, G) rows of the points in the model
         self.row_point = np.zeros(0, dtype=np.int64)   # per model row: its point (-1: box, t <= 1)
         self.rebuilds = 0          # models built from scratch (for tests and benchmarks)
+        self.normalised = fam.name in NORMALISED_FAMILIES
+        self.c0 = None             # normalised families: the column scales of the model's variables
 
     def reset(self) -> None:
         """Forget the model (the family's scale changed, so every row did)."""
-        self.highs, self.known = None, None
+        self.highs, self.known, self.c0 = None, None, None
 
     def support(self) -> np.ndarray | None:
         """Mask of the points whose rows carry a non-zero multiplier in the last optimum (a basic
@@ -64,14 +71,14 @@ class WarmLP:
     def solve(self, rows):
         """(t, w, y) as :func:`.lp.solve_lp` on ``rows``."""
         fam = self.fam
-        if fam.name in NORMALISED_FAMILIES or fam.basis.shape[1] == 0:
+        if fam.basis.shape[1] == 0:
             return solve_lp(fam, rows, self.delta)
-        scaled = _scaled_rows(fam, rows, False)
         P = rows[0].shape[0]
         n_old = 0 if self.known is None else self.known[0].shape[0]
         if self.highs is None or P < n_old or not all(np.array_equal(r[:n_old], k) for r, k in zip(rows, self.known)):
-            self._build()
+            self._build(rows)
             n_old = 0
+        scaled = self._scaled(rows)
         try:
             x = self._add_and_run(scaled, n_old, P)
         except BaseException as exc:     # pragma: no cover - a HiGHS failure falls back to Clarabel
@@ -80,12 +87,25 @@ class WarmLP:
             x = None
         if x is None:
             self.reset()
-            return solve_lp(fam, rows, self.delta, False)
+            return solve_lp(fam, rows, self.delta)
         self.known = tuple(r.copy() for r in rows)
         return _result(fam, scaled, self.delta, x[1:], float(x[0]))
 
-    def _build(self) -> None:
-        """A new model with the columns (t, v), the objective max t, and the box and t <= 1 rows."""
+    def _scaled(self, rows):
+        """The rows as :func:`.lp._scaled_rows` gives them, in the model's variables: for a
+        normalised family divided by c0, with the column bounds |v_j| <= c0_j / c_j of this round."""
+        if not self.normalised:
+            return _scaled_rows(self.fam, rows, False)
+        _, c, TBn, DBn, GBn = _scaled_rows(self.fam, rows, True)
+        r = c / self.c0
+        ub = 1.0 / r
+        n = ub.size
+        self.highs.changeColsBounds(n, np.arange(1, n + 1, dtype=np.int32), -ub, ub)
+        return True, self.c0, TBn * r, DBn * r, GBn * r
+
+    def _build(self, rows) -> None:
+        """A new model with the columns (t, v), the objective max t, and the box and t <= 1 rows
+        (normalised families: column bounds instead of box rows, set each round by :meth:`_scaled`)."""
         import highspy
 
         fam = self.fam
@@ -96,7 +116,10 @@ class WarmLP:
         inf = highspy.kHighsInf
         h.addVars(nf + 1, np.full(nf + 1, -inf), np.full(nf + 1, inf))
         h.changeColsCost(1, np.array([0], dtype=np.int32), np.array([-1.0]))
-        _, A, b, m = conic_data(np.zeros((0, nf)), np.zeros((0, nf)), np.zeros((0, nf)), fam.basis, self.delta)
+        if self.normalised:
+            self.c0 = _scaled_rows(fam, rows, True)[1]
+        box = np.zeros((0, nf)) if self.normalised else fam.basis
+        _, A, b, m = conic_data(np.zeros((0, nf)), np.zeros((0, nf)), np.zeros((0, nf)), box, self.delta)
         _add_rows(h, A, b)
         self.highs, self.known = h, tuple(np.zeros((0, len(fam.terms))) for _ in range(3))
         self.row_point = np.full(m, -1, dtype=np.int64)
