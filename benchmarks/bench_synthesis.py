@@ -11,9 +11,10 @@ Prints, in one run,
     12 x 12 sub-benchmark for the per-point rate), their verdict counts and whether they agree;
   * (full mode) one ``exo-verify`` process per grid point, on three points.
 
-  * (``--unstaged-baseline``) the same map with the default search at each point (unstaged, its
-    LP solved by Clarabel from scratch every round: ``EXO_VERIFY_UNSTAGED_MAP=1``), timed in the
-    same run, with the ratio and the points whose verdicts differ.
+  * (``--unstaged-baseline``) the same synthesis and map with the default search at each point
+    (unstaged, its LP solved by Clarabel from scratch every round), the default split rule, and, in
+    the synthesis, each candidate certified by ``verify_joint`` (``EXO_VERIFY_UNSTAGED_MAP=1``), timed
+    in the same run, with the ratios, and the points whose verdicts differ.
 
 Run:  python benchmarks/bench_synthesis.py [--quick] [--map-n N] [--skip-synthesis] [--unstaged-baseline]
 Writes benchmarks/results/synthesis.json.
@@ -22,10 +23,12 @@ Writes benchmarks/results/synthesis.json.
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import yaml
@@ -33,7 +36,21 @@ import yaml
 MAP = ("dic", 1.0, 2.0, (0.5, 40.0), (0.3, 15.0))
 
 
-def synthesis_figures(full: bool) -> dict:
+@contextmanager
+def unstaged():
+    """``EXO_VERIFY_UNSTAGED_MAP=1`` inside: the default search, split rule and per-point verification."""
+    saved = os.environ.get("EXO_VERIFY_UNSTAGED_MAP")
+    os.environ["EXO_VERIFY_UNSTAGED_MAP"] = "1"
+    try:
+        yield
+    finally:
+        if saved is None:
+            del os.environ["EXO_VERIFY_UNSTAGED_MAP"]
+        else:
+            os.environ["EXO_VERIFY_UNSTAGED_MAP"] = saved
+
+
+def synthesis_figures(full: bool, baseline: bool = False) -> dict:
     from exo_verify.parallel import run_jobs
     from exo_verify.synthesis.gain_search import certify_job, grid_candidates, synthesise
 
@@ -46,6 +63,16 @@ def synthesis_figures(full: bool) -> dict:
           f"{len(res.candidates)} certifications; {'; '.join(res.notes)}")
     out = {"seconds": t_syn, "joints_proven": proven, "certifications": len(res.candidates),
            "normalised": res.normalised, "notes": res.notes}
+    if baseline:
+        with unstaged():
+            t0 = time.perf_counter()
+            base = synthesise("dic", deltas, objective="torque")
+            t_base = time.perf_counter() - t0
+        same = "the same gains" if base.normalised == res.normalised else f"OTHER gains {base.normalised}"
+        print(f"baseline: the same synthesis certifying each candidate by verify_joint (--family auto, default "
+              f"search and split rule): {t_base:.1f} s -> {t_base / t_syn:.2f}x, {same}")
+        out.update(default_certification_seconds=t_base, ratio_default_certification=t_base / t_syn,
+                   default_certification_same_gains=base.normalised == res.normalised)
     if full:
         cands = grid_candidates("dic")
         t0 = time.perf_counter()
@@ -73,21 +100,12 @@ def _differences(a, b) -> list:
 
 def unstaged_baseline(n: int, rmap, t_map: float) -> dict:
     """The same map with the default (unstaged) search at each point: the map before the staged search."""
-    import os
-
     from exo_verify.synthesis.region_map import region_map
 
-    saved = os.environ.get("EXO_VERIFY_UNSTAGED_MAP")
-    os.environ["EXO_VERIFY_UNSTAGED_MAP"] = "1"
-    try:
+    with unstaged():
         t0 = time.perf_counter()
         base = region_map(*MAP, n, n)
         t_base = time.perf_counter() - t0
-    finally:
-        if saved is None:
-            del os.environ["EXO_VERIFY_UNSTAGED_MAP"]
-        else:
-            os.environ["EXO_VERIFY_UNSTAGED_MAP"] = saved
     diff = _differences(rmap, base)
     said = "same verdicts and families" if not diff else \
         f"{len(diff)} of {n * n} points differ (k1, k2, this map, baseline): {diff}"
@@ -143,14 +161,15 @@ def main(argv=None) -> int:
     ap.add_argument("--map-n", type=int, default=None)
     ap.add_argument("--skip-synthesis", action="store_true")
     ap.add_argument("--unstaged-baseline", action="store_true",
-                    help="also time the map with the default (unstaged) search at each point, in the same run")
+                    help="also time the synthesis and the map with the default search, split rule and per-point "
+                         "verification, in the same run")
     args = ap.parse_args(argv)
     from exo_verify.parallel import default_workers
 
     print(f"workers: {default_workers()}")
     figs = {"workers": default_workers()}
     if not args.skip_synthesis:
-        figs["synthesis"] = synthesis_figures(not args.quick)
+        figs["synthesis"] = synthesis_figures(not args.quick, args.unstaged_baseline)
     figs["map"] = map_figures(args.map_n or (6 if args.quick else 40), not args.quick, args.unstaged_baseline)
     print(f"figures in {write_figures('synthesis', figs)}")
     return 0
