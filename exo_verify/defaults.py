@@ -21,7 +21,7 @@ PROOF_MAX_BOXES = 2_000_000
 #: ... and the smallest box side that may still be split, relative to the section (the depth).
 PROOF_MIN_WIDTH = 1e-9
 #: The side an undecided box of a proof is halved along: "widest", or "smear" (the side along which
-#: V and V-dot vary most; fewer boxes).  The map's proofs use "smear" (region_map.MAP_PROOF_SPLIT).
+#: V and V-dot vary most; fewer boxes).  The proofs of maps and synthesis use "smear" (point_verdict.MAP_PROOF_SPLIT).
 PROOF_SPLIT = "widest"
 #: Boxes bounded per vectorised batch (no effect on the verdict, only on memory).
 PROOF_BATCH = 20000

@@ -154,3 +154,20 @@ def test_a_killed_worker_costs_its_jobs_a_retry_not_the_sweep(cluster, tmp_path)
     assert result["values"] == [x * x for x in range(6)]
     starts = [int(p.name.split("-")[0]) for p in tmp_path.iterdir()]
     assert any(starts.count(x) >= 2 for x in started), "the killed worker's job was not re-run"
+
+
+def test_synthesis_on_dask_matches_the_local_pool(cluster, tmp_path, capsys):
+    """Gain synthesis submits its jobs one at a time and takes them as they finish (JobQueue): on
+    Dask's executor too, with the same choice, record and proven gains."""
+    c, client = cluster
+    client.wait_for_workers(2, timeout=30)
+    argv = ["search", "--controller", "dic", "--delta", "1,4,1,1,1", "--joints", "1,2", "--family", "gf6",
+            "--json", "--no-progress"]
+    status, out_local, _ = _run(argv + ["--out", str(tmp_path / "l.yaml")], capsys)
+    assert status == 0
+    status, out_dask, _ = _run(argv + ["--out", str(tmp_path / "d.yaml"), "--dask", c.scheduler_address], capsys)
+    assert status == 0
+    a, b = json.loads(out_local), json.loads(out_dask)
+    assert a.pop("files") != b.pop("files")
+    assert _strip(a) == _strip(b) and all(r["verdict"] == "proven" for r in a["reports"])
+    assert (tmp_path / "l.yaml").read_text().split("\n", 2)[2] == (tmp_path / "d.yaml").read_text().split("\n", 2)[2]

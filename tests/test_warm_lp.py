@@ -123,3 +123,20 @@ def test_a_failed_highs_solve_falls_back_to_clarabels_lp(monkeypatch):
     t_ref, w_ref, y_ref = solve_lp(fam, rows, 1.0)
     assert t == t_ref and np.array_equal(w, w_ref) and np.array_equal(y, y_ref)
     assert warm.highs is None and warm.support() is None, "the next round starts a new model"
+
+
+def test_a_cycling_simplex_stops_at_its_iteration_budget_and_the_round_goes_to_clarabel():
+    """On this gf8 LP (a synthesis grid candidate) HiGHS' dual simplex, warm-started, cycled without
+    end; with its budget of iterations the round goes to Clarabel, and the search ends infeasible,
+    which Clarabel confirms on the final working set."""
+    from exo_verify.lyapunov.search.infeasibility import no_margin
+    from exo_verify.lyapunov.search.warm_lp import HIGHS_OPTIONS
+    from exo_verify.synthesis.point_verdict import FAST_SEARCH
+
+    assert HIGHS_OPTIONS["simplex_iteration_limit"] <= 10_000
+    gains = {"k1": 2.0, "k2": 6.0, "k3": 4.0}
+    fam = prepare_family("dic", "gf8", gains)
+    k = [gains["k1"], gains["k2"], gains["k3"]]
+    res = search(fam, k, 1.0, **FAST_SEARCH)
+    assert res.lp_infeasible
+    assert no_margin(fam, evaluate_rates(fam, res.working, k), 1.0)

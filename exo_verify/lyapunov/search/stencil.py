@@ -12,7 +12,7 @@ below 1/4096 (from 1/8), or after 60 iterations.  A state never gets worse, and 
 decrease rules out cycles.
 
 It is a different local search from IPOPT's, so it may find other worst states.  Used only where
-that is harmless: the certified-region map's own search at a point (``region_map.FAST_SEARCH``),
+that is harmless: the fast search of a map point or a synthesis candidate (``point_verdict.FAST_SEARCH``),
 whose converged certificates count only when their interval proof succeeds (``docs/map.md``).
 """
 

@@ -11,8 +11,8 @@ rows, against 35-100 ms for Clarabel's interior-point method from scratch).
 The LP is the same one, entry for entry (:func:`.lp.conic_data`), so its optimal value is the
 same; where the optimum is not unique, the simplex returns a vertex of the optimal face and
 Clarabel a point inside it, so the coefficients, and the rounds after them, may differ.  Used only
-where that is harmless (the certified-region map's first search at a point, whose converged
-certificates count only when their interval proof succeeds; see ``docs/map.md``).
+where that is harmless (the fast search of a map point or a synthesis candidate, whose converged
+certificates count only when their interval proof succeeds; see ``docs/map.md``, ``docs/synthesis.md``).
 
 Families of :data:`.lp.NORMALISED_FAMILIES` scale each free coefficient by its column's size on
 the working set, which changes every row when the working set grows.  Their model keeps the scales
@@ -32,8 +32,12 @@ from .family import Family
 from .lp import NORMALISED_FAMILIES, _result, _scaled_rows, conic_data, solve_lp
 
 #: HiGHS options of the re-solves: the dual simplex, no presolve (the LP is small and dense, and a
-#: presolved model cannot keep its basis when rows are added), no output
-HIGHS_OPTIONS = {"output_flag": False, "presolve": "off", "solver": "simplex", "simplex_strategy": 1}
+#: presolved model cannot keep its basis when rows are added), no output, and at most 5,000 simplex
+#: iterations a solve (a budget in work: a re-solve takes tens to a few hundred, a cold solve a few
+#: hundred; on a degenerate gf8 LP the dual simplex was seen to cycle without end), after which the
+#: round goes to Clarabel's LP
+HIGHS_OPTIONS = {"output_flag": False, "presolve": "off", "solver": "simplex", "simplex_strategy": 1,
+                 "simplex_iteration_limit": 5000}
 
 
 class WarmLP:
