@@ -110,7 +110,8 @@ class LazyCertifier:
 
         ``ahead(candidate)``: [(candidate, objective values (n_joints,))] that a later round will add
         to the pool if ``candidate`` is chosen (the refinement's neighbours); free workers certify
-        those that would then come before it in a joint's order, then the candidates after it.  ``final(joint, index)``: the job (key, fn, args) to run once ``joint`` has chosen
+        those that would then come before it in a joint's order, then the candidates after it.
+        ``final(joint, index)``: the job (key, fn, args) to run once ``joint`` has chosen
         ``pool[index]`` (its results are kept in :attr:`finals`); free workers run it as soon as the
         choice is known, or ahead for the best candidate certified so far, and do nothing else ahead.
         """

@@ -10,13 +10,15 @@ Steps
 -----
 1. ``torque`` / ``rmse``: every normalised candidate of a coarse grid (three values of k3,
    four of k1, three of k2), scaled to each joint's Delta_j, is simulated in the tracking
-   scenario (a few milliseconds each).  Then, per joint, candidates are certified at
-   Delta = 1 with :func:`exo_verify.lyapunov.verify_joint` (LP + exchange, dense re-check,
-   interval proof; jobs in parallel, results shared by the joints) in increasing order of that
-   joint's peak torque / RMSE, until one is certified: that one is the joint's choice.  This is
-   the candidate that certifying the whole grid first and then taking the best certified one
-   would choose, without certifying candidates that could not be chosen.  One local refinement
-   round follows (k1, k2 times 0.8 and 1.25 around each joint's choice), certified the same way;
+   scenario (a few milliseconds each, in parallel).  Then, per joint, candidates are certified
+   at Delta = 1 (:func:`.certify_jobs.certify_job`: the map's per-point procedure, which proves
+   every candidate :func:`exo_verify.lyapunov.verify_joint` proves; results shared by the
+   joints) in increasing order of that joint's peak torque / RMSE, until one is certified: that
+   one is the joint's choice.  This is the candidate that certifying the whole grid first and
+   then taking the best certified one would choose.  One local refinement round follows (k1, k2
+   times 0.8 and 1.25 around each joint's choice), certified the same way.  Every stage runs on
+   one :class:`exo_verify.parallel.JobQueue`; free workers work ahead (neighbours, final
+   proofs), which changes no choice (``docs/synthesis.md``);
 2. ``margin``: every candidate is certified with its largest certifiable Delta (robustness
    ratio), and the one with the largest serves every joint;
 3. the chosen gains are verified once more at each joint's real Delta_j, and these
