@@ -9,8 +9,8 @@
 * C(q, dq)          = 1/2 (dM/dt + J - J^T),  J = d(M dq)/dq  -- this is exactly the
   Christoffel form C_ij = sum_k Gamma_ijk dq_k, written with two directional derivatives
   instead of n^3 partial derivatives, so dM/dt - 2C is skew-symmetric
-* forward dynamics  ddq = M^-1 (tau - C dq - G)             (an external torque F_ext of
-  eq. 1 enters as tau - F_ext)
+* forward dynamics  ddq = M^-1 (tau - C dq - G)             (by the LDL^T factorisation of M,
+  :mod:`.linalg`; an external torque F_ext of eq. 1 enters as tau - F_ext)
 * energies          T = 1/2 dq^T M dq,  P = -sum m_i gravity . p_ci
 
 Units: rad, rad/s, rad/s^2, N m, kg, m, J.  The Lagrange form (:mod:`.lagrange`) is the
@@ -28,6 +28,7 @@ import numpy as np
 
 from . import parameters
 from .lagrange import energies, lagrange_functions
+from .linalg import spd_solve
 from .recursive import rnea
 from .robot import RobotDescription, load_robot
 
@@ -45,7 +46,7 @@ def parametric_functions(robot: RobotDescription) -> SimpleNamespace:
     G = ca.substitute(h, dq, zero)
     J = ca.jacobian(M @ dq, q)
     C = 0.5 * (ca.jtimes(M, q, dq) + J - J.T)
-    ddq_fd = ca.solve(M, tau - h)
+    ddq_fd = spd_solve(M, tau - h)              # LDL^T: M is symmetric positive definite
     _, P = energies(robot, q, zero, p)
     T = 0.5 * ca.dot(dq, M @ dq)
 
