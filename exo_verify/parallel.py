@@ -76,7 +76,9 @@ class JobQueue:
 
     The workers are a local pool of ``workers`` processes (default :func:`default_workers`), or the
     given ``executor`` (e.g. Dask's), or, with one worker and no executor, this process: then a job
-    runs only when its result is asked for, oldest first.  :meth:`close` abandons the jobs still
+    runs only when its result is asked for, oldest first.  ``capacity`` (``workers``, default
+    :func:`default_workers`) is how many jobs a caller keeps running at once, on a given executor
+    too (give a cluster's worker count there).  :meth:`close` abandons the jobs still
     running (a local pool's processes are terminated), so work started speculatively never delays
     the caller.  Use it as a context manager.
     """
