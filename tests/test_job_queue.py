@@ -40,7 +40,7 @@ def test_results_come_back_with_their_keys(workers):
 
 def test_a_slow_job_does_not_hold_back_a_quick_one():
     with JobQueue(workers=2) as q:
-        q.submit("slow", _sleep_then, "slow", 1.0)
+        q.submit("slow", _sleep_then, "slow", 3.0)
         q.submit("quick", _sleep_then, "quick", 0.0)
         assert q.next_result() == ("quick", "quick")
         assert q.next_result() == ("slow", "slow")
