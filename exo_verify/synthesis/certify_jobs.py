@@ -43,9 +43,10 @@ def certify_job(controller: str, k1: float, k2: float, k3: float, delta: float, 
 def _point_certification(controller, k1, k2, k3, delta, family, t0) -> dict:
     from ..lyapunov import families_for
 
-    r = map_job(controller, k1, k2, k3, delta, tuple(families_for(family)), True, False)
+    families = tuple(families_for(family))
+    r = map_job(controller, k1, k2, k3, delta, families, True, False)
     ok = r["verdict"] == "proven"
-    tried = ", ".join(families_for(family))
+    tried = ", ".join(families)
     rests_on = (f"interval proof over {r['boxes']} boxes, exact rational coefficients ({r['family']})" if ok
                 else f"no interval proof in families {tried} (the certified-region map's per-point procedure)")
     return {"gains": {"k1": k1, "k2": k2, "k3": k3}, "delta": delta, "verdict": r["verdict"],
@@ -115,7 +116,7 @@ class LazyCertifier:
         ``pool[index]`` (its results are kept in :attr:`finals`); free workers run it as soon as the
         choice is known, or ahead for the best candidate certified so far, and do nothing else ahead.
         """
-        order = {j: sorted(range(len(pool)), key=lambda i: (vals[i, j - 1], i)) for j in joints}
+        order = _orders(pool, vals, joints)
         while True:
             choice, open_ = self._scan(pool, order, joints)
             if not open_:
@@ -123,10 +124,15 @@ class LazyCertifier:
             for key, fn, args in self._wanted(pool, vals, choice, open_, ahead, final):
                 if self.queue.running >= self.queue.capacity:
                     break
-                if key not in self.running and key not in self.done and key not in self.finals:
-                    self.running.add(key)
-                    self.queue.submit(key, fn, *args)
+                if key not in self.done and key not in self.finals:
+                    self._start(key, fn, args)
             self.collect()
+
+    def _start(self, key, fn, args) -> None:
+        """Submit the job unless it is already running."""
+        if key not in self.running:
+            self.running.add(key)
+            self.queue.submit(key, fn, *args)
 
     def collect(self) -> None:
         """Wait for the next job and keep its result."""
@@ -183,9 +189,8 @@ class LazyCertifier:
             self.running.clear()
         self._final_keys.update(jobs)
         for k, args in jobs.items():
-            if k not in self.finals and k not in self.running:
-                self.running.add(k)
-                self.queue.submit(k, fn, *args)
+            if k not in self.finals:
+                self._start(k, fn, args)
         while any(k not in self.finals for k in jobs):
             self.collect()
         return {k: self.finals[k] for k in jobs}
@@ -194,7 +199,11 @@ class LazyCertifier:
         """The results the choice rests on, in pool order: for each joint, every candidate up to and
         including its choice in its order (all of them when it has none)."""
         used = set()
-        for j in joints:
-            order = sorted(range(len(pool)), key=lambda i: (vals[i, j - 1], i))
+        for j, order in _orders(pool, vals, joints).items():
             used.update(order if choice[j] is None else order[:order.index(choice[j]) + 1])
         return [self.done[self.key(pool[i])] for i in sorted(used)]
+
+
+def _orders(pool, vals, joints) -> dict:
+    """Per joint, the pool's indices by increasing objective (ties: first in the pool)."""
+    return {j: sorted(range(len(pool)), key=lambda i: (vals[i, j - 1], i)) for j in joints}

@@ -80,7 +80,7 @@ class WarmLP:
         P = rows[0].shape[0]
         n_old = 0 if self.known is None else self.known[0].shape[0]
         if self.highs is None or P < n_old or not all(np.array_equal(r[:n_old], k) for r, k in zip(rows, self.known)):
-            self._build(rows)
+            self._build()
             n_old = 0
         scaled = self._scaled(rows)
         try:
@@ -101,13 +101,15 @@ class WarmLP:
         if not self.normalised:
             return _scaled_rows(self.fam, rows, False)
         _, c, TBn, DBn, GBn = _scaled_rows(self.fam, rows, True)
+        if self.c0 is None:            # the round the model was built in
+            self.c0 = c
         r = c / self.c0
         ub = 1.0 / r
         n = ub.size
         self.highs.changeColsBounds(n, np.arange(1, n + 1, dtype=np.int32), -ub, ub)
         return True, self.c0, TBn * r, DBn * r, GBn * r
 
-    def _build(self, rows) -> None:
+    def _build(self) -> None:
         """A new model with the columns (t, v), the objective max t, and the box and t <= 1 rows
         (normalised families: column bounds instead of box rows, set each round by :meth:`_scaled`)."""
         import highspy
@@ -120,8 +122,7 @@ class WarmLP:
         inf = highspy.kHighsInf
         h.addVars(nf + 1, np.full(nf + 1, -inf), np.full(nf + 1, inf))
         h.changeColsCost(1, np.array([0], dtype=np.int32), np.array([-1.0]))
-        if self.normalised:
-            self.c0 = _scaled_rows(fam, rows, True)[1]
+        self.c0 = None                 # set from this round's rows by :meth:`_scaled`
         box = np.zeros((0, nf)) if self.normalised else fam.basis
         _, A, b, m = conic_data(np.zeros((0, nf)), np.zeros((0, nf)), np.zeros((0, nf)), box, self.delta)
         _add_rows(h, A, b)
