@@ -67,8 +67,12 @@ def _states(rng, n: int, k: int) -> list:
 
 def bench_one(model, gains_path: Path, steps: int, python_steps: int, tmp: Path) -> dict:
     from exo_verify.gains import load_gains
-    from exo_verify.simulate.controller_c import (ControllerLibrary, compile_controller, controller_c_function,
-                                                  write_firmware_c)
+    from exo_verify.simulate.controller_c import (
+        ControllerLibrary,
+        compile_controller,
+        controller_c_function,
+        write_firmware_c,
+    )
     from exo_verify.symbolic_model.codegen import STRICT_FLAGS
 
     gs = load_gains(gains_path)

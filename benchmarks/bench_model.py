@@ -67,8 +67,8 @@ def main(argv=None) -> int:
     ap.add_argument("--states", type=int, default=100_000)
     args = ap.parse_args(argv)
 
-    from exo_verify.symbolic_model import build_model
     from exo_verify.compile_cache import compile_functions
+    from exo_verify.symbolic_model import build_model
 
     with tempfile.TemporaryDirectory() as cache:
         t0 = time.perf_counter()

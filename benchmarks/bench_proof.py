@@ -25,10 +25,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from exo_verify.lyapunov import check  # noqa: E402
+from exo_verify.lyapunov.certificate import read_certificate, write_certificate  # noqa: E402
 from exo_verify.lyapunov.proof import prove  # noqa: E402
 from exo_verify.lyapunov.proof.enclosure import Evaluator, IntervalPoly  # noqa: E402
 from exo_verify.lyapunov.proof.field import derive  # noqa: E402
-from exo_verify.lyapunov.certificate import read_certificate, write_certificate  # noqa: E402
 
 FIXTURE = ROOT / "tests" / "fixtures" / "dic_gf6_certificate.json"
 

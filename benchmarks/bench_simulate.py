@@ -42,13 +42,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from c_timing import build_timer, cores_available  # noqa: E402
 from figures import write_figures  # noqa: E402
 
+from exo_verify.compile_cache import call_numpy  # noqa: E402
 from exo_verify.controllers import get_law  # noqa: E402
 from exo_verify.gains import load_gains  # noqa: E402
 from exo_verify.simulate import loop  # noqa: E402
 from exo_verify.simulate.controller_step import controller_step_function  # noqa: E402
 from exo_verify.simulate.experiments import monte_carlo  # noqa: E402
 from exo_verify.simulate.loop import LoopOptions, compiled_rollout, rollout_args  # noqa: E402
-from exo_verify.compile_cache import call_numpy  # noqa: E402
 from exo_verify.simulate.scenarios import get_scenario  # noqa: E402
 from exo_verify.symbolic_model import build_model  # noqa: E402
 

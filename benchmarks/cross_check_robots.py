@@ -28,14 +28,14 @@ QUANTITIES = ("M", "C", "G", "inverse_dynamics", "forward_dynamics")
 def rows(n_states: int):
     import pinocchio as pin
     import yaml
-
-    from exo_verify.symbolic_model import build_model
-    from exo_verify.symbolic_model.robot import robot_from_dict
     from pinocchio_reference import PinocchioReference
     from robot_compare import compare
     from test_joint_conventions import dh_to_mdh
     from test_real_dh_data import real_data
     from urdf_robots import arm_urdf
+
+    from exo_verify.symbolic_model import build_model
+    from exo_verify.symbolic_model.robot import robot_from_dict
 
     asym = yaml.safe_load((ROOT / "examples" / "robots" / "asymmetric5.yaml").read_text())
     yaml_robots = {

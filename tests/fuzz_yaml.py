@@ -11,6 +11,7 @@ import math
 import yaml
 from hypothesis import strategies as st
 
+
 def seq(items):
     return ("seq", list(items))
 

@@ -4,10 +4,9 @@ import csv
 import json
 
 import yaml
+from conftest import EXAMPLES
 
 from exo_verify.cli.main import main
-
-from conftest import EXAMPLES
 
 G3 = str(EXAMPLES / "gains" / "table1_3sta.yaml")
 GD = str(EXAMPLES / "gains" / "table1_dic.yaml")

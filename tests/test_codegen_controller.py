@@ -11,17 +11,15 @@ import subprocess
 import casadi as ca
 import numpy as np
 import pytest
+from conftest import EXAMPLES
 
 from exo_verify.cli.main import main
 from exo_verify.gains import load_gains
-from exo_verify.simulate.controller_c import (ControllerCOptions, ControllerLibrary, compile_controller,
-                                              write_firmware_c)
+from exo_verify.simulate.controller_c import ControllerCOptions, ControllerLibrary, compile_controller, write_firmware_c
 from exo_verify.simulate.controller_step import controller_step_function
 from exo_verify.simulate.loop import LoopOptions, gain_vector, simulate
 from exo_verify.simulate.scenarios import get_scenario
 from exo_verify.symbolic_model.codegen import STRICT_FLAGS
-
-from conftest import EXAMPLES
 
 GAINS = EXAMPLES / "gains"
 SHIPPED = sorted(p.name for p in GAINS.glob("*.yaml"))

@@ -26,8 +26,20 @@ from unittest import mock
 
 import numpy as np
 import pytest
-from fuzz_yaml import (GAINS_SHAPED, LONG_NUMBERS, PLAUSIBLE, SCALARS, STRINGS, documents, emit, example_nodes,
-                       gentle, mostly, mutated, node_of)
+from fuzz_yaml import (
+    GAINS_SHAPED,
+    LONG_NUMBERS,
+    PLAUSIBLE,
+    SCALARS,
+    STRINGS,
+    documents,
+    emit,
+    example_nodes,
+    gentle,
+    mostly,
+    mutated,
+    node_of,
+)
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 

@@ -4,13 +4,13 @@ of the general joint model: URDF and modified DH; Coulomb friction is refused th
 import numpy as np
 import pytest
 import yaml
-
 from conftest import EXAMPLES
+from test_joint_conventions import dh_to_mdh
+
 from exo_verify.errors import InputError
 from exo_verify.lyapunov.robot.model_bounds import ModelRegion, model_bounds
 from exo_verify.symbolic_model import build_model
 from exo_verify.symbolic_model.robot import robot_from_dict
-from test_joint_conventions import dh_to_mdh
 
 SMALL = ModelRegion.uniform(5, 1e-3, 1e-2, 10.0, 10.0)
 

@@ -14,8 +14,13 @@ from fractions import Fraction as Fr
 import numpy as np
 import pytest
 
-from exo_verify.lyapunov import (candidates, family_infeasible_on, infeasible_states, prove_certificate,
-                                 search_coefficients)
+from exo_verify.lyapunov import (
+    candidates,
+    family_infeasible_on,
+    infeasible_states,
+    prove_certificate,
+    search_coefficients,
+)
 from exo_verify.lyapunov.search.constraints import never_singular
 from exo_verify.lyapunov.search.family import evaluate_rates, margins, prepare_family
 from exo_verify.lyapunov.search.infeasibility import no_margin

@@ -11,14 +11,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_interval_field import casadi_functions
 
 from exo_verify.errors import InputError
+from exo_verify.lyapunov.certificate import read_certificate
 from exo_verify.lyapunov.closed_loop import SWITCHING_INDEX
 from exo_verify.lyapunov.proof import ProofBudget, enclose_boxes, prove
-from exo_verify.lyapunov.certificate import read_certificate
 from exo_verify.lyapunov.terms import Term
-
-from test_interval_field import casadi_functions
 
 FIXTURE = Path(__file__).parent / "fixtures" / "dic_gf6_certificate.json"
 A, S = "abs", "sgn"

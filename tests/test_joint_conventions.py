@@ -5,11 +5,11 @@ import copy
 import numpy as np
 import pytest
 import yaml
-
 from conftest import EXAMPLES
+from robot_compare import compare
+
 from exo_verify.symbolic_model import build_model
 from exo_verify.symbolic_model.interval_eval import IntervalFunction
-from robot_compare import compare
 
 TOL = 1e-9
 

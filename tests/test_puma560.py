@@ -20,11 +20,11 @@ import warnings
 
 import numpy as np
 import pytest
+from robot_compare import batch, rel_err
 
 from exo_verify.errors import InputError
 from exo_verify.symbolic_model import build_model
 from exo_verify.symbolic_model.robot import robot_from_dict
-from robot_compare import batch, rel_err
 
 LINK3_IZZ = 0.02
 

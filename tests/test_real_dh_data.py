@@ -5,14 +5,14 @@ import copy
 import numpy as np
 import pytest
 import yaml
-
 from conftest import EXAMPLES
+from robot_compare import compare
+from test_joint_conventions import dh_to_mdh
+
 from exo_verify.errors import InputError
 from exo_verify.symbolic_model import build_model
 from exo_verify.symbolic_model.kinematics import tool_frame
 from exo_verify.symbolic_model.robot import robot_from_dict
-from robot_compare import compare
-from test_joint_conventions import dh_to_mdh
 
 BASE = {"xyz": [0.1, -0.2, 0.4], "rpy": [0.3, -0.5, 1.1]}
 TOOL = {"xyz": [0.02, 0.03, 0.15], "rpy": [-0.4, 0.2, 0.6]}

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from exo_verify.lyapunov import prove, read_certificate
+from exo_verify.lyapunov.proof.field import NotProvable
 from exo_verify.lyapunov.robot.joint_condition import derive_joint
 from exo_verify.lyapunov.robot.joint_enclosure import JointEvaluator, pow_lower, pow_upper
 from exo_verify.lyapunov.robot.joint_proof import kappa_lower, prove_joint
 from exo_verify.lyapunov.robot.rates import evaluate, robot_rates_function
-from exo_verify.lyapunov.proof.field import NotProvable
 
 FIX = Path(__file__).parent / "fixtures"
 

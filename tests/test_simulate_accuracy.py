@@ -14,6 +14,7 @@ import math
 import numpy as np
 import pytest
 import yaml
+from conftest import EXAMPLES
 
 from exo_verify.cli.main import main
 from exo_verify.errors import InputError
@@ -21,8 +22,6 @@ from exo_verify.gains import GainSet
 from exo_verify.paper import paper_gainset
 from exo_verify.simulate.accuracy import fit_power_law, sampled_accuracy, steady_errors
 from exo_verify.simulate.loop import LoopOptions, Rollout
-
-from conftest import EXAMPLES
 
 DELTA_COMPENSATED = np.array([22.1, 15.8, 152.7, 66.2, 213.2])   # rad/s^3, README
 PERIODS = (1e-3, 5e-4, 2.5e-4)

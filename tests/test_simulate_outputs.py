@@ -6,6 +6,7 @@ import json
 import casadi as ca
 import numpy as np
 import pytest
+from conftest import EXAMPLES
 
 from exo_verify.cli.main import main
 from exo_verify.controllers import get_law
@@ -13,8 +14,6 @@ from exo_verify.gains import load_gains
 from exo_verify.simulate.loop import LoopOptions, simulate
 from exo_verify.simulate.plots import figure_names
 from exo_verify.simulate.scenarios import SCENARIOS, TABLE5_RAD, get_scenario
-
-from conftest import EXAMPLES
 
 GAINS = {"3sta": EXAMPLES / "gains" / "table1_3sta.yaml", "dic": EXAMPLES / "gains" / "table1_dic.yaml",
          "ntsmc": EXAMPLES / "gains" / "table2_ntsmc.yaml"}

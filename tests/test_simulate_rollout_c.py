@@ -5,6 +5,7 @@ gives the numbers of the reference graphs: ``mapaccum`` / ``fold`` over the full
 import numpy as np
 import pytest
 
+from exo_verify.compile_cache import call_numpy
 from exo_verify.gains import load_gains
 from exo_verify.simulate.loop import (
     LoopOptions,
@@ -14,7 +15,6 @@ from exo_verify.simulate.loop import (
     rollout_function,
     simulate,
 )
-from exo_verify.compile_cache import call_numpy
 from exo_verify.simulate.rollout_c import driver_source
 from exo_verify.simulate.scenarios import get_scenario
 from exo_verify.simulate.step import step_function

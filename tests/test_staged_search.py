@@ -11,12 +11,12 @@ exo_verify/lyapunov/search/exchange.py; ``point_verdict.FAST_SEARCH``).
 """
 
 import numpy as np
+from search_checks import assert_proven
 
 import exo_verify.lyapunov.search.exchange as exchange
 from exo_verify.lyapunov.search.family import evaluate_rates, prepare_family
 from exo_verify.lyapunov.search.infeasibility import no_margin
 from exo_verify.synthesis.point_verdict import FAST_SEARCH, fast_search_options
-from search_checks import assert_proven
 
 INFEASIBLE = {"k1": 1.7208, "k2": 5.5012, "k3": 2.0}   # gf6 has no certificate here (4 rounds)
 FEASIBLE = {"k1": 13.004, "k2": 5.501, "k3": 2.0}      # gf6 proves this point (3 rounds)

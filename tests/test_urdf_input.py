@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
+from robot_compare import compare
 
 from exo_verify.cli.main import main
 from exo_verify.errors import InputError
 from exo_verify.symbolic_model import build_model
-from robot_compare import compare
 
 pytest.importorskip("yourdfpy")
 

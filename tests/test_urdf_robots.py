@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
-
-from exo_verify.symbolic_model import build_model
 from robot_compare import compare
 from urdf_robots import arm_urdf
+
+from exo_verify.symbolic_model import build_model
 
 TOL = 1e-9
 N_STATES = 1000

@@ -49,8 +49,8 @@ def _range(text, default, name):
 def run(args) -> int:
     from pathlib import Path
 
-    from ..errors import InputError
     from ..defaults import FAMILY_ORDER
+    from ..errors import InputError
     from ..lyapunov import check_delta
     from ..lyapunov.scaling import EXPONENTS
     from ..progress import ProgressBar

@@ -65,8 +65,8 @@ def _validate(args, model):
 
 def run(args) -> int:
     from ..gains import load_gains
-    from ..lyapunov.robot.verdict import verify_robot
     from ..lyapunov.robot.report import format_report
+    from ..lyapunov.robot.verdict import verify_robot
     from ..progress import stage_printer
     from ..simulate.scenarios import get_scenario
     from ..symbolic_model import build_model

@@ -30,8 +30,13 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from ..defaults import (BRACKET_MAX_PROOFS, BRACKET_MAX_SEARCHES, BRACKET_PROOF_MAX_BOXES, BRACKET_REL_TOL,
-                        BRACKET_WITNESS_RANGE)
+from ..defaults import (
+    BRACKET_MAX_PROOFS,
+    BRACKET_MAX_SEARCHES,
+    BRACKET_PROOF_MAX_BOXES,
+    BRACKET_REL_TOL,
+    BRACKET_WITNESS_RANGE,
+)
 from .certify import prove_certificate, search_certificate, search_coefficients
 from .proof import ProofBudget
 

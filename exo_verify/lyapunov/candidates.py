@@ -32,8 +32,8 @@ from typing import List
 
 import casadi as ca
 
-from .terms import Term, WEIGHTS
 from .closed_loop import field_expr
+from .terms import WEIGHTS, Term
 
 FAMILIES = ("paper", "gf4", "gf5", "gf6", "gf7", "gf8")
 

@@ -18,8 +18,8 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from . import scaling
 from ..defaults import PROOF_SPLIT
+from . import scaling
 from .proof import ProofBudget, ProofResult, check_split, prove
 from .search import dense_check, prepare_family, search
 from .search.constraints import satisfied

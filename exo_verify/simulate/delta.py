@@ -88,8 +88,8 @@ def estimate_delta(model=None, scenario="tracking", n_plants: int = 100, duratio
     deltas : ndarray (n_joints,)
     basis : str      one line: what the estimate rests on
     """
-    from ..symbolic_model import build_model
     from ..compile_cache import compile_functions
+    from ..symbolic_model import build_model
 
     model = build_model() if model is None else model
     sc = get_scenario(scenario, model.n) if isinstance(scenario, str) else scenario

@@ -21,9 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..compile_cache import call_numpy
 from . import metrics as mt
 from .loop import compiled_rollout, rollout_args
-from ..compile_cache import call_numpy
 from .scenarios import get_scenario
 
 

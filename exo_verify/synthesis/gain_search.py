@@ -316,12 +316,11 @@ def write_outputs(result: SynthesisResult, out_path) -> dict:
 
     Both are written atomically; returns their paths.
     """
+    import os
     from pathlib import Path
 
     from ..gains import save_gains
     from ..lyapunov.certificate import write_certificate
-
-    import os
 
     out = Path(out_path)
     cert = out.with_name(out.stem + ".certificate.json")

@@ -18,7 +18,6 @@ from __future__ import annotations
 import os
 from typing import Optional, Sequence
 
-
 #: a neighbour's certificate tried at a grid point may examine at most this many times the boxes its
 #: own proof needed (a budget in work, so the verdicts do not depend on the machine)
 CROSS_PROOF_FACTOR = 4
@@ -69,8 +68,13 @@ def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_st
     with None (the necessary condition fails, the search did not converge within its rounds, or
     the proof failed: :func:`verify_joint` decides).
     """
-    from ..lyapunov import (exact_coefficients, infeasible_states, necessary_condition, prove_certificate,
-                            search_coefficients)
+    from ..lyapunov import (
+        exact_coefficients,
+        infeasible_states,
+        necessary_condition,
+        prove_certificate,
+        search_coefficients,
+    )
 
     if not necessary_condition(gains, delta)[0]:
         return "open", None

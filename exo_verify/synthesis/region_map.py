@@ -24,8 +24,15 @@ import numpy as np
 
 from ..lyapunov import scaling
 from ..parallel import run_jobs
-from .point_verdict import (CROSS_PROOF_FACTOR, FAST_SEARCH, MAP_PROOF_SPLIT,  # noqa: F401 (public here too)
-                            fast_search_options, map_job, map_proof_split, prove_neighbour)
+from .point_verdict import (  # noqa: F401 (public here too)
+    CROSS_PROOF_FACTOR,
+    FAST_SEARCH,
+    MAP_PROOF_SPLIT,
+    fast_search_options,
+    map_job,
+    map_proof_split,
+    prove_neighbour,
+)
 
 
 @dataclass

@@ -21,10 +21,10 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Sequence
 
-from ..closed_loop import SIGN, SWITCHING_INDEX, RATE, exact_field, exact_names
+from ..algebra import poly_sum
+from ..closed_loop import RATE, SIGN, SWITCHING_INDEX, exact_field, exact_names
 from ..terms import COORDINATES, WEIGHTS, Term
 from ..vdot import lyapunov_poly, singular_keys, vdot_pieces
-from ..algebra import poly_sum
 
 
 class NotProvable(Exception):

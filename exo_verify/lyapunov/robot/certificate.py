@@ -147,8 +147,8 @@ def read_robot_certificate(obj, path) -> tuple:
 def check_robot(joints, robot, budget=None) -> dict:
     """Re-prove a robot certificate; {"proven": bool, "problems": [...], "joints": [...]}."""
     from ...gains import GainSet
-    from ...symbolic_model import build_model
     from ...simulate.scenarios import get_scenario
+    from ...symbolic_model import build_model
     from ..proof import ProofBudget
     from .joint_proof import prove_joint
     from .small_gain import exact_constants

@@ -26,12 +26,12 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from ... import intervals as iv
 from ..proof import ProofBudget
 from ..proof.branch_and_bound import initial_boxes, is_even, search_section, section, validate
 from ..proof.field import NotProvable
 from ..terms import Term
 from .joint_condition import derive_joint
-from ... import intervals as iv
 from .joint_enclosure import JointEvaluator, pow_upper
 
 #: faces are cut into this many pieces per free coordinate to bound V from below and above

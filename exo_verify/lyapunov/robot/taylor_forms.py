@@ -50,7 +50,6 @@ import numpy as np
 
 from ... import intervals as iv
 
-
 # --- one-pass upper bounds of non-negative sums and products ------------------------------------
 # The loops of sum_up / matmul_up round every partial sum; these round once: a float sum of m
 # non-negative terms in any order has fl >= exact (1 - u)^(m - 1) (each partial sum is the exact

@@ -14,7 +14,6 @@ from typing import List
 
 from ..vdot import singular_keys, term_vdots
 
-
 #: controllers whose exact error field is affine in (k1, k2, k3) jointly (docs/map.md)
 AFFINE_IN_GAINS = ("dic",)
 

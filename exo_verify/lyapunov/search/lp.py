@@ -20,7 +20,6 @@ import numpy as np
 
 from .family import Family
 
-
 #: families whose LP scales every free coefficient so that its term column has max |V| = 1 on the
 #: working set.  Only the high degrees need it (gf8's raw columns span ~1e12 and Clarabel then fails or
 #: returns poor optima); the families up to gf6 keep their original LP, so their coefficients, proofs
