@@ -172,8 +172,12 @@ def replace_at(node, path, new):
     return (kind, items)
 
 
+#: the default replacements of :func:`gentle`: a plausible number 70 % of the time
+GENTLE_VALUES = mostly(PLAUSIBLE, VALUES, 70)
+
+
 @st.composite
-def gentle(draw, roots, values=mostly(PLAUSIBLE, VALUES, 70), keep=False, render=document):
+def gentle(draw, roots, values=GENTLE_VALUES, keep=False, render=document):
     """One scalar of an example (any, equally likely) replaced, most often by a plausible number: many of
     these files are valid, so that the checks after loading run too; ``keep``: sometimes none replaced."""
     node = draw(st.sampled_from(roots))
