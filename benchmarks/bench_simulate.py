@@ -110,7 +110,7 @@ def scipy_loop(model, sc, gains, p, n_steps):
         uk, dLk = (np.asarray(v).ravel() for v in ctrl(x[:n] - np.sin(t + ph), x[n:] - np.cos(t + ph), Lv))
         tau = np.asarray(model.M(x[:n]) @ ca.DM(uk)).ravel()
 
-        def rhs(s, y):
+        def rhs(s, y, tau=tau):   # this sample interval's torque, fixed at definition
             w = np.array([np.sin(3 * s), np.cos(4 * s), np.sin(3 * s), np.cos(4 * s), np.sin(4 * s)])
             fe = 0.15 * y[n:] + 0.1 * y[:n] + amp * w
             return np.concatenate([y[n:], np.asarray(fd(y[:n], y[n:], tau - fe, p)).ravel()])

@@ -75,7 +75,7 @@ def test_a_search_that_does_not_converge_leaves_the_point_to_verify_joint(monkey
         res = SearchResult(False, 1e-3 if not infeasible else 0.0, np.zeros(len(fam.terms)), 15, 900,
                            "exchange loop did not converge in 15 rounds" if not infeasible else "family infeasible",
                            working=np.zeros((0, 3)), lp_infeasible=infeasible)
-        monkeypatch.setattr(lyapunov, "search_coefficients", lambda *a, **k: (fam, res))
+        monkeypatch.setattr(lyapunov, "search_coefficients", lambda *a, _found=(fam, res), **k: _found)
         assert rm._fast_proof("dic", FEASIBLE, 1.0, "gf6")[0] == expected
 
 

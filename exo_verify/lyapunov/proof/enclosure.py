@@ -260,8 +260,10 @@ class Evaluator:
         for c in np.unique(code):
             idx = np.nonzero(code == c)[0]
             s = tuple(int(v) for v in signs[idx[0]])
-            a, b = lo[idx], hi[idx]
-            bound = lambda poly: getattr(poly, form)(a, b)  # noqa: E731
+
+            def bound(poly, a=lo[idx], b=hi[idx]):   # this group's boxes, fixed at definition
+                return getattr(poly, form)(a, b)
+
             vhi[idx] = bound(self.poly("V", s, s, 1))[1]
             sg = s[self.d.sw]
             wlo[idx] = np.maximum(bound(self.poly("W", s, s, sg, 1))[0], bound(self.poly("W", s, s, sg, -1))[0])
