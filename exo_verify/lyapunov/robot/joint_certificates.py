@@ -166,7 +166,7 @@ def _family_certificates(rep, gainset, caps, fam, coupled, budget):
     proofs, pairs = [], []
     jobs = [(controller, gainset.joint(j), js, float(delta_cap[j]), rep.joints[j].b_range, pair, needed[j], budget)
             for j, (js, pair) in enumerate(searches)]
-    for j, ((js, pair), (res, proven_pair)) in enumerate(zip(searches, run_jobs(_prove_one, jobs))):
+    for j, ((js, _pair), (res, proven_pair)) in enumerate(zip(searches, run_jobs(_prove_one, jobs))):
         jr = rep.joints[j]
         if res is None or not res.proven or proven_pair is None:
             jr.failing = f"joint proof: {res.reason if res is not None else 'not run'}"
