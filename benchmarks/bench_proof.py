@@ -51,8 +51,8 @@ def arb_baseline(poly: IntervalPoly, lo, hi):
 
     coeffs = [(A, arb(fmpq(c.numerator, c.denominator))) for A, c in poly.exact.items()]
     out = []
-    for l, h in zip(lo, hi):
-        u = [arb((l[j] + h[j]) / 2, (h[j] - l[j]) / 2) for j in range(3)]
+    for box_lo, box_hi in zip(lo, hi):
+        u = [arb((box_lo[j] + box_hi[j]) / 2, (box_hi[j] - box_lo[j]) / 2) for j in range(3)]
         total = arb(0)
         for A, c in coeffs:
             total += c * u[0] ** A[0] * u[1] ** A[1] * u[2] ** A[2]

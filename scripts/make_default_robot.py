@@ -49,20 +49,20 @@ DEG = math.pi / 180
 def rod_inertia(m, length, radius, axis):
     """Uniform cylinder about its COM; axis = index of the long axis."""
     trans = m * (3 * radius**2 + length**2) / 12
-    I = np.eye(3) * trans
-    I[axis, axis] = m * radius**2 / 2
-    return I
+    inertia = np.eye(3) * trans
+    inertia[axis, axis] = m * radius**2 / 2
+    return inertia
 
 
 def combine(parts):
     """Combine (mass, com (3,), inertia about own COM) bodies into one rigid body."""
     m = sum(p[0] for p in parts)
     c = sum(p[0] * np.asarray(p[1]) for p in parts) / m
-    I = np.zeros((3, 3))
+    inertia = np.zeros((3, 3))
     for mi, ci, Ii in parts:
         r = np.asarray(ci) - c
-        I += Ii + mi * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
-    return m, c, I
+        inertia += Ii + mi * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
+    return m, c, inertia
 
 
 def human(name, direction, axis):
@@ -70,9 +70,9 @@ def human(name, direction, axis):
     mf, lf, cf, rf, radius = HUMAN[name]
     L, m = lf * H, mf * BM
     com = np.asarray(direction) * (1 - cf) * L
-    I = np.eye(3) * m * (rf * L) ** 2
-    I[axis, axis] = m * radius**2 / 2
-    return L, (m, com, I)
+    inertia = np.eye(3) * m * (rf * L) ** 2
+    inertia[axis, axis] = m * radius**2 / 2
+    return L, (m, com, inertia)
 
 
 def main():
@@ -100,12 +100,12 @@ def main():
     print("gravity: [9.81, 0.0, 0.0]   # base frame x0 points down")
     print("convention: dh")
     print("links:")
-    for (name, dh, lim), (m, c, I) in zip(links, bodies):
+    for (name, dh, lim), (m, c, inertia) in zip(links, bodies):
         print(f"  - name: {name}")
         print("    dh: {" + ", ".join(f"{k}: {v:.17g}" for k, v in dh.items()) + "}")
         print(f"    mass: {m:.10g}")
         print(f"    com: [{', '.join(f'{x:.10g}' for x in c)}]")
-        rows = ", ".join("[" + ", ".join(f"{x:.10g}" for x in row) + "]" for row in I)
+        rows = ", ".join("[" + ", ".join(f"{x:.10g}" for x in row) + "]" for row in inertia)
         print(f"    inertia: [{rows}]")
         print(f"    limits: [{lim[0] * DEG:.17g}, {lim[1] * DEG:.17g}]   # deg {lim[0]} .. {lim[1]} (Table 5)")
         print("    uncertainty: {mass: 0.1, com: 0.05, inertia: 0.1}")

@@ -18,7 +18,7 @@ def test_extreme_gains_are_unusable_input(tmp_path, capsys):
     assert main(["--gains", _gains_file(tmp_path / "big.yaml", 1e300)]) == 2
     err = capsys.readouterr().err
     assert "supported range" in err and "Traceback" not in err
-    assert len([l for l in err.splitlines() if "error" in l]) == 1
+    assert len([line for line in err.splitlines() if "error" in line]) == 1
 
 
 def test_unwritable_outputs_fail_before_the_work(tmp_path, capsys):
@@ -103,7 +103,7 @@ def test_no_certificate_is_written_when_nothing_is_certified(tmp_path):
 
 
 def _one_error_line(err):
-    lines = [l for l in err.strip().splitlines() if l]
+    lines = [line for line in err.strip().splitlines() if line]
     return len(lines) == 1 and lines[0].startswith("exo-verify: error:") and "Traceback" not in err
 
 
@@ -137,7 +137,7 @@ def test_an_unexpected_failure_is_neither_a_verdict_nor_unusable_input(tmp_path,
 
     monkeypatch.setattr(lyapunov, "verify_gains", broken)
     assert main(["--gains", _gains_file(tmp_path / "g.yaml", 5.0)]) == 3
-    err = [l for l in capsys.readouterr().err.strip().splitlines() if not l.startswith("exo-verify [")]
+    err = [line for line in capsys.readouterr().err.strip().splitlines() if not line.startswith("exo-verify [")]
     assert len(err) == 1 and "internal error (RuntimeError: injected)" in err[0]   # progress lines aside
 
 

@@ -53,10 +53,10 @@ def test_fractional_powers_are_rigorous(a, c):
     up, lo = pow_upper(A, a, c), pow_lower(A, a, c)
     normal = (A > 1e-150) & (A < 1e150)               # where A^(a/c) is a normal float
     assert np.all(np.isfinite(up[A < 1e50])) and np.all(lo[normal] > 0)
-    for x, u, l in zip(A, up, lo):
+    for x, upper, lower in zip(A, up, lo):
         X = F(x) ** a
-        assert u == np.inf or F(u) ** c >= X      # +inf is a valid (useless) bound
-        assert F(l) ** c <= X and l <= u
+        assert upper == np.inf or F(upper) ** c >= X      # +inf is a valid (useless) bound
+        assert F(lower) ** c <= X and lower <= upper
 
 
 @pytest.mark.parametrize("name", ["dic_cert.json", "sta_cert.json"])

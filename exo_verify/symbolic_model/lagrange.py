@@ -27,19 +27,19 @@ def _link_states(robot, q, dq, p):
     w = ca.DM.zeros(3, 1)
     for i, (R, o) in enumerate(frames):
         w = w + axes[i] * dq[i]
-        m, c, I = parameters.unpack(p, i)
+        m, c, inertia = parameters.unpack(p, i)
         pc = o + R @ ca.vertcat(*c)
-        I = ca.vertcat(*[ca.horzcat(*row) for row in I])
-        yield m, pc, R, I, w
+        inertia = ca.vertcat(*[ca.horzcat(*row) for row in inertia])
+        yield m, pc, R, inertia, w
 
 
 def energies(robot, q, dq, p):
     """(kinetic T [J], potential P [J]) as SX scalars."""
     g = ca.DM(robot.gravity)
     T, P = 0, 0
-    for m, pc, R, I, w in _link_states(robot, q, dq, p):
+    for m, pc, R, inertia, w in _link_states(robot, q, dq, p):
         v = ca.jtimes(pc, q, dq)
-        T = T + 0.5 * m * ca.dot(v, v) + 0.5 * ca.dot(w, R @ I @ R.T @ w)
+        T = T + 0.5 * m * ca.dot(v, v) + 0.5 * ca.dot(w, R @ inertia @ R.T @ w)
         P = P - m * ca.dot(g, pc)
     for i, link in enumerate(robot.links):
         if link.armature:   # the rotors' kinetic energy, 1/2 Jm G^2 dq^2 (friction is not in T, P)

@@ -98,13 +98,13 @@ def sympy_model(robot):
         o = (o + R * pi).applyfunc(sp.expand)
         R = (R * Ri).applyfunc(sp.expand)
         w = w + axis * ring.dq[i]
-        m, c, I = parameters.unpack(p, i)
+        m, c, inertia = parameters.unpack(p, i)
         pc = [ring.poly(e) for e in (o + R * sp.Matrix(c))]
         v = sp.zeros(3, 1)
         for k in range(3):
             v[k] = sum((ring.dq_diff(pc[k], j) * sp.Poly(ring.dq[j], *ring.gens, domain="RR")).as_expr()
                        for j in range(i + 1))
-        T += sp.Rational(1, 2) * m * (v.T * v)[0] + sp.Rational(1, 2) * (w.T * R * sp.Matrix(I) * R.T * w)[0]
+        T += sp.Rational(1, 2) * m * (v.T * v)[0] + sp.Rational(1, 2) * (w.T * R * sp.Matrix(inertia) * R.T * w)[0]
         P += -m * sum(g[k] * pc[k].as_expr() for k in range(3))
     Tp = ring.poly(T)
     M = [[ring.reduce(Tp.diff(ring.dq[i]).diff(ring.dq[j])) for j in range(n)] for i in range(n)]

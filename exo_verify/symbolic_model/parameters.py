@@ -33,8 +33,9 @@ def nominal(robot: RobotDescription) -> np.ndarray:
     """Nominal parameter vector, shape (10 n,)."""
     rows = []
     for link in robot.links:
-        I = np.array(link.inertia)
-        rows.append([link.mass, *link.com, I[0, 0], I[0, 1], I[0, 2], I[1, 1], I[1, 2], I[2, 2]])
+        inertia = np.array(link.inertia)
+        rows.append([link.mass, *link.com, inertia[0, 0], inertia[0, 1], inertia[0, 2], inertia[1, 1], inertia[1, 2],
+                     inertia[2, 2]])
     return np.array(rows, dtype=float).ravel()
 
 

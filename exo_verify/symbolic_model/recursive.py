@@ -78,12 +78,12 @@ def _rnea_dh(robot, q, dq, ddq, p, g):
         w = w_prev + b * dq[i]
         dw = Rt @ dw + b * ddq[i] + ca.cross(w_prev, b * dq[i])
         a = Rt @ a + ca.cross(dw, pi) + ca.cross(w, ca.cross(w, pi))
-        m, c, I = parameters.unpack(p, i)
+        m, c, inertia = parameters.unpack(p, i)
         c = ca.vertcat(*c)
-        I = ca.vertcat(*[ca.horzcat(*row) for row in I])
+        inertia = ca.vertcat(*[ca.horzcat(*row) for row in inertia])
         ac = a + ca.cross(dw, c) + ca.cross(w, ca.cross(w, c))
         forces.append(m * ac)
-        torques.append(I @ dw + ca.cross(w, I @ w))
+        torques.append(inertia @ dw + ca.cross(w, inertia @ w))
         rots.append(R)
         offsets.append(pi)
         coms.append(c)
@@ -99,11 +99,11 @@ def _rnea_dh(robot, q, dq, ddq, p, g):
 
 
 def _body(p, i: int, w, dw, a):
-    m, c, I = parameters.unpack(p, i)
+    m, c, inertia = parameters.unpack(p, i)
     c = ca.vertcat(*c)
-    I = ca.vertcat(*[ca.horzcat(*row) for row in I])
+    inertia = ca.vertcat(*[ca.horzcat(*row) for row in inertia])
     ac = a + ca.cross(dw, c) + ca.cross(w, ca.cross(w, c))
-    return m * ac, I @ dw + ca.cross(w, I @ w), c
+    return m * ac, inertia @ dw + ca.cross(w, inertia @ w), c
 
 
 def _rnea_general(robot, q, dq, ddq, p, g):

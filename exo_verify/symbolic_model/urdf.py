@@ -88,19 +88,19 @@ class _Body:
             return
         where = f"{path}: link '{link.name}' inertial"
         mass = number(inertial.mass, f"{where} mass")
-        I = np.zeros((3, 3)) if inertial.inertia is None else np.asarray(inertial.inertia, dtype=float)
+        inertia = np.zeros((3, 3)) if inertial.inertia is None else np.asarray(inertial.inertia, dtype=float)
         if mass < 0:
             raise InputError(f"{where}: mass must not be negative, got {mass}")
-        if not np.any(I):
+        if not np.any(inertia):
             if mass > 0:
                 raise InputError(f"{where}: zero inertia tensor with mass {mass} kg (not a rigid body; "
                                  f"give the link's inertia)")
             return   # a massless placeholder link
         if mass == 0:
             raise InputError(f"{where}: a nonzero inertia tensor with zero mass")
-        check_inertia(I, f"{where} inertia")
+        check_inertia(inertia, f"{where} inertia")
         R, c = joints.compose(T, _transform(inertial.origin))
-        self.parts.append((mass, c, R @ I @ R.T))
+        self.parts.append((mass, c, R @ inertia @ R.T))
 
     def combined(self):
         """(mass, com, inertia about the com) of the whole body (zeros when massless)."""
@@ -108,11 +108,11 @@ class _Body:
         if mass == 0:
             return 0.0, np.zeros(3), np.zeros((3, 3))
         com = sum(m * c for m, c, _ in self.parts) / mass
-        I = np.zeros((3, 3))
+        inertia = np.zeros((3, 3))
         for m, c, Ik in self.parts:
             d = c - com
-            I += Ik + m * (d @ d * np.eye(3) - np.outer(d, d))
-        return mass, com, 0.5 * (I + I.T)
+            inertia += Ik + m * (d @ d * np.eye(3) - np.outer(d, d))
+        return mass, com, 0.5 * (inertia + inertia.T)
 
 
 def _tree(path, robot):

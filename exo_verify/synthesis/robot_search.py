@@ -57,8 +57,8 @@ def scaled_gains(controller: str, normalised, r, beta, mu: float = MARGIN):
         return None, (f"the k3 coupling cannot be dominated: spectral radius of (1 + mu) k3n |B_off| is {rho:.3g} "
                       f">= 1")
     L = np.linalg.solve(np.eye(n) - A, (1 + mu) * np.asarray(r, float))
-    g = [scaling.scale_gains(controller, {"k1": normalised[0], "k2": normalised[1], "k3": normalised[2]}, float(l))
-         for l in L]
+    normalised_gains = {"k1": normalised[0], "k2": normalised[1], "k3": normalised[2]}
+    g = [scaling.scale_gains(controller, normalised_gains, float(scale)) for scale in L]
     return {k: np.array([gj[k] for gj in g]) for k in ("k1", "k2", "k3")}, f"L = {np.round(L, 4).tolist()}"
 
 

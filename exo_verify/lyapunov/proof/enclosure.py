@@ -238,13 +238,13 @@ class Evaluator:
         vlo = np.empty(n)
         wup = np.empty(n)
         for idx, s, tch in sign_groups(lo, signs):
-            l, h = lo[idx], hi[idx]
+            glo, ghi = lo[idx], hi[idx]
             sm = None if smear is None else np.zeros((idx.size, 3))
-            vlo[idx] = self.poly("V", s, s, 1).enclose(l, h, sm)[0]
+            vlo[idx] = self.poly("V", s, s, 1).enclose(glo, ghi, sm)[0]
             best = np.full(idx.size, -np.inf)
             for t, sg in self.combos(s, tch):
                 for pm in (1, -1):
-                    best = np.maximum(best, self.poly("W", s, t, sg, pm).enclose(l, h, sm)[1])
+                    best = np.maximum(best, self.poly("W", s, t, sg, pm).enclose(glo, ghi, sm)[1])
             wup[idx] = best
             if smear is not None:
                 smear[idx] = sm

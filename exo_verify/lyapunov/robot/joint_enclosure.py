@@ -139,38 +139,38 @@ class JointEvaluator:
         """The sign assignments of a box (:func:`..proof.enclosure.sign_combos`)."""
         return sign_combos(s, touch, self.zero_sign, self.d.sw, self.has_sigma)
 
-    def _coupling_upper(self, s, t, sg, l, h, form):
+    def _coupling_upper(self, s, t, sg, lo, hi, form):
         """Upper bound of alpha |D|^p + eta |u0|^(m-1) (zero when both constants are zero)."""
         total = None
         if self.alpha != 0:
-            A = _abs_bounds(getattr(self.poly("D", s, t, sg), form)(l, h))[1]
+            A = _abs_bounds(getattr(self.poly("D", s, t, sg), form)(lo, hi))[1]
             term = iv.scale_nonneg(self._alpha_iv, (np.zeros_like(A), pow_upper(A, self.m - 1, self.m - 2)))[1]
             total = term
         if self.eta != 0:
-            Uu = _abs_bounds(getattr(self.poly("U", s, t, sg), form)(l, h))[1]
+            Uu = _abs_bounds(getattr(self.poly("U", s, t, sg), form)(lo, hi))[1]
             term = iv.scale_nonneg(self._eta_iv, (np.zeros_like(Uu), _int_power_bounds(Uu, self.m - 1)[1]))[1]
             total = term if total is None else iv.up(total + term)
         return total
 
-    def _coupling_lower(self, s, l, h):
+    def _coupling_lower(self, s, lo, hi):
         total = None
         sg = s[self.d.sw]
         if self.alpha != 0:
-            A = _abs_bounds(self.poly("D", s, s, sg).natural(l, h))[0]
+            A = _abs_bounds(self.poly("D", s, s, sg).natural(lo, hi))[0]
             total = iv.scale_nonneg(self._alpha_iv, (pow_lower(A, self.m - 1, self.m - 2), np.zeros_like(A)))[0]
         if self.eta != 0:
-            Uu = _abs_bounds(self.poly("U", s, s, sg).natural(l, h))[0]
+            Uu = _abs_bounds(self.poly("U", s, s, sg).natural(lo, hi))[0]
             term = iv.scale_nonneg(self._eta_iv, (_int_power_bounds(Uu, self.m - 1)[0], np.zeros_like(Uu)))[0]
             total = term if total is None else iv.down(total + term)
         return total
 
-    def _phi_upper(self, s, tch, l, h):
-        best = np.full(l.shape[0], -np.inf)
+    def _phi_upper(self, s, tch, lo, hi):
+        best = np.full(lo.shape[0], -np.inf)
         for t, sg in self.combos(s, tch):
-            extra = self._coupling_upper(s, t, sg, l, h, "enclose")
+            extra = self._coupling_upper(s, t, sg, lo, hi, "enclose")
             for vertex in range(len(self.d.nominal)):
                 for pm in (1, -1):
-                    up = self.poly("P", s, t, sg, vertex, pm).enclose(l, h)[1]
+                    up = self.poly("P", s, t, sg, vertex, pm).enclose(lo, hi)[1]
                     best = np.maximum(best, up if extra is None else iv.up(up + extra))
         return best
 

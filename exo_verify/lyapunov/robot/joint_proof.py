@@ -83,11 +83,11 @@ def v_range_on_section(ev: JointEvaluator, even: bool, sec, grid: int = V_MAX_GR
         cuts = [a[j] + steps * (b[j] - a[j]) for j in free]
         for i in range(grid):
             for k in range(grid):
-                l, h = a.copy(), b.copy()
-                l[free[0]], h[free[0]] = cuts[0][i], cuts[0][i + 1]
-                l[free[1]], h[free[1]] = cuts[1][k], cuts[1][k + 1]
-                parts_lo.append(l)
-                parts_hi.append(h)
+                box_lo, box_hi = a.copy(), b.copy()
+                box_lo[free[0]], box_hi[free[0]] = cuts[0][i], cuts[0][i + 1]
+                box_lo[free[1]], box_hi[free[1]] = cuts[1][k], cuts[1][k + 1]
+                parts_lo.append(box_lo)
+                parts_hi.append(box_hi)
                 parts_sg.append(s)
     lo, hi, sg = np.array(parts_lo), np.array(parts_hi), np.array(parts_sg)
     lower = ev.bounds_v(lo, hi, sg)

@@ -63,16 +63,16 @@ def _solve_logs(beta: np.ndarray, gamma: np.ndarray, m: int):
 
     n = len(gamma)
     theta = (m - 2) / (m - 1)
-    l, a, mu = cp.Variable(n), cp.Variable((n, n)), cp.Variable()
-    cons = [l[0] == 0, cp.abs(l) <= 60, cp.abs(a) <= 60]
+    log_lam, a, mu = cp.Variable(n), cp.Variable((n, n)), cp.Variable()
+    cons = [log_lam[0] == 0, cp.abs(log_lam) <= 60, cp.abs(a) <= 60]
     for j in range(n):
         rows = [i for i in range(n) if i != j and beta[j, i] > 0]
         cols = [i for i in range(n) if i != j and beta[i, j] > 0]
         if not rows or not cols:
             continue
         la = cp.log_sum_exp(cp.hstack([math.log(theta * beta[j, i]) + a[j, i] for i in rows]))
-        le = cp.log_sum_exp(cp.hstack([math.log((1 - theta) * beta[i, j]) + l[i] - l[j] - (m - 2) * a[i, j]
-                                       for i in cols]))
+        le = cp.log_sum_exp(cp.hstack([math.log((1 - theta) * beta[i, j]) + log_lam[i] - log_lam[j]
+                                       - (m - 2) * a[i, j] for i in cols]))
         cons.append((m - 2) * la + le <= math.log(gamma[j]) - mu)
     prob = cp.Problem(cp.Maximize(mu), cons + [mu <= 50])
     try:
@@ -81,7 +81,7 @@ def _solve_logs(beta: np.ndarray, gamma: np.ndarray, m: int):
         return None
     if mu.value is None:
         return None
-    return float(mu.value), np.asarray(l.value, float), np.asarray(a.value, float)
+    return float(mu.value), np.asarray(log_lam.value, float), np.asarray(a.value, float)
 
 
 def small_gain(beta, gamma, m: int) -> SmallGain:
@@ -98,8 +98,8 @@ def small_gain(beta, gamma, m: int) -> SmallGain:
     sol = _solve_logs(np.array([[float(b) for b in row] for row in B]), np.array([float(g) for g in G]), m)
     if sol is None:
         return SmallGain(False, reason="the convex program for the weights did not solve")
-    mu, l, a = sol
-    lam = [Fraction(math.exp(v)) for v in l]
+    mu, log_lam, a = sol
+    lam = [Fraction(math.exp(v)) for v in log_lam]
     eps = [[Fraction(math.exp(a[j, i])) if (i != j and B[j][i] > 0) else None for i in range(n)] for j in range(n)]
     alpha, eta = exact_constants(B, lam, eps, m)
     ratios = [float(alpha[j] ** (m - 2) * eta[j] / G[j]) for j in range(n)]
