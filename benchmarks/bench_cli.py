@@ -33,7 +33,8 @@ def run(args, tmp) -> tuple:
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "exo_verify.cli.main", *argv], cwd=tmp,
                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    return time.perf_counter() - t0, proc.returncode, proc.stderr.strip().splitlines()[-1:] if proc.returncode > 1 else []
+    return (time.perf_counter() - t0, proc.returncode,
+            proc.stderr.strip().splitlines()[-1:] if proc.returncode > 1 else [])
 
 
 def main() -> None:

@@ -53,7 +53,8 @@ def c_loop_ns(model, reps: int = 2_000_000) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         write_model_c(model, tmp, "exo_model")
         src = C_LOOP.replace("N]", f"{model.n}]").replace("< N;", f"< {model.n};").replace("% N]", f"% {model.n}]")
-        src = src.replace("IW", str(max(1, fd.sz_iw()))).replace("W]", f"{max(1, fd.sz_w())}]").replace("REPS", str(reps))
+        src = (src.replace("IW", str(max(1, fd.sz_iw()))).replace("W]", f"{max(1, fd.sz_w())}]")
+               .replace("REPS", str(reps)))
         Path(tmp, "loop.c").write_text(src)
         exe = Path(tmp, "loop")
         subprocess.run(["gcc", "-O2", "-std=gnu99", "-o", str(exe), str(Path(tmp, "loop.c")),
@@ -94,7 +95,8 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         ours = fbatch(qT, dqT, tauT).T
         t_ours = (time.perf_counter() - t0) / N * 1e6
-        print(f"package BatchFunction, {N} states (compiled map, NumPy buffers, {fbatch.threads} threads): {t_ours:.3f} us/state")
+        print(f"package BatchFunction, {N} states (compiled map, NumPy buffers, {fbatch.threads} threads): "
+              f"{t_ours:.3f} us/state")
 
         try:
             sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))

@@ -51,7 +51,8 @@ def ladder(model, gs, sc, compensation=False, disturbance=True):
         if rep.proven:
             box = rep.initial_box
             print(f"   region of attraction: |e1| <= {min(box['e1_max']):.3g}..{max(box['e1_max']):.3g} rad, "
-                  f"|e2| <= {min(box['e2_max']):.3g}..{max(box['e2_max']):.3g} rad/s; T <= {rep.settling_time_bound:.4g} s")
+                  f"|e2| <= {min(box['e2_max']):.3g}..{max(box['e2_max']):.3g} rad/s; "
+                  f"T <= {rep.settling_time_bound:.4g} s")
         reports.append(rep)
         if not rep.proven:
             break

@@ -176,7 +176,8 @@ def main():
             wall.append(time.perf_counter() - w0)
     fd, ctrl, roll = min(fd_ns), min(ctrl_ns), min(cpu)
     floor = (4 * N * fd + N * ctrl) * 1e-9
-    print(f"parametric forward dynamics (true p) in a C loop: {fd:.0f} ns/call (median {statistics.median(fd_ns):.0f}); "
+    print(f"parametric forward dynamics (true p) in a C loop: {fd:.0f} ns/call "
+          f"(median {statistics.median(fd_ns):.0f}); "
           f"controller step: {ctrl:.0f} ns/call (median {statistics.median(ctrl_ns):.0f})")
     print(f"floor 4 x {N} x FD + {N} x controller = {floor * 1e3:.1f} ms")
     print(f"compiled rollout, 10 s at 1 kHz (10,000 samples, RK4): {roll * 1e3:.1f} ms CPU (min of {len(cpu)}; "
@@ -225,7 +226,8 @@ def main():
           f"CPU per plant / rollout CPU {mc_cpu / n_mc / roll:.3f}; "
           f"thread efficiency CPU / (2 x wall) {mc_cpu / (2 * mc.seconds):.2f}")
     print(f"  control: 2 plain C threads spinning got {cores:.2f} cores (before/after the run, mean); "
-          f"at that availability the ideal is {n_mc * roll / cores:.2f} s: ratio {mc.seconds * cores / (n_mc * roll):.3f}")
+          f"at that availability the ideal is {n_mc * roll / cores:.2f} s: "
+          f"ratio {mc.seconds * cores / (n_mc * roll):.3f}")
     if n_mc != 1000:
         print(f"  (1,000 plants would take about {mc.seconds * 1000 / n_mc:.1f} s wall)")
     load1 = os.getloadavg()[0]

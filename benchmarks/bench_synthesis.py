@@ -94,7 +94,8 @@ def _differences(a, b) -> list:
     for i, (ra, rb, fa, fb) in enumerate(zip(a.verdicts, b.verdicts, a.verdict_family, b.verdict_family)):
         for j in range(len(ra)):
             if (ra[j], fa[j]) != (rb[j], fb[j]):
-                out.append((round(float(a.k1[j]), 4), round(float(a.k2[i]), 4), f"{ra[j]} ({fa[j]})", f"{rb[j]} ({fb[j]})"))
+                out.append((round(float(a.k1[j]), 4), round(float(a.k2[i]), 4), f"{ra[j]} ({fa[j]})",
+                            f"{rb[j]} ({fb[j]})"))
     return out
 
 

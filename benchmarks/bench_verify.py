@@ -76,7 +76,8 @@ def part_default(quick=False):
         print(f"{c:5s} all {gs.n_joints} joints, one process: {one:.1f} s")
         wall, st = _command(c, repeat=1 if quick else 3)
         ref, st_ref = _command(c, env=REFERENCE)
-        print(f"{c:5s} exo-verify (default): {wall:.1f} s wall ({'one run' if quick else 'median of 3'}, 2 worker processes), exit {st}; "
+        print(f"{c:5s} exo-verify (default): {wall:.1f} s wall ({'one run' if quick else 'median of 3'}, "
+              f"2 worker processes), exit {st}; "
               f"with the reference paths (numpy intervals, cvxpy LP): {ref:.1f} s, exit {st_ref} -> {ref / wall:.2f}x")
         figures[c] = {"joints": rows, "one_process_seconds": one, "command_seconds": wall, "exit": st,
                       "reference_paths_seconds": ref, "reference_exit": st_ref, "ratio_reference": ref / wall}
@@ -136,7 +137,8 @@ def part_high():
     for c in ("dic", "3sta"):
         gs = table1(c)
         for fam in ("gf7", "gf8"):
-            reps = [verify_joint(c, gs.joint(j), 1.0, j + 1, fam, bisect=False, paper=False) for j in range(gs.n_joints)]
+            reps = [verify_joint(c, gs.joint(j), 1.0, j + 1, fam, bisect=False, paper=False)
+                    for j in range(gs.n_joints)]
             print(f"{c:5s} {fam:5s} Delta=1   : " + " ".join(f"{SHORT[r.verdict]:9s}" for r in reps)
                   + f"  (max {max(r.seconds for r in reps):.1f} s/joint)")
 

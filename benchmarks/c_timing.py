@@ -105,7 +105,11 @@ _SPIN = r"""
 #include <stdio.h>
 #include <time.h>
 static long reps;
-static void* spin(void* a) { volatile double x = 0; long i; (void)a; for (i = 0; i < reps; ++i) x += 1e-9 * i; return 0; }
+static void* spin(void* a) {
+  volatile double x = 0; long i; (void)a;
+  for (i = 0; i < reps; ++i) x += 1e-9 * i;
+  return 0;
+}
 static double now(clockid_t c) { struct timespec t; clock_gettime(c, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
 int main(int argc, char** argv) {
   pthread_t th[64]; int i, nt = 2; double w0, c0;

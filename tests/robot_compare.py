@@ -36,6 +36,8 @@ def compare(model, ref, n_states: int = 1000, seed: int = 0, q_range=np.pi, skip
         if "C" not in skip:   # casadi is column-major: the reshape gives C^T
             worst["C"] = max(worst["C"], rel_err(C[k].T, ref.C(q, dq)))
         worst["G"] = max(worst["G"], rel_err(G[k], ref.G(q)))
-        worst["inverse_dynamics"] = max(worst["inverse_dynamics"], rel_err(tau[k], ref.inverse_dynamics(q, dq, ddqs[k])))
-        worst["forward_dynamics"] = max(worst["forward_dynamics"], rel_err(ddq[k], ref.forward_dynamics(q, dq, taus[k])))
+        worst["inverse_dynamics"] = max(worst["inverse_dynamics"],
+                                        rel_err(tau[k], ref.inverse_dynamics(q, dq, ddqs[k])))
+        worst["forward_dynamics"] = max(worst["forward_dynamics"],
+                                        rel_err(ddq[k], ref.forward_dynamics(q, dq, taus[k])))
     return worst

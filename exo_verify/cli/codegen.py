@@ -16,11 +16,13 @@ CONTROLLER_ONLY = ("compensation", "torque_limit", "sample_period", "controller_
 
 def add_arguments(parser):
     parser.add_argument("--out", required=True, metavar="DIR", help="directory for the C source, header and main.c")
-    parser.add_argument("--robot", metavar="FILE", help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
+    parser.add_argument("--robot", metavar="FILE",
+                        help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
     parser.add_argument("--name", default="exo_model", help="base name of the model's C files (default exo_model)")
     parser.add_argument("--controller", choices=["3sta", "dic", "ntsmc"],
                         help="also write the controller step (needs --gains; must agree with the gains file)")
-    parser.add_argument("--gains", metavar="FILE", help="gains file of the controller step (fixed in the generated code)")
+    parser.add_argument("--gains", metavar="FILE",
+                        help="gains file of the controller step (fixed in the generated code)")
     parser.add_argument("--controller-name", default=None,
                         help="base name of the controller's C files and function (default exo_controller)")
     parser.add_argument("--compensation", action="store_true",

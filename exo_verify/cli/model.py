@@ -7,9 +7,11 @@ import time
 
 
 def add_arguments(parser):
-    parser.add_argument("--robot", metavar="FILE", help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
+    parser.add_argument("--robot", metavar="FILE",
+                        help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
     parser.add_argument("--latex", action="store_true", help="print the entries of M, C and G in LaTeX")
-    parser.add_argument("--digits", type=int, default=4, help="significant digits of coefficients in --latex (default 4)")
+    parser.add_argument("--digits", type=int, default=4,
+                        help="significant digits of coefficients in --latex (default 4)")
     parser.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
 
 

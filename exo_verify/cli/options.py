@@ -23,7 +23,8 @@ def add_delta(parser, required: bool = False, default=None) -> None:
 
 def add_family(parser) -> None:
     parser.add_argument("--family", default="auto",
-                        help=f"Lyapunov candidate family: {', '.join(FAMILY_CHOICES[:-1])} or auto ({', '.join(FAMILY_ORDER)} in turn)")
+                        help=f"Lyapunov candidate family: {', '.join(FAMILY_CHOICES[:-1])} or auto "
+                             f"({', '.join(FAMILY_ORDER)} in turn)")
 
 
 def add_require(parser) -> None:
@@ -41,7 +42,8 @@ def add_proof_budget(parser) -> None:
 
 
 def add_robot(parser) -> None:
-    parser.add_argument("--robot", metavar="FILE", help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
+    parser.add_argument("--robot", metavar="FILE",
+                        help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
 
 
 def add_progress(parser) -> None:

@@ -25,7 +25,8 @@ def add_arguments(parser):
     parser.add_argument("--no-blocks", action="store_true",
                         help="verify every grid point on its own (default: a certificate proven at a block's corners "
                              "proves the block, docs/map.md)")
-    parser.add_argument("--refute", action="store_true", help="search a divergence witness (confirmed with error control) on uncertified points")
+    parser.add_argument("--refute", action="store_true",
+                        help="search a divergence witness (confirmed with error control) on uncertified points")
     parser.add_argument("--out", default="certified_region.png", help="PNG file (default certified_region.png)")
     parser.add_argument("--json", metavar="FILE", help="also write the verdict grid as JSON")
     options.add_progress(parser)

@@ -33,8 +33,10 @@ def add_arguments(parser):
                         help="experiment (default tracking: section 4.1, eq. 30)")
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="simulated time in s (default 10: more than twice the paper's slowest settling time)")
-    parser.add_argument("--robot", metavar="FILE", help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
-    parser.add_argument("--plot", metavar="DIR", help="write PNG figures like the paper's Figs. 2-6 into DIR, named after the scenario "
+    parser.add_argument("--robot", metavar="FILE",
+                        help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
+    parser.add_argument("--plot", metavar="DIR",
+                        help="write PNG figures like the paper's Figs. 2-6 into DIR, named after the scenario "
                              "(<scenario>_q.png, _errors.png, _torques.png; <scenario>.png for the exercises)")
     parser.add_argument("--csv", metavar="FILE", help="write the full time series as CSV")
     parser.add_argument("--json", action="store_true", help="print the metrics as JSON instead of tables")
@@ -48,7 +50,8 @@ def add_arguments(parser):
     parser.add_argument("--compensation", action="store_true",
                         help="3-STA/DIC: add the nominal C dq + G to tau = M_nom u (default off, eq. 7)")
     parser.add_argument("--no-disturbance", action="store_true", help="switch off the disturbance of eq. 31")
-    parser.add_argument("--torque-limit", type=float, metavar="NM", help="actuator saturation |tau| <= NM (default none)")
+    parser.add_argument("--torque-limit", type=float, metavar="NM",
+                        help="actuator saturation |tau| <= NM (default none)")
     parser.add_argument("--quantisation", type=float, default=0.0, metavar="RAD",
                         help="encoder step in rad (default 0: exact positions)")
     parser.add_argument("--noise", type=float, nargs=2, default=(0.0, 0.0), metavar=("SQ", "SDQ"),

@@ -35,7 +35,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--simulate", action="store_true", help="also simulate the exoskeleton with these gains")
     parser.add_argument("--bracket", action="store_true",
                         help="also bracket every joint's Delta: the largest Delta with an interval proof and the "
-                             "smallest refuted Delta (a column of the table, 'bracket' in the JSON and the certificate)")
+                             "smallest refuted Delta (a column of the table, 'bracket' in the JSON and the "
+                             "certificate)")
     parser.add_argument("--no-largest-delta", action="store_true",
                         help="no bracket (the default; kept for scripts written before --bracket)")
     options.add_proof_budget(parser)

@@ -28,7 +28,8 @@ import numpy as np
 from ..controllers import get_law
 from .closed_loop import physical_field
 
-POLICIES = [("0 (no disturbance)", (0, 0, 0, 0, 0)), ("+Delta*sign(e1)", (1, 0, 0, 0, 0)), ("-Delta*sign(e1)", (-1, 0, 0, 0, 0)),
+POLICIES = [("0 (no disturbance)", (0, 0, 0, 0, 0)),
+            ("+Delta*sign(e1)", (1, 0, 0, 0, 0)), ("-Delta*sign(e1)", (-1, 0, 0, 0, 0)),
             ("+Delta*sign(e2)", (0, 1, 0, 0, 0)), ("-Delta*sign(e2)", (0, -1, 0, 0, 0)),
             ("+Delta*sign(e3)", (0, 0, 1, 0, 0)), ("-Delta*sign(e3)", (0, 0, -1, 0, 0)),
             ("+Delta*sign(s)", (0, 0, 0, 1, 0)), ("-Delta*sign(s)", (0, 0, 0, -1, 0)),

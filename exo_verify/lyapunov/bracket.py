@@ -101,7 +101,8 @@ class Bracket:
         p = "none" if self.proven.delta is None else f"{self.proven.delta:.4g}"
         r = "none" if self.refuted is None else f"{self.refuted:.4g}"
         ratio = "-" if self.ratio is None else f"{self.ratio:.3g}"
-        return f"proven Delta {p} ({self.proven.family or '-'}), refuted Delta {r} ({self.refuted_by or '-'}), ratio {ratio}"
+        return (f"proven Delta {p} ({self.proven.family or '-'}), refuted Delta {r} ({self.refuted_by or '-'}), "
+                f"ratio {ratio}")
 
 
 def _proof_at(controller, family, gains, delta, budget):

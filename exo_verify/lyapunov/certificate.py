@@ -233,7 +233,8 @@ def read_joint(obj, i: int, where: str = "") -> dict:
         raise InputError(f"{where}: unknown field(s) {', '.join(sorted(extra))}")
     joint = obj["joint"]
     if isinstance(joint, bool) or not isinstance(joint, int) or not 1 <= joint <= MAX_JOINT:
-        shown = joint if not isinstance(joint, int) or abs(joint) < 10 ** 12 else f"an integer of {len(str(joint))} digits"
+        shown = (joint if not isinstance(joint, int) or abs(joint) < 10 ** 12
+                 else f"an integer of {len(str(joint))} digits")
         raise InputError(f"{where}.joint: expected a joint number from 1 to {MAX_JOINT}, got {shown!r}")
     controller = obj["controller"]
     if not isinstance(controller, str) or controller not in COORDINATES:   # a list or object is not hashable

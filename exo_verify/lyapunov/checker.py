@@ -98,7 +98,8 @@ def _check_proven_end(b, problems) -> Optional[Replay]:
     if ent is None:
         return None
     for prob in (_same_problem(b, ent, "proven end"),
-                 None if ent["joint"] == b["joint"] else f"proven end: joint {ent['joint']} in the bracket of {b['joint']}",
+                 None if ent["joint"] == b["joint"]
+                 else f"proven end: joint {ent['joint']} in the bracket of {b['joint']}",
                  None if ent["delta"] == b["proven"] else f"proven end: proof at delta {ent['delta']!r}, "
                                                           f"bracket says {b['proven']!r}"):
         if prob:

@@ -92,8 +92,9 @@ def check_no_extended_precision() -> PlatformCheck:
         one = _arr(1.0, n)
         ok &= _all((one + _arr(2.0 ** -53, n)) - one, 0.0)
     return PlatformCheck("no_extended_precision", ok,
-                         f"1 + (2^-53 + 2^-70) = {want.hex()} (80-bit double rounding would give {double_rounded.hex()})"
-                         if ok else "numpy float64 results differ from single rounding to 53 bits (extended precision?)")
+                         (f"1 + (2^-53 + 2^-70) = {want.hex()} "
+                          f"(80-bit double rounding would give {double_rounded.hex()})") if ok
+                         else "numpy float64 results differ from single rounding to 53 bits (extended precision?)")
 
 
 def round_nearest_bits(c: Fraction, bits: int) -> Fraction:
@@ -145,7 +146,8 @@ def check_nextafter() -> PlatformCheck:
     ok &= bool(np.all((up > x) & (down < x)))
     ok &= np.nextafter(0.0, np.inf) == 2.0 ** -1074 and np.nextafter(0.0, -np.inf) == -(2.0 ** -1074)
     ok &= np.nextafter(1.7976931348623157e308, np.inf) == np.inf
-    ok &= all(float(Fraction(float(u)) - Fraction(v)) == math.ulp(v) for u, v in zip(up[:10], xs[:10]) if 0 < v and math.isfinite(u))
+    ok &= all(float(Fraction(float(u)) - Fraction(v)) == math.ulp(v)
+              for u, v in zip(up[:10], xs[:10]) if 0 < v and math.isfinite(u))
     return PlatformCheck("nextafter_one_ulp", bool(ok),
                          f"np.nextafter moves {len(xs)} floats (normal, subnormal, 0, MAX) by exactly one ulp"
                          if ok else "np.nextafter does not step to the adjacent float")

@@ -325,8 +325,9 @@ def smallest_refuted_delta(controller: str, gains: dict, lo: float, hi: float, r
         for c in cands[:budget.confirmations]:
             w, conf = _confirm_candidate(controller, gains, a, *c, budget)
             if w is not None:
-                return a, w, (f"bracket [{b:.6g}, {a:.6g}] (ratio {a / b:.4g}, {work}): no policy of the global search has growth "
-                              f"rate >= {budget.rate_min:g} per tau at {b:.6g}; confirmed witness at {a:.6g}: {conf.reason}")
+                return a, w, (f"bracket [{b:.6g}, {a:.6g}] (ratio {a / b:.4g}, {work}): no policy of the global "
+                              f"search has growth rate >= {budget.rate_min:g} per tau at {b:.6g}; "
+                              f"confirmed witness at {a:.6g}: {conf.reason}")
         if a >= hi:
             break
         b, a = a, min(a * (1 + rel_tol), hi)

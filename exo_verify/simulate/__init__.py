@@ -5,7 +5,8 @@
     print(res.format_table())
 
 Modules: :mod:`.scenarios` (initial state, desired trajectories), :mod:`.disturbance`
-(eq. 31), :mod:`.loop` (the sampled-data loop as one compiled CasADi Function; its sample :mod:`.step`, run by the C loop of :mod:`.rollout_c`),
+(eq. 31), :mod:`.loop` (the sampled-data loop as one compiled CasADi Function; its sample
+:mod:`.step`, run by the C loop of :mod:`.rollout_c`),
 :mod:`.metrics` (RMSE of eq. 32, max torque, settling time, chattering, energy),
 :mod:`.delta` (the Delta this robot produces), :mod:`.experiments` (runs, Tables 3-4,
 Monte Carlo), :mod:`.plots` (Figs. 2-6).

@@ -299,7 +299,8 @@ def robot_from_dict(data, source: str = "<memory>") -> RobotDescription:
     gravity = _vec(_require(data, "gravity", source), 3, f"{source}: gravity")
     convention = _require(data, "convention", source)
     if convention not in CONVENTIONS:
-        raise InputError(f"{source}: convention: unknown convention {convention!r} (supported: {', '.join(CONVENTIONS)})")
+        raise InputError(f"{source}: convention: unknown convention {convention!r} "
+                         f"(supported: {', '.join(CONVENTIONS)})")
     links = _require(data, "links", source)
     if not isinstance(links, list) or not links:
         raise InputError(f"{source}: links: expected a non-empty list")

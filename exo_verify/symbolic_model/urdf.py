@@ -136,7 +136,9 @@ def _tree(path, robot):
         children[j.parent].append(j)
     roots = [name for name in links if name not in parent_of]
     if len(roots) != 1:
-        raise InputError(f"{path}: {'no root link (every link has a parent: a loop)' if not roots else 'several root links: ' + ', '.join(roots)}")
+        problem = ("no root link (every link has a parent: a loop)" if not roots
+                   else "several root links: " + ", ".join(roots))
+        raise InputError(f"{path}: {problem}")
     return links, children, roots[0]
 
 

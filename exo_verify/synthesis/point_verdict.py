@@ -97,7 +97,8 @@ def _proven(family, terms, coeffs, boxes) -> dict:
     return {"verdict": "proven", "family": family, "terms": terms, "coefficients": coeffs, "boxes": boxes}
 
 
-def prove_neighbour(controller: str, family: str, gains: dict, delta: float, terms, coeffs, boxes: int) -> Optional[int]:
+def prove_neighbour(controller: str, family: str, gains: dict, delta: float, terms, coeffs,
+                    boxes: int) -> Optional[int]:
     """Boxes of the interval proof of a neighbour's certificate (of ``family``) at ``gains``, or None
     when it is not proven within CROSS_PROOF_FACTOR times the boxes of the certificate's own proof.
 

@@ -151,15 +151,16 @@ def plot_map(rmap: RegionMap, path) -> None:
     for p in rmap.paper_points:
         ax.plot(p["k1"], p["k2"], "k*", ms=11)
         tag = p.get("verdict", "")
-        ax.annotate(f"J{p['joint']} (Δ={p['delta_equivalent']:.3g}: {tag})", (p["k1"], p["k2"]), textcoords="offset points",
-                    xytext=(5, 5), fontsize=8)
+        ax.annotate(f"J{p['joint']} (Δ={p['delta_equivalent']:.3g}: {tag})", (p["k1"], p["k2"]),
+                    textcoords="offset points", xytext=(5, 5), fontsize=8)
     ax.set_xlabel("k1")
     ax.set_ylabel("k2")
     ax.set_xlim(edges1[0], edges1[-1])
     ax.set_ylim(edges2[0], edges2[-1])
     name = {"dic": "DIC", "3sta": "3-STA"}[rmap.controller]
     ax.set_title(f"{name}: certified region, k3 = {rmap.k3:g}, Δ = {rmap.delta:g}\n"
-                 f"(stars: paper Table 1 joints scaled to this k3; label = the Δ they correspond to and their own verdict)", fontsize=9)
+                 f"(stars: paper Table 1 joints scaled to this k3; label = the Δ they correspond to and their "
+                 f"own verdict)", fontsize=9)
     present = {(v, f if v in ("proven", "numerically verified") else None)
                for row, frow in zip(rmap.verdicts, rmap.verdict_family) for v, f in zip(row, frow)}
     handles = [Patch(color=colours[index[k]], label=k[0] if k[1] is None else f"{k[0]} ({k[1]})")

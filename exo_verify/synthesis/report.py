@@ -103,15 +103,16 @@ def write_markdown(rep: Report, out_dir) -> Path:
         L.append(f"| {j + 1} | paper Table 1 | {p.gains['k1']:.4g} | {p.gains['k2']:.4g} | {p.gains['k3']:.4g} | "
                  f"{p.verdict} ({p.family or '-'}) | {_fmt(p.largest_delta)} | {p.rests_on} |")
     L += ["", "Verdict levels: **proven** (interval branch-and-bound proof of V > 0 and worst-case V-dot < 0 "
-          "on a homogeneous section (every dilation orbit) for the exact coefficients in the certificate), **numerically "
-          "verified** (LP + exchange + dense re-check; sampled evidence, not a proof), **not certified** "
+          "on a homogeneous section (every dilation orbit) for the exact coefficients in the certificate), "
+          "**numerically verified** (LP + exchange + dense re-check; sampled evidence, not a proof), **not certified** "
           "(no coefficients found in the families tried; says nothing about stability), **refuted** "
           "(a necessary condition fails or a divergence witness diverged).", "",
           f"Files: gains `{rep.figures['files']['gains'].name}`, certificate "
           f"`{rep.figures['files']['certificate'].name}` (re-check with `exo-verify check`).", "",
           "## Tracking scenario (section 4.1, eq. 30)", "",
           f"Plant: {rep.sim_synth.plant}; {rep.sim_synth.initial['text']}; "
-          f"loop: {rep.sim_synth.options.describe(rep.sim_synth.controller)}; settling band {rep.sim_synth.band:g} rad.",
+          f"loop: {rep.sim_synth.options.describe(rep.sim_synth.controller)}; "
+          f"settling band {rep.sim_synth.band:g} rad.",
           "",
           "| joint | RMSE synth (rad) | RMSE paper (rad) | settling synth (s) | settling paper (s) | "
           "max abs tau synth (N m) | max abs tau paper (N m) |",

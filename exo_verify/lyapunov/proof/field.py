@@ -102,7 +102,8 @@ def derive(controller: str, gains, delta, terms: Sequence[Term], coeffs: Sequenc
     for key in V.terms:
         for j in range(3):
             if key[n + j] and key[j] == 0:
-                raise NotProvable(f"V is discontinuous: term {monomial_label(key, names)} has sign({coords[j]}) with power 0")
+                raise NotProvable(f"V is discontinuous: term {monomial_label(key, names)} has sign({coords[j]}) "
+                                  f"with power 0")
     pieces = vdot_pieces(V, exact_field(controller, gains))
     n_cancelled = len({k for piece in pieces for k in singular_keys(piece)})
     vdot = poly_sum(pieces, names)

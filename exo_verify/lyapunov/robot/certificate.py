@@ -136,7 +136,8 @@ def read_robot_certificate(obj, path) -> tuple:
         if n == 0 or len(robot["lambda"]) != n or len(robot["eps"]) != n or len(robot["beta_cap"]) != n:
             raise InputError(f"robot: lambda, eps and beta_cap need one entry per joint ({n})")
         robot = dict(robot, lam=[parse_rational(v, "robot.lambda") for v in robot["lambda"]],
-                     eps_exact=[[None if e is None else parse_rational(e, "robot.eps") for e in row] for row in robot["eps"]])
+                     eps_exact=[[None if e is None else parse_rational(e, "robot.eps") for e in row]
+                                for row in robot["eps"]])
     except (KeyError, TypeError, ValueError, OverflowError) as exc:
         raise InputError(f"certificate {path}: malformed robot certificate ({exc})") from None
     except InputError as exc:

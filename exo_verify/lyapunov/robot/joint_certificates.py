@@ -136,7 +136,8 @@ def _k3_short(rep, short, k3, caps, mb0) -> None:
     for j in short:
         rep.joints[j].failing = (f"k3 b- = {k3[j] * b_lo[j]:.4g} <= D = {caps[2][j]:.4g} (ratio "
                                  f"{caps[2][j] / (k3[j] * b_lo[j]):.3g}): k3 cannot dominate the perturbation bound")
-    rep.reason = (f"k3 does not dominate the proven perturbation bound on joint(s) {', '.join(str(j + 1) for j in short)}"
+    rep.reason = (f"k3 does not dominate the proven perturbation bound on joint(s) "
+                  f"{', '.join(str(j + 1) for j in short)}"
                   + (f"; the k3 terms the coupling puts into delta can be dominated by some k3 only if the spectral "
                      f"radius of |B_ji| / b-_j is < 1, and it is {rho:.3g}" if rho > 0 else ""))
 

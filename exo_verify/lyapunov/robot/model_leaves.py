@@ -83,8 +83,9 @@ def leaf_functions(model, compensation: bool, disturbance: bool, shared: bool) -
     ``nominal``: M_nom, M_nom' (= dM_nom/dq dq), g = (1 - c) h_nom + F, g_s = (1 - c) h_nom' +
     dF/dt_dist + dF/dq dq, g_v = (1 - c) dh_nom/ddq + dF/ddq; ``jacobian``: their [D X, dX/de1,
     dX/de2] ((r c) x (1 + 2n)); ``hessian``: their Hessians ((r c) x P); ``uncertain`` (+ u): the
-    u-Jacobians [dM'/du_k], dh/du, dh'/du, [d(dh/ddq)/du_k]; ``uncertain_rate``: their D; ``mass`` (+ u): [dM/du_k] (n x K n)
-    and its D; ``mass_second``: D^2 [dM/du_k]; ``mass_hessian``: [d^2 M/du_k du_l] (n x K K n)."""
+    u-Jacobians [dM'/du_k], dh/du, dh'/du, [d(dh/ddq)/du_k]; ``uncertain_rate``: their D; ``mass``
+    (+ u): [dM/du_k] (n x K n) and its D; ``mass_second``: D^2 [dM/du_k]; ``mass_hessian``:
+    [d^2 M/du_k du_l] (n x K K n)."""
     n, c = model.n, float(compensation)
     (q, dq, td, u), (M, Mn, h, hn, F) = plant(model, disturbance)
     nominal = [Mn, ca.jtimes(Mn, q, dq), (1 - c) * hn + F,
@@ -113,7 +114,8 @@ def leaf_functions(model, compensation: bool, disturbance: bool, shared: bool) -
     return {"nominal": fn("nominal_leaves", [], nom), "jacobian": fn("nominal_jacobian", [], jac),
             "hessian": fn("nominal_hessian", [], [_hessian(x, rate, e) for x in nom]),
             "uncertain": fn("uncertain_leaves", [u], unc),
-            "uncertain_rate": fn("uncertain_rate", [u], [rate(x) for x in unc]), "mass": fn("mass_u_jacobian", [u], [jm, rate(jm)]),
+            "uncertain_rate": fn("uncertain_rate", [u], [rate(x) for x in unc]),
+            "mass": fn("mass_u_jacobian", [u], [jm, rate(jm)]),
             "mass_second": fn("mass_u_second", [u], [rate(rate(jm))]),
             "mass_hessian": fn("mass_u_hessian", [u], [_u_blocks_wide(jm, u)])}
 

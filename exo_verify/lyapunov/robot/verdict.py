@@ -105,7 +105,8 @@ def verify_robot(model, gainset, scenario="tracking", uncertainty_scale: float =
     if controller not in ("dic", "3sta"):
         raise InputError(f"controller '{controller}': the robot-level verdict needs 3-STA or DIC gains")
     if n != model.n:
-        raise InputError(f"{gainset.source}: {n} joints in the gains file, but the robot '{model.robot.name}' has {model.n}")
+        raise InputError(f"{gainset.source}: {n} joints in the gains file, but the robot '{model.robot.name}' "
+                         f"has {model.n}")
     sc = _scenario(scenario, model)
     joints = [RobotJoint(j + 1) for j in range(n)]
     rep = RobotReport(controller, sc.name, float(uncertainty_scale), bool(compensation), "not certified", "", joints)

@@ -50,7 +50,8 @@ def _face_nlp(fam: Family, j: int, v: float, kind: str):
         obj = -(ca.dot(w, Td) + sigma * delta * ca.dot(w, G))
     opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.max_iter": 40, "ipopt.tol": 1e-8,
             "ipopt.sb": "yes", "show_eval_warnings": False, "calc_lam_p": False, "calc_lam_x": False}
-    solver = ca.nlpsol(f"local_{j}_{'p' if v > 0 else 'm'}_{'V' if kind == 'V' else ('Wp' if kind == 'W+' else 'Wm')}", "ipopt", {"x": y, "p": p, "f": obj}, opts)
+    solver = ca.nlpsol(f"local_{j}_{'p' if v > 0 else 'm'}_{'V' if kind == 'V' else ('Wp' if kind == 'W+' else 'Wm')}",
+                       "ipopt", {"x": y, "p": p, "f": obj}, opts)
     _NLP[key] = (solver, others)
     return _NLP[key]
 
