@@ -263,25 +263,22 @@ class IntervalFunction:
         position = {key: i for i, key in enumerate(order)}
         splits = sorted((position[key], node, is_fmod, a, b) for key, node, is_fmod, a, b in splits)
         row = self._rows(len(level), [[c[0] for c in consts] + [i[0] for i in inputs]] +
-                         [[g[0] for g in groups[key]] for key in order],
-                         [[g[1:] for g in groups[key]] for key in order],
+                         [[g[0] for g in groups[gk]] for gk in order], [[g[1:] for g in groups[gk]] for gk in order],
                          [node for node, _, _ in outputs] + [x for sp in splits for x in (sp[1], sp[3], sp[4])])
         self.consts = (row[[c[0] for c in consts]].astype(np.intp), np.array([c[1] for c in consts]))
         self.inputs, self.outputs = ([(row[node], i, nz) for node, i, nz in x] for x in (inputs, outputs))
-        self.schedule = [(key[1],) + tuple(row[np.array(col, dtype=np.intp)] for col in zip(*groups[key]))
-                         for key in order]
+        self.schedule = [(key[1],) + tuple(row[np.array(col, np.intp)] for col in zip(*groups[key])) for key in order]
         self.splits = [(g, row[node], is_fmod, row[a], row[b]) for g, node, is_fmod, a, b in splits]
 
     def _rows(self, n_nodes: int, written: list, read: list, pinned: list) -> np.ndarray:
         """Work-array rows (written[0]: constants, inputs; written[g + 1], read[g]: group g's results and operands,
         gathered before it writes): a row is reused once no later group reads it; ``pinned`` nodes keep theirs."""
-        free_at = np.zeros(n_nodes, dtype=np.intp)
+        free_at, row, free, self.n_nodes = np.zeros(n_nodes, dtype=np.intp), np.full(n_nodes, -1, np.intp), [], 0
         for g, pairs in enumerate(read):
             free_at[np.array(written[g + 1], dtype=np.intp)] = g + 1
             for a, b in pairs:
                 free_at[a], free_at[b] = max(free_at[a], g), max(free_at[b], g)
         free_at[np.array(pinned, dtype=np.intp)] = len(read)
-        row, free, self.n_nodes = np.full(n_nodes, -1, np.intp), [], 0
         for g, nodes in enumerate(written):
             free.extend(row[np.flatnonzero(free_at == g - 1)].tolist() if g else [])
             for node in nodes:
