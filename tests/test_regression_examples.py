@@ -15,8 +15,16 @@ import json
 import shutil
 
 import pytest
-from fixture_compare import (EXAMPLES, actual_json, assert_matches, fixture_path, load_json, load_output, load_text,
-                             normalise_text)
+from fixture_compare import (
+    EXAMPLES,
+    actual_json,
+    assert_matches,
+    fixture_path,
+    load_json,
+    load_output,
+    load_text,
+    normalise_text,
+)
 
 from exo_verify.cli.main import main
 
