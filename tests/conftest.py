@@ -9,7 +9,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
 
-# compiled libraries of the tests go to a private cache, never the user's
+# compiled libraries of the tests go to a private cache, never the user's; set before pytest-xdist starts
+# its workers, which inherit it, so each library is compiled once per run
 os.environ.setdefault("EXO_VERIFY_CACHE", tempfile.mkdtemp(prefix="exo-verify-test-cache-"))
 
 

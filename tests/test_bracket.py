@@ -13,6 +13,9 @@ from exo_verify.lyapunov.bracket import bracket_joint, largest_proven_delta
 from exo_verify.lyapunov.bracket_certificate import write_bracket_certificate
 from exo_verify.lyapunov.pipeline import verify_joint
 
+#: the module fixtures are computed once: every test of this module runs on one xdist worker
+pytestmark = pytest.mark.xdist_group("bracket")
+
 DIC4 = {"k1": 37.3, "k2": 16.2, "k3": 28.2}       # paper Table 1, DIC joint 4
 STA1 = {"k1": 5.5, "k2": 1.7, "k3": 10.2}         # paper Table 1, 3-STA joint 1
 
@@ -68,6 +71,7 @@ def test_refuted_by_necessary_condition_must_be_k3(sta_bracket, tmp_path, capsys
     assert main(["check", str(path)]) == 1
 
 
+@pytest.mark.slow
 def test_proven_end_scales_exactly_with_the_gains():
     """L = 64: L^(2/3), L^(1/2), L are powers of two, so the scaled problem is the same problem in
     floating point and every bisection point scales exactly."""

@@ -3,6 +3,7 @@
 import csv
 import json
 
+import pytest
 import yaml
 from conftest import EXAMPLES
 
@@ -42,6 +43,7 @@ def test_all_controllers_tables_with_paper_numbers(capsys, monkeypatch):
     assert "(1.517)" in out and "(0.2920)" in out and "(47.9)" in out   # the paper's values beside ours
 
 
+@pytest.mark.slow
 def test_rehabilitation_scenario_with_delta_and_monte_carlo(capsys, tmp_path):
     code, out, err = _run(capsys, "--controller", "3sta", "--gains", G3, "--scenario", "shoulder-rotation",
                           "--duration", "0.3", "--delta", "--monte-carlo", "4", "--no-progress",

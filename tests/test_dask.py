@@ -19,6 +19,9 @@ import pytest
 from exo_verify.cli.main import main
 from exo_verify.parallel import run_jobs
 
+#: the module fixtures are computed once: every test of this module runs on one xdist worker
+pytestmark = pytest.mark.xdist_group("dask")
+
 ROOT = Path(__file__).resolve().parents[1]
 DIC_GAINS = str(ROOT / "examples" / "gains" / "table1_dic.yaml")
 MAP = ["map", "--controller", "dic", "--delta", "1", "--k3", "2", "--n", "2", "--no-progress"]
@@ -49,6 +52,7 @@ def _run(argv, capsys):
     return status, out.out, out.err
 
 
+@pytest.mark.slow
 def test_map_on_dask_matches_the_local_pool(cluster, tmp_path, capsys):
     c, client = cluster
     client.wait_for_workers(2, timeout=30)
@@ -69,6 +73,7 @@ def _monte_carlo(capsys, *extra):
     return json.loads(out)
 
 
+@pytest.mark.slow
 def test_monte_carlo_on_a_local_dask_cluster_matches_the_threads(cluster, capsys):
     local = _monte_carlo(capsys)
     dask = _monte_carlo(capsys, "--dask", "local")                 # starts (and closes) its own LocalCluster
@@ -156,6 +161,7 @@ def test_a_killed_worker_costs_its_jobs_a_retry_not_the_sweep(cluster, tmp_path)
     assert any(starts.count(x) >= 2 for x in started), "the killed worker's job was not re-run"
 
 
+@pytest.mark.slow
 def test_synthesis_on_dask_matches_the_local_pool(cluster, tmp_path, capsys):
     """Gain synthesis submits its jobs one at a time and takes them as they finish (JobQueue): on
     Dask's executor too, with the same choice, record and proven gains."""

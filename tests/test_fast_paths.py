@@ -73,6 +73,7 @@ def test_compiled_enclosure_is_bit_identical():
         assert np.all(sm_fast[(hi - lo) == 0] == start[(hi - lo) == 0])    # no measure along a flat side
 
 
+@pytest.mark.slow
 @needs_kernel
 def test_proof_identical_with_either_interval_path():
     from exo_verify.lyapunov import candidates

@@ -20,6 +20,7 @@ def test_3sta_runs_with_psi_policy():
     assert not r.refuted and r.n_trajectories == 44
 
 
+@pytest.mark.slow
 def test_small_gains_k3_slightly_above_delta_diverge():
     """The case of the verification notes: small gains, k3 only slightly above Delta."""
     r = refute("dic", {"k1": 1.0, "k2": 1.0, "k3": 1.1}, 1.0)

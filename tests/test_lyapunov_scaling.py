@@ -44,6 +44,7 @@ def test_certificate_transfers_to_scaled_gains(L):
     assert ok and dc.passed
 
 
+@pytest.mark.slow
 def test_largest_delta_scales_by_L():
     L = 2.5
     d0 = largest_delta("dic", "gf5", DIC4, known_ok=1.0, rel_tol=0.03).value

@@ -110,6 +110,7 @@ def _assert_contains_samples(r: ModelBounds):
     assert np.all(np.diag(r.coupling) == 0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scale", [0.0, 0.1, 1.0])
 def test_bounds_contain_the_sampled_maxima(model, scale):
     r = model_bounds(model, "tracking", SMALL, uncertainty_scale=scale, budget=BUDGET)
@@ -124,6 +125,7 @@ def test_bounds_contain_the_sampled_maxima(model, scale):
         assert np.all(r.b_lo < 1.0) and np.all(r.b_hi > 1.0)
 
 
+@pytest.mark.slow
 def test_bounds_are_monotone_in_the_region(model):
     regions = [ModelRegion.uniform(5, 0.0, 0.0, 0.0, 0.0), SMALL,
                ModelRegion(SMALL.e1_max, SMALL.e2_max, (20.0,) * 5, SMALL.u0_max),

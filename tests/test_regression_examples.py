@@ -28,8 +28,32 @@ from fixture_compare import (
 
 from exo_verify.cli.main import main
 
+#: the module fixtures are computed once: every test of this module runs on one xdist worker
+pytestmark = pytest.mark.xdist_group("regression")
+
 GAINS = {"dic": EXAMPLES / "gains" / "table1_dic.yaml", "3sta": EXAMPLES / "gains" / "table1_3sta.yaml"}
 NAMES = {"dic": "dic", "3sta": "sta"}
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _one_verification_per_gain_set():
+    """Each verification runs once in this module: the text and the JSON runs of the main job on the
+    same gains print the same report (``verify_gains`` memoised on its arguments, progress aside)."""
+    import exo_verify.lyapunov as lyapunov
+
+    real, memo = lyapunov.verify_gains, {}
+
+    def once(gainset, deltas, **kw):
+        key = (gainset.source, gainset.controller, tuple(map(float, deltas)),
+               repr(sorted((k, v) for k, v in kw.items() if k != "progress")))
+        if key not in memo:
+            memo[key] = real(gainset, deltas, **kw)
+        return memo[key]
+
+    patch = pytest.MonkeyPatch()
+    patch.setattr(lyapunov, "verify_gains", once)
+    yield
+    patch.undo()
 
 
 def _run(argv, capsys):

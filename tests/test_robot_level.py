@@ -57,6 +57,7 @@ def _proven_with_certificate(two_joint, capsys, scale: str, name: str):
     return rep, cert
 
 
+@pytest.mark.slow
 def test_exact_model_is_proven_with_region_and_settling_time(two_joint, capsys):
     rep, cert = _proven_with_certificate(two_joint, capsys, "0", "cert0.json")
     assert rep["settling_time_bound"] > 0 and np.isfinite(rep["settling_time_bound"])
@@ -97,6 +98,7 @@ def test_uncertain_rung_is_proven_and_its_certificate_survives_only_untampered(t
         assert status == 1 and "NOT PROVEN" in out, what
 
 
+@pytest.mark.slow
 def test_a_region_larger_than_the_fixed_point_is_refused(two_joint, capsys):
     robot, gains, d = two_joint
     status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", "0",
@@ -128,6 +130,7 @@ def test_a_robot_without_uncertainty_block_is_unusable_for_uncertain_rungs(two_j
     assert status == 2 and "no uncertainty block" in err
 
 
+@pytest.mark.slow
 def test_paper_gains_are_not_certified_with_the_failing_condition(capsys):
     """Table 1 DIC: k3 = 2..28 against a perturbation bound of hundreds of rad/s^3."""
     status, out, err = _run(["robot", "--gains", ROOT / "examples" / "gains" / "table1_dic.yaml",
@@ -138,6 +141,7 @@ def test_paper_gains_are_not_certified_with_the_failing_condition(capsys):
     assert all("ratio" in j["failing"] for j in rep["joints"] if j["failing"])
 
 
+@pytest.mark.slow
 def test_search_robot_level_writes_only_proven_gains(two_joint, capsys):
     robot, gains, d = two_joint
     from exo_verify.simulate.scenarios import get_scenario
@@ -155,6 +159,7 @@ def test_search_robot_level_writes_only_proven_gains(two_joint, capsys):
     assert status == 2 and "must be in [0, 1]" in err
 
 
+@pytest.mark.slow
 def test_search_robot_level_with_compensation_and_no_disturbance(two_joint):
     """The flags reach the bounds, the verdict and the peak-torque simulation: without eq. 31 and with
     the nominal compensation the perturbation bound is dddq_d alone, so the gains found are smaller."""
@@ -171,6 +176,7 @@ def test_search_robot_level_with_compensation_and_no_disturbance(two_joint):
     assert max(comp.peak_torque) < max(plain.peak_torque)
 
 
+@pytest.mark.slow
 def test_gains_far_above_the_bound_get_the_gain_limited_capacity(two_joint):
     """Without eq. 31 and with compensation the exact model's bound is dddq_d alone, far below what
     the fixture's gains (scaled for the uncompensated loop) carry: the capacity is then k3 b- / 2.1
@@ -195,6 +201,7 @@ def test_gains_far_above_the_bound_get_the_gain_limited_capacity(two_joint):
     assert all(a > b for a, b in zip(rep.initial_box["e1_max"], small.report.initial_box["e1_max"]))
 
 
+@pytest.mark.slow
 def test_monte_carlo_evidence_with_compensation_starts_on_the_asked_e3(two_joint):
     """L(0) gives the asked e3(0) under each loop's flags (checked against the inverse dynamics), and
     runs from the boundary of a proven compensated region stay in it, with the measured delta_rest

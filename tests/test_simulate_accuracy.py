@@ -23,6 +23,9 @@ from exo_verify.paper import paper_gainset
 from exo_verify.simulate.accuracy import fit_power_law, sampled_accuracy, steady_errors
 from exo_verify.simulate.loop import LoopOptions, Rollout
 
+#: the module fixtures are computed once: every test of this module runs on one xdist worker
+pytestmark = pytest.mark.xdist_group("simulate_accuracy")
+
 DELTA_COMPENSATED = np.array([22.1, 15.8, 152.7, 66.2, 213.2])   # rad/s^3, README
 PERIODS = (1e-3, 5e-4, 2.5e-4)
 DURATION = 6 * math.pi            # 3 periods of 'tracking': the shortest run the measurement accepts

@@ -25,8 +25,8 @@ def _gains(controller):
     return load_gains(root / EXAMPLES[controller]).gains
 
 
-@pytest.mark.parametrize("controller", [pytest.param("3sta", marks=pytest.mark.slow), "dic",
-                                        pytest.param("ntsmc", marks=pytest.mark.slow)])
+@pytest.mark.slow
+@pytest.mark.parametrize("controller", ["3sta", "dic", "ntsmc"])
 def test_fixed_step_and_adaptive_integration_agree(model, controller):
     """RK4 (compiled) vs CVODES and IDAS (tol 1e-10) on a perturbed plant with the disturbance, 2 s
     (the transient, where the states move fastest; the full 10 s agree to about 2e-7 as well)."""

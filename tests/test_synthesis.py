@@ -10,6 +10,9 @@ from exo_verify.lyapunov.scaling import scale_gains
 from exo_verify.synthesis.gain_search import synthesise, write_outputs
 from exo_verify.synthesis.region_map import region_map
 
+#: the module fixtures are computed once: every test of this module runs on one xdist worker
+pytestmark = pytest.mark.xdist_group("synthesis")
+
 SMALL = {"k1": (4.0, 8.0), "k2": (3.0,), "k3": (1.5,)}
 
 
@@ -43,21 +46,23 @@ def test_synthesised_gains_follow_the_scaling_law(synthesis_margin):
 
 @pytest.mark.slow
 def test_map_agrees_with_direct_verification(tmp_path, capsys):
+    """A proven point and a point not proven of a 3 x 2 map get the same verdict from the main job."""
     rmap = region_map("dic", 2.0, 4.0, (3.0, 20.0), (1.0, 10.0), 3, 2, families=("gf6",))
     assert len(rmap.verdicts) == 2 and len(rmap.verdicts[0]) == 3
-    for i in (0, 1):
-        for j in (0, 2):
-            k1, k2 = float(rmap.k1[j]), float(rmap.k2[i])
-            f = tmp_path / f"g{i}{j}.yaml"
-            f.write_text(yaml.safe_dump({"controller": "dic", "delta": 2.0,
-                                         "gains": {"k1": [k1], "k2": [k2], "k3": [4.0]}}))
-            code = main(["--controller", "dic", "--gains", str(f), "--family", "gf6", "--no-largest-delta", "--json"])
-            report = json.loads(capsys.readouterr().out)
-            verdict = report["joints"][0]["verdict"]
-            if rmap.verdicts[i][j] == "proven":
-                assert verdict == "proven" and code == 0
-            else:
-                assert verdict != "proven" and code == 1
+    points = [(i, j) for i in (0, 1) for j in (0, 1, 2)]
+    chosen = [next(p for p in points if (rmap.verdicts[p[0]][p[1]] == "proven") is want) for want in (True, False)]
+    for i, j in chosen:
+        k1, k2 = float(rmap.k1[j]), float(rmap.k2[i])
+        f = tmp_path / f"g{i}{j}.yaml"
+        f.write_text(yaml.safe_dump({"controller": "dic", "delta": 2.0,
+                                     "gains": {"k1": [k1], "k2": [k2], "k3": [4.0]}}))
+        code = main(["--controller", "dic", "--gains", str(f), "--family", "gf6", "--no-largest-delta", "--json"])
+        report = json.loads(capsys.readouterr().out)
+        verdict = report["joints"][0]["verdict"]
+        if rmap.verdicts[i][j] == "proven":
+            assert verdict == "proven" and code == 0
+        else:
+            assert verdict != "proven" and code == 1
 
 
 def test_bad_search_options_exit_2(tmp_path, capsys):

@@ -10,6 +10,9 @@ from exo_verify.lyapunov.independent.witness_replay import replay_witness
 from exo_verify.lyapunov.pipeline import verify_joint
 from exo_verify.lyapunov.witness_search import Witness, find_witness, smallest_refuted_delta
 
+#: the module fixtures are computed once: every test of this module runs on one xdist worker
+pytestmark = pytest.mark.xdist_group("witness")
+
 SMALL = {"k1": 1.0, "k2": 1.0, "k3": 1.1}          # the notes' case: small gains, k3 slightly above Delta
 
 
@@ -80,6 +83,7 @@ def test_malformed_witness_is_refused(small_witness, edit, name):
         replay_witness(d)
 
 
+@pytest.mark.slow
 def test_refuted_delta_scales_exactly():
     """Gains scaled by the exact law for L * Delta give the refuted Delta times L (within rel_tol)."""
     g, L, tol = {"k1": 2.0, "k2": 1.5, "k3": 2.0}, 3.0, 0.01
@@ -100,6 +104,7 @@ def test_refuted_delta_is_above_every_proven_delta(controller, gains):
     assert value is None or value >= proven, basis
 
 
+@pytest.mark.slow
 def test_3sta_witness_with_psi_coordinate_replays_and_is_deterministic():
     g = {"k1": 1.0, "k2": 0.5, "k3": 2.0}
     w = find_witness("3sta", g, 1.5)
