@@ -87,3 +87,22 @@ def test_gains_file_with_wrong_joint_count(capsys, tmp_path):
     err = _bad(capsys, "--controller", "dic", "--gains", str(f), "--csv", str(csv_path))
     assert "3 joints" in err and "has 5" in err
     assert not csv_path.exists()
+
+
+@pytest.mark.parametrize("gains", [
+    {"k1": 25.5, "k2": 3.2, "k3": 2.02},                                            # one number per gain
+    {"k1": [25.5], "k2": [3.2], "k3": [2.02]},                                      # one-value lists
+    {"k1": [25.5, 23.2, 28.5, 37.3, 23.6], "k2": 3.2, "k3": [2.02, 24.8, 25.3, 28.2, 14.7]},   # lists and a number
+], ids=["numbers", "one-value-lists", "mixed"])
+def test_delta_table_for_every_gains_form(gains, tmp_path, capsys):
+    """`simulate --delta` prints k3 beside the estimated Delta of every joint, whatever form the gains take."""
+    f = tmp_path / "g.yaml"
+    f.write_text(yaml.safe_dump({"controller": "dic", "delta": 1.0, "gains": gains}))
+    code, out, err = _run(capsys, "--controller", "dic", "--gains", str(f), "--delta", "--duration", "0.2",
+                          "--no-progress")
+    assert code == 0, err
+    rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit() and len(line.split()) == 3]
+    k3 = gains["k3"] if isinstance(gains["k3"], list) and len(gains["k3"]) == 5 else [float(
+        gains["k3"][0] if isinstance(gains["k3"], list) else gains["k3"])] * 5
+    assert [int(r[0]) for r in rows] == [1, 2, 3, 4, 5]
+    assert [float(r[2]) for r in rows] == pytest.approx(k3, rel=1e-3)

@@ -198,12 +198,16 @@ def _simulate(args, opts, gainsets, model, pool) -> int:
     extra = {}
     text = [format_comparison(results)]
     if args.delta:
+        import numpy as np
+
         from ..simulate.delta import estimate_delta
 
         deltas, basis = estimate_delta(model, args.scenario, duration=duration, seed=args.seed,
                                        compensation=args.compensation, disturbance=not args.no_disturbance)
         extra["delta"] = {"values": deltas.tolist(), "basis": basis}
-        k3 = {gs.controller: gs.gains.get("k3") for gs in gainsets if "k3" in gs.gains}
+        # a gain given as one number applies to every joint: broadcast it to the joints of the model
+        k3 = {gs.controller: np.broadcast_to(np.asarray(gs.gains["k3"], float), deltas.shape)
+              for gs in gainsets if "k3" in gs.gains}
         lines = ["", f"Estimated Delta (rad/s^3): {basis}",
                  f"{'joint':>5} {'Delta':>10}" + "".join(f" {'k3 ' + c:>10}" for c in k3)]
         for j, d in enumerate(deltas):
