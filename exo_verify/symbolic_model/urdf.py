@@ -32,6 +32,7 @@ Gravity is [0, 0, -9.81] m/s^2 in the root link's frame (URDF does not state it)
 from __future__ import annotations
 
 import math
+import warnings
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -48,11 +49,14 @@ MOVING = ("revolute", "continuous")
 REFUSED = ("prismatic", "floating", "planar")
 
 
-def _transform(matrix):
-    """(R, p) of a 4x4 homogeneous matrix (identity for None)."""
+def _transform(matrix, where: str):
+    """(R, p) of a 4x4 homogeneous matrix (identity for None); InputError naming ``where`` when a value
+    of the origin (xyz or rpy) is not finite."""
     if matrix is None:
         return np.eye(3), np.zeros(3)
     m = np.asarray(matrix, dtype=float)
+    if not np.all(np.isfinite(m)):
+        raise InputError(f"{where} origin: every xyz and rpy value must be finite")
     return m[:3, :3].copy(), m[:3, 3].copy()
 
 
@@ -69,8 +73,11 @@ def _parse(path: str):
     except ImportError:
         raise InputError(f"{path}: reading URDF files needs the package yourdfpy (pip install yourdfpy)") from None
     try:
-        urdf = yourdfpy.URDF.load(str(p), build_scene_graph=False, build_collision_scene_graph=False,
-                                  load_meshes=False, load_collision_meshes=False)
+        # non-finite origins make trimesh warn while it builds their matrices; the checks below name them
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            urdf = yourdfpy.URDF.load(str(p), build_scene_graph=False, build_collision_scene_graph=False,
+                                      load_meshes=False, load_collision_meshes=False)
     except Exception as err:   # yourdfpy raises assorted types on bad elements
         raise InputError(f"{path}: unusable URDF: {type(err).__name__}: {err}") from None
     return urdf.robot
@@ -99,7 +106,7 @@ class _Body:
         if mass == 0:
             raise InputError(f"{where}: a nonzero inertia tensor with zero mass")
         check_inertia(inertia, f"{where} inertia")
-        R, c = joints.compose(T, _transform(inertial.origin))
+        R, c = joints.compose(T, _transform(inertial.origin, where))
         self.parts.append((mass, c, R @ inertia @ R.T))
 
     def combined(self):
@@ -187,7 +194,7 @@ def load_urdf(path: str) -> RobotDescription:
             name, T = stack.pop()
             body.add(path, links[name], T)
             for j in children[name]:
-                origin = joints.compose(T, _transform(j.origin))
+                origin = joints.compose(T, _transform(j.origin, f"{path}: joint '{j.name}'"))
                 if j.type == "fixed":
                     stack.append((j.child, origin))
                 elif moving is not None:
