@@ -59,6 +59,38 @@ def test_bracket_certificate_with_a_false_ratio_is_not_confirmed(sta_bracket, tm
     assert "ratio" in capsys.readouterr().out
 
 
+@pytest.mark.parametrize("where", ["entry", "bracket"])
+def test_a_refutation_below_a_proof_of_the_same_gains_is_rejected(where, tmp_path, capsys, monkeypatch):
+    """The forgery of a transient 'witness' below a proven Delta: even when the witness replays as
+    diverging, check rejects a refuted end at or below a proof of the same gains in the file."""
+    from fixture_compare import fixture_path
+
+    import exo_verify.lyapunov.independent.witness_replay as witness_replay
+
+    cert = json.loads(fixture_path("dic_nold_cert.json").read_text())
+    entry = next(e for e in cert["joints"] if e["joint"] == 3)          # DIC joint 3, proven at Delta = 1
+    monkeypatch.setattr(witness_replay, "replay_witness", lambda w: (True, "diverges (forged)"))
+    forged = {"joint": 3, "controller": "dic", "gains": entry["gains"], "proven": None, "refuted": 0.99,
+              "ratio": None, "refuted_by": "witness", "proven_certificate": None,
+              "witness": {"controller": "dic", "gains": entry["gains"], "delta": 0.99}}
+    if where == "bracket":      # the proof is the proven end of another joint's bracket with the same gains
+        proof = {**forged, "joint": 4, "proven": entry["delta"], "refuted": None, "refuted_by": None,
+                 "witness": None, "proven_certificate": {**entry, "joint": 4}}
+        obj = {"format": cert["format"], "joints": [], "brackets": [proof, forged]}
+    else:
+        obj = {"format": cert["format"], "joints": [entry], "brackets": [forged]}
+    path = tmp_path / "forged.json"
+    path.write_text(json.dumps(obj))
+    assert main(["check", str(path)]) == 1
+    out = capsys.readouterr().out
+    assert "a refutation cannot lie below a proof" in out and "NOT CONFIRMED" in out
+    # the same witness above the proof is not contradicted
+    forged["refuted"] = forged["witness"]["delta"] = 1.5
+    path.write_text(json.dumps(obj))
+    status = main(["check", str(path)])
+    assert "a refutation cannot lie below a proof" not in capsys.readouterr().out and status == 0
+
+
 def test_refuted_by_necessary_condition_must_be_k3(sta_bracket, tmp_path, capsys):
     if sta_bracket.refuted_by != "necessary condition":
         pytest.skip("this gain set is refuted by a witness below k3")

@@ -40,7 +40,7 @@ def run(args) -> int:
     entries, brackets = read_certificate_full(args.certificate)
     validate_entries(entries)
     results = check(entries)
-    checked = check_brackets(brackets)
+    checked = check_brackets(brackets, [item.entry for item in results if item.ok])
     status = 0
     for item in results:
         ent, res = item.entry, item.result

@@ -136,8 +136,13 @@ def _check_refuted_end(b, problems) -> Optional[str]:
     return text
 
 
-def check_brackets(brackets) -> List[CheckedBracket]:
-    """Replay both ends of every bracket of :func:`.certificate.read_certificate_full`."""
+def check_brackets(brackets, proven_entries=()) -> List[CheckedBracket]:
+    """Replay both ends of every bracket of :func:`.certificate.read_certificate_full`.
+
+    ``proven_entries``: the file's joint entries that the replay proved.  A refuted end at or below a
+    Delta at which the same controller and gains are proven anywhere in the file (an entry, or the
+    replayed proven end of any bracket) contradicts that proof, and the bracket is not confirmed.
+    """
     out = []
     for b in brackets:
         problems: List[str] = []
@@ -152,4 +157,18 @@ def check_brackets(brackets) -> List[CheckedBracket]:
         elif b["ratio"] is not None:
             problems.append("ratio given without both ends")
         out.append(CheckedBracket(b, proven, text, problems))
+    proofs = list(proven_entries) + [c.bracket["proven_certificate"] for c in out
+                                     if c.proven is not None and c.proven.ok]
+    for c in out:
+        c.problems.extend(_contradicted_by(c.bracket, proofs))
     return out
+
+
+def _contradicted_by(b, proofs) -> List[str]:
+    """Problems: proofs of the bracket's controller and gains at a Delta at or above its refuted end."""
+    r = b["refuted"]
+    if r is None:
+        return []
+    return [f"refuted end {r!r} is not above a proof of the same gains at Delta = {ent['delta']!r} "
+            f"(joint {ent['joint']} of this file): a refutation cannot lie below a proof"
+            for ent in proofs if _same_problem(b, ent, "") is None and ent["delta"] >= r]
