@@ -1,7 +1,7 @@
 """The robot-level verdict end to end: exo-verify robot, its certificate and exo-verify check.
 
-A two-joint robot (the shipped exoskeleton's elbow and wrist links) keeps the default run short;
-the five-joint ladder runs in the slow tests.
+A two-joint robot (the shipped exoskeleton's elbow and wrist links; the ``two_joint`` fixture of
+conftest.py) keeps the default run short; the five-joint ladder runs in the slow tests.
 """
 
 import json
@@ -15,29 +15,6 @@ from exo_verify.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "exo_verify" / "data" / "exo5.yaml"
-
-
-@pytest.fixture(scope="module")
-def two_joint(tmp_path_factory):
-    """Elbow and wrist of the shipped robot as a 2-joint robot, with gains scaled from (8, 8, 2)."""
-    d = tmp_path_factory.mktemp("robot2")
-    data = yaml.safe_load(DEFAULT.read_text())
-    data["links"] = data["links"][3:5]
-    data["name"] = "elbow-wrist"
-    robot = d / "robot2.yaml"
-    robot.write_text(yaml.safe_dump(data))
-    from exo_verify.lyapunov.robot.model_bounds import ModelRegion, model_bounds
-    from exo_verify.simulate.scenarios import get_scenario
-    from exo_verify.symbolic_model import build_model
-    from exo_verify.synthesis.robot_search import scaled_gains
-
-    model = build_model(str(robot))
-    z = np.zeros(2)
-    mb = model_bounds(model, get_scenario("tracking", 2), ModelRegion(z, z, z, z), uncertainty_scale=0.1)
-    g, _ = scaled_gains("dic", (8.0, 8.0, 2.0), mb.delta_rest, mb.coupling)
-    gains = d / "gains2.yaml"
-    gains.write_text(yaml.safe_dump({"controller": "dic", "gains": {k: [float(x) for x in v] for k, v in g.items()}}))
-    return robot, gains, d
 
 
 def _run(argv, capsys):

@@ -37,6 +37,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="machine-readable report on stdout")
     parser.add_argument("--certificate", metavar="OUT.json", help="write the robot certificate when proven")
     parser.add_argument("--no-witness", action="store_true", help="do not look for a diverging simulation")
+    parser.add_argument("--region-bracket", type=int, default=0, metavar="RUNS",
+                        help="for every proven rung, the largest dilation of the proven region from which a Monte "
+                             "Carlo of RUNS plants still converges (evidence beside the proof; default 0: off)")
     options.add_proof_budget(parser)
     options.add_progress(parser)
 
@@ -50,6 +53,8 @@ def _validate(args, model):
     if args.family not in ("auto", "gf4", "gf5", "gf6"):
         raise InputError(f"--family {args.family}: choose gf4, gf5, gf6 or auto (the robot-level condition needs "
                          f"degree >= 3 generalized forms)")
+    if args.region_bracket < 0:
+        raise InputError(f"--region-bracket {args.region_bracket}: the number of runs must be 0 (off) or positive")
     if args.initial_errors is not None and not all(v > 0 and math.isfinite(v) for v in args.initial_errors):
         raise InputError(f"--initial-errors {args.initial_errors}: an empty region; give two positive numbers")
     wants_uncertainty = scale is None or scale > 0
@@ -93,6 +98,11 @@ def run(args) -> int:
         rep = verify_robot(model, gs, scenario, scale, args.compensation, args.family, budget, say,
                            witness=not args.no_witness, disturbance=not args.no_disturbance)
         reports.append(rep)
+        if rep.proven and args.region_bracket:
+            from ..lyapunov.robot.region_bracket import region_bracket
+
+            say(f"region bracket at scale {scale:g}: Monte Carlo of {args.region_bracket} plants per dilation")
+            rep.region_bracket = region_bracket(model, gs, rep, scenario, runs=args.region_bracket)
         if not args.json:
             print(format_report(rep))
             print()

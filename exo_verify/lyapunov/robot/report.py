@@ -91,6 +91,7 @@ class RobotReport:
     level_refused: Optional[float] = None
     region: Optional[dict] = None        # the box that contains W <= level (what the bounds cover)
     initial_box: Optional[dict] = None   # the region of attraction reported: initial errors inside W <= level
+    region_bracket: Optional[object] = None   # .region_bracket.RegionBracket (Monte Carlo evidence) when asked
     settling_time_bound: Optional[float] = None
     kappa: Optional[float] = None
     weights: Optional[list] = None
@@ -115,6 +116,7 @@ class RobotReport:
                 "region": self.initial_box, "invariant_box": self.region,
                 "weights": None if self.weights is None else [_num(w) for w in self.weights],
                 "rests_on": self.rests_on, "witness": self.witness, "seconds": self.seconds,
+                "region_bracket": None if self.region_bracket is None else self.region_bracket.to_json(),
                 "joints": [j.to_json(self.controller) for j in self.joints]}
 
 
@@ -145,6 +147,8 @@ def format_report(rep: RobotReport) -> str:
         lines.append("  region of attraction (initial errors): " + _box_text(rep.initial_box))
         lines.append(f"  settling time bound T <= {_fmt(rep.settling_time_bound, '.4g')} s (continuous-time loop; "
                      f"the 1 kHz hold is measured by `exo-verify simulate --accuracy`)")
+        if rep.region_bracket is not None:
+            lines.append("  " + rep.region_bracket.summary())
     if rep.rests_on:
         lines.append(f"  rests on: {rep.rests_on}")
     if rep.witness:
