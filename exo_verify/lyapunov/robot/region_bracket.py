@@ -8,7 +8,8 @@ box keeps its own shape).  For a dilation r, ``runs`` plants are drawn from the 
 verdict's scale, each started at a point on the boundary of the dilated box (one coordinate of every
 joint at its bound, the others uniform; e3(0) set through L(0) on the simulated plant, as
 :mod:`.evidence` does) and simulated at 10 kHz for 2 s; the dilation *converges* when every run's
-position error enters the sampling-accuracy band of :mod:`.evidence` and stays in it to the end.
+position error is inside the sampling-accuracy band of :mod:`.evidence` over the last ``SETTLED_SHARE``
+of the run (0.2 s), every value finite.
 
 The search doubles r from 1 until a dilation does not converge or the dilated e1 bound reaches
 ``E1_CAP`` rad on some joint, then bisects in log r until the bracket of r is within ``REL_TOL``.  Every
@@ -28,6 +29,8 @@ import numpy as np
 E1_CAP = 1.2
 #: relative width of the final bracket of the dilation factor
 REL_TOL = 0.1
+#: a run has settled when its position error is inside the band over this last share of the run
+SETTLED_SHARE = 0.1
 
 
 @dataclass
@@ -92,10 +95,8 @@ def dilation_converges(model, gainset, rep, scenario, box: dict, runs: int, seed
             r = simulate(model, scenario, gainset.controller, gainset.gains, p, EVIDENCE_DURATION, opts,
                          np.concatenate([q0, dq0, L0]))
             err = np.abs(r.q - r.q_d)
-        if not np.all(np.isfinite(err)) or not np.all(err[-1] <= band):
-            return False
-        outside = np.nonzero(~np.all(err <= band, axis=1))[0]
-        if outside.size and outside[-1] + 1 >= len(r.t):
+        tail = err[r.t >= (1 - SETTLED_SHARE) * EVIDENCE_DURATION]
+        if not np.all(np.isfinite(err)) or not np.all(tail <= band):
             return False
     return True
 
