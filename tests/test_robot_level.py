@@ -204,3 +204,22 @@ def test_monte_carlo_evidence_with_compensation_starts_on_the_asked_e3(two_joint
     assert rep.proven, rep.reason
     out = ev.monte_carlo_evidence(model, load_gains(gains), rep, sc, runs=3)
     assert out.ok and out.stayed.all() and np.all(out.band < 1e-3), out.summary()
+
+
+def test_the_summary_names_the_rung_where_the_ladder_stopped(two_joint, capsys, monkeypatch):
+    """Without --uncertainty-scale the ladder runs 0, 0.1, 1 and stops at the first rung not proven: the
+    last line says so instead of giving that verdict to the scale it never tried."""
+    import exo_verify.lyapunov.robot.verdict as verdict
+    from exo_verify.lyapunov.robot.report import RobotJoint, RobotReport
+
+    def not_certified(model, gs, scenario, scale, *args, **kw):
+        return RobotReport("dic", "tracking", float(scale), False, "not certified", "a stand-in failing condition",
+                           [RobotJoint(1), RobotJoint(2)])
+
+    monkeypatch.setattr(verdict, "verify_robot", not_certified)
+    robot, gains, _ = two_joint
+    status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--no-witness", "--no-progress"], capsys)
+    last = out.strip().splitlines()[-1]
+    assert status == 1
+    assert last == ("robot-level verdict at uncertainty scale 1: not certified (the ladder stopped at scale 0: "
+                    "not certified; scale 1 not tried) (exit 1)")

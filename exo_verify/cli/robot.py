@@ -133,5 +133,8 @@ def run(args) -> int:
         print(json.dumps(out, indent=2, default=str))
     else:
         top = "proven" if status == 0 else ("refuted" if final.verdict == "refuted" else "not certified")
-        print(f"robot-level verdict at uncertainty scale {rungs[-1]:g}: {top} (exit {status})")
+        stopped = "" if final.uncertainty_scale == rungs[-1] else (
+            f" (the ladder stopped at scale {final.uncertainty_scale:g}: {final.verdict}; "
+            f"scale {rungs[-1]:g} not tried)")
+        print(f"robot-level verdict at uncertainty scale {rungs[-1]:g}: {top}{stopped} (exit {status})")
     return status
