@@ -4,15 +4,20 @@ A per-joint certificate (format 1) is checked by replaying the proof it records:
 its bisection tree, with the independent checker (:mod:`exo_verify.lyapunov.independent`: its own
 transcription of the error systems, V-dot derived in SymPy, exact rational bounds).  No recorded
 number is trusted and no search is done.  A robot-level certificate (format 2) is re-proven with
-the robot-level prover (which shares the prover's code; see the README).
+the robot-level prover (which shares the prover's code; see the README), after its robot file was
+found to have the recorded sha256; every premise is printed, and every claim (level, region, rates,
+T) is re-derived from the premises and compared with the recorded one (docs/robot_level.md, section 7).
 
-Exit status: 0 every joint proven; 1 some joint not proven (the joint, the problem and the recorded
-box where it fails are named); 2 unreadable or malformed file, a family label that does not match
-the terms, Delta or gains outside the supported range.
+Exit status: 0 every joint proven (and, for a robot certificate, every claim accepted); 1 some joint
+not proven (the joint, the problem and the recorded box where it fails are named) or a robot claim
+beyond what its premises give (the claim and both values are named); 2 unreadable or malformed
+file, a family label that does not match the terms, Delta or gains outside the supported range, a
+missing premise, an unknown scenario, a robot file whose sha256 is not the recorded one.
 """
 
 from __future__ import annotations
 
+from ..errors import InputError
 from . import options
 
 
@@ -91,18 +96,34 @@ def _print_brackets(checked) -> int:
 
 def _check_robot(args, obj, budget) -> int:
     from ..lyapunov.robot.certificate import check_robot, read_robot_certificate
+    from ..lyapunov.robot.premises import check_robot_files, premise_lines
 
     joints, robot = read_robot_certificate(obj, args.certificate)
+    prem = robot["premises"]
+    try:
+        check_robot_files(prem)
+    except InputError as exc:
+        raise InputError(f"certificate {args.certificate}: {exc}") from None
+    for line in premise_lines(prem, joints[0]["controller"], int(robot["degree"])):
+        print(line)
     res = check_robot(joints, robot, budget)
     if not res["joints"]:
         print("NOT PROVEN before any joint proof:")
     for j in res["joints"]:
         print(f"joint {j['joint']}: {'PROVEN' if j['proven'] else 'NOT PROVEN'} ({j['n_boxes']} boxes): {j['reason']}")
+    shown = [cl.text() for cl in res["claims"]]
+    for line in shown:
+        print(line)
     for prob in res["problems"]:
-        print(f"  problem: {prob}")
+        if prob not in shown:
+            print(f"  problem: {prob}")
     verdict = "PROVEN" if res["proven"] else "NOT PROVEN"
-    print(f"robot certificate ({robot['scenario']}, uncertainty scale {robot['uncertainty_scale']:g}, level "
-          f"{float(robot['level']):.4g}): {verdict}; the verdict rests on the re-proof of every joint, the exact "
-          f"small-gain check and the model bounds re-derived on the region, not on the recorded results")
+    count = {k: sum(cl.status == k for cl in res["claims"]) for k in ("confirmed", "conservative", "rejected")}
+    print(f"robot certificate ({prem['scenario']}, eq. 31 {'on' if prem['disturbance'] else 'off'}, compensation "
+          f"{'on' if prem['compensation'] else 'off'}, uncertainty scale {prem['uncertainty_scale']:g}, level "
+          f"{float(robot['level']):.4g}): {verdict}; of {len(res['claims'])} claim(s) re-derived, {count['confirmed']} "
+          f"confirmed, {count['conservative']} accepted as conservative (re-derived values above), {count['rejected']} "
+          f"rejected; "
+          f"the verdict rests on the re-proof of every joint, the exact small-gain check, the model bounds "
+          f"re-derived on the region and the claims re-derived from the premises, not on the recorded results")
     return 0 if res["proven"] else 1
-

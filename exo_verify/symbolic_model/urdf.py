@@ -142,9 +142,14 @@ def _tree(path, robot):
     return links, children, roots[0]
 
 
+def uncertainty_file(path) -> Path:
+    """The uncertainty file read beside the URDF ``path`` when it exists (arm.urdf -> arm.uncertainty.yaml)."""
+    return Path(path).parent / f"{Path(path).stem}.uncertainty.yaml"
+
+
 def _uncertainty(path: str, joint_names: list):
     """Per-body relative half-widths and the notes to carry (see the module docstring)."""
-    side = Path(path).parent / f"{Path(path).stem}.uncertainty.yaml"   # arm.urdf -> arm.uncertainty.yaml
+    side = uncertainty_file(path)
     if not side.is_file():
         r = DEFAULT_UNCERTAINTY
         note = (f"uncertainty: default +-{r[0]:.0%} mass, +-{r[1]:.0%} COM, +-{r[2]:.0%} inertia on every body "

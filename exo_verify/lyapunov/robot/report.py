@@ -101,6 +101,7 @@ class RobotReport:
     small_gain_eps: Optional[list] = None  # exact Young splits eps_ji (None where beta_ji = 0)
     beta_cap: Optional[object] = None      # the coupling bounds the small-gain check used (n x n)
     disturbance: bool = True               # eq. 31 applied
+    families: Optional[tuple] = None       # (the --family option, the families it tries in order)
 
     @property
     def proven(self) -> bool:

@@ -27,16 +27,14 @@ import numpy as np
 
 from ...errors import InputError
 from ..proof import ProofBudget
+from .claims import rate_and_settling_time, region_of_attraction
 from .joint_certificates import FAMILIES_AUTO, delta_bound, joint_certificates, scalings
-from .joint_proof import v_upper_on_box
 from .region import box_from_rho, largest_level, rho_of_level, root_upper
 from .report import RobotJoint, RobotReport, region_json
 from .small_gain import small_gain
 
 #: section norm of the smallest level tried by the fixed point
 SMALL_RHO = 1e-6
-#: the reported region of attraction: e3 radius as a share of D, and bisection steps of its scale
-E3_SHARE, BOX_STEPS = 0.01, 30
 
 
 def _zero_region(n):
@@ -111,12 +109,13 @@ def verify_robot(model, gainset, scenario="tracking", uncertainty_scale: float =
     joints = [RobotJoint(j + 1) for j in range(n)]
     rep = RobotReport(controller, sc.name, float(uncertainty_scale), bool(compensation), "not certified", "", joints)
     rep.disturbance = bool(disturbance)
+    families = FAMILIES_AUTO if family == "auto" else (family,)
+    rep.families = (family, tuple(families))
     say(f"scale {uncertainty_scale:g}: model bounds along the desired trajectory")
     tb = time.perf_counter()
     mb0 = _bounds(model, sc, _zero_region(n), uncertainty_scale, compensation, disturbance)
     rep.seconds["bounds"] = time.perf_counter() - tb
     coupled = uncertainty_scale != 0 and float(np.max(np.asarray(mb0.coupling, float))) > 0
-    families = FAMILIES_AUTO if family == "auto" else (family,)
     tp = time.perf_counter()
     found = joint_certificates(rep, model, gainset, mb0, families, coupled, budget, say)
     rep.seconds["proofs"] = time.perf_counter() - tp
@@ -143,8 +142,7 @@ def verify_robot(model, gainset, scenario="tracking", uncertainty_scale: float =
     # W = sum (lambda_j s_j) V_j: lam_s carries the scalings, so the unscaled v_min of V_j goes here
     check = RegionCheck(model, sc, uncertainty_scale, compensation, gainset, [p.section for p in proofs], lam_s,
                    [p.v_min for p in proofs], m, caps, disturbance)
-    c_small = min(float(ls) * p.v_min for ls, p in zip(lam_s, proofs)) * SMALL_RHO ** m   # section norms <= SMALL_RHO
-    c_ok, c_bad = largest_level(check, c_small)
+    c_ok, c_bad = fixed_point_level(check, lam_s, [p.v_min for p in proofs], m)
     rep.seconds["fixed_point"] = time.perf_counter() - tf
     rep.level, rep.level_refused = c_ok, c_bad
     if c_ok is None:
@@ -153,6 +151,13 @@ def verify_robot(model, gainset, scenario="tracking", uncertainty_scale: float =
     _proven(rep, check, proofs, lam_s, s, sg, m, c_ok, gainset)
     rep.seconds["total"] = time.perf_counter() - t0
     return rep
+
+
+def fixed_point_level(check: RegionCheck, lam_s, v_min, m: int) -> tuple:
+    """(largest level c found for which ``check`` holds, smallest found refused), by :func:`.region.largest_level`
+    from the level whose section norms are at most SMALL_RHO (deterministic: ``exo-verify check`` re-derives it)."""
+    c_small = min(float(ls) * vm for ls, vm in zip(lam_s, v_min)) * SMALL_RHO ** m
+    return largest_level(check, c_small)
 
 
 def _scenario(scenario, model):
@@ -175,45 +180,16 @@ def _proven(rep, check, proofs, lam_s, s, sg, m, c, gainset):
         jr.coupling = [float(v) for v in mb.coupling[j]]
         jr.coupling_sampled = [float(v) for v in mb.sampled_coupling[j]]
     rep.region = region_json(box)
-    rep.initial_box = _initial_box(rep, proofs, lam_s, m, c, gainset)
-    kappa = min(p.kappa * (float(ls) ** (1.0 / m)) * (1 - 1e-12) for p, ls in zip(proofs, lam_s))
-    rep.kappa = kappa
-    rep.settling_time_bound = float(np.nextafter(m * root_upper(Fraction(c), m) / kappa, np.inf))
+    rep.initial_box = region_of_attraction(rep.controller, [gainset.joint(j) for j in range(gainset.n_joints)],
+                                           [jr.terms for jr in rep.joints], [jr.coefficients for jr in rep.joints],
+                                           [p.section for p in proofs], lam_s, c)
+    rep.kappa, rep.settling_time_bound = rate_and_settling_time([p.kappa for p in proofs], lam_s, m, c)
     rep.weights = [float(ls) for ls in lam_s]
     rep.reason = (f"W = sum lambda_j s_j V_j (degree {m}) decreases on the region W <= {c:.4g}, which the model "
                   f"bounds keep inside the proven capacities")
     rep.rests_on = ("interval proofs of each joint's condition at both b vertices (exact rational coefficients), "
                     "the exact rational small-gain check, and interval bounds of the robot model (rigorous sin/cos, "
                     "outward rounding) on the region; no sample enters the proof")
-
-
-def _initial_box(rep, proofs, lam_s, m, c, gainset):
-    """The region of attraction reported: per joint the box |e1| <= E1, |x2| <= X2, |e3| <= E3 whose
-    signed-root radii are t (D^(1/3), D^(1/2), E3_SHARE D) (D the section scale), with the largest t
-    (bisection) for which the interval bound of lambda_j s_j V_j on the box stays below c / n; the
-    whole box then lies in W <= c.  For 3-STA the e2 range is the psi range less k2 E1^(2/3)."""
-    n = len(proofs)
-    out = {"e1_max": [], "e2_max": [], "e3_max": []}
-    for j, (jr, p, ls) in enumerate(zip(rep.joints, proofs, lam_s)):
-        shape = np.array(p.section, float) * np.array([1.0, 1.0, E3_SHARE])
-        share = Fraction(c) / (n * Fraction(ls))
-        good, bad = 0.0, 1.0
-        while v_upper_on_box(rep.controller, gainset.joint(j), jr.terms, jr.coefficients, bad * shape) <= share:
-            good, bad = bad, 2 * bad
-        for _ in range(BOX_STEPS):
-            mid = 0.5 * (good + bad)
-            if v_upper_on_box(rep.controller, gainset.joint(j), jr.terms, jr.coefficients, mid * shape) <= share:
-                good = mid
-            else:
-                bad = mid
-        x = good * shape * (1 - 1e-12)
-        e1, x2, e3 = x[0] ** 3, x[1] ** 2, x[2]
-        if rep.controller == "3sta":   # |e2| + k2 |e1|^(2/3) <= |psi| keeps the (e1, e2) box inside
-            x2 = max(0.0, x2 - gainset.joint(j)["k2"] * e1 ** (2.0 / 3.0) * (1 + 1e-9))
-        out["e1_max"].append(e1 * (1 - 1e-12))
-        out["e2_max"].append(x2 * (1 - 1e-12))
-        out["e3_max"].append(e3)
-    return out
 
 
 def _finish(rep, gainset, model, sc, witness, t0, say):
