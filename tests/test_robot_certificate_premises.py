@@ -137,6 +137,7 @@ CHANGES = {   # name: (change, exit status, what the refusal names)
     "initial-state rule": (lambda o: o["robot"].__setitem__("initial_integral_state", "L(0) = 0"), 2,
                            "robot.initial_integral_state"),
     "family": (lambda o: o["robot"]["families"].__setitem__("used", "gf4"), 2, "robot.families.used"),
+    "joint order": (lambda o: o.__setitem__("joints", o["joints"][::-1]), 2, "joints[0].joint"),
 }
 
 

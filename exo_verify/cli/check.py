@@ -96,7 +96,7 @@ def _print_brackets(checked) -> int:
 
 def _check_robot(args, obj, budget) -> int:
     from ..lyapunov.robot.certificate import check_robot, read_robot_certificate
-    from ..lyapunov.robot.premises import check_robot_files, premise_lines
+    from ..lyapunov.robot.premises import check_robot_files, premise_lines, proof_premise_lines
 
     joints, robot = read_robot_certificate(obj, args.certificate)
     prem = robot["premises"]
@@ -104,7 +104,7 @@ def _check_robot(args, obj, budget) -> int:
         check_robot_files(prem)
     except InputError as exc:
         raise InputError(f"certificate {args.certificate}: {exc}") from None
-    for line in premise_lines(prem, joints[0]["controller"], int(robot["degree"])):
+    for line in premise_lines(prem, joints[0]["controller"], int(robot["degree"])) + proof_premise_lines(joints, robot):
         print(line)
     res = check_robot(joints, robot, budget)
     if not res["joints"]:

@@ -169,6 +169,9 @@ def read_robot_certificate(obj, path) -> tuple:
         if isinstance(m, bool) or not isinstance(m, int) or m < 3:
             raise InputError(f"robot.degree: expected an integer >= 3, got {m!r}")
         for i, ent in enumerate(joints):
+            if ent["joint"] != i + 1 or isinstance(ent["joint"], bool):   # entry i is the robot's joint i + 1
+                raise InputError(f"joints[{i}].joint: expected {i + 1} (the joints in the robot's order), "
+                                 f"got {ent['joint']!r}")
             if ent["controller"] != joints[0]["controller"]:
                 raise InputError(f"joints[{i}].controller: {ent['controller']}, but joint 1 has "
                                  f"{joints[0]['controller']} (one controller for the robot)")

@@ -171,15 +171,31 @@ def check_robot_files(prem: dict) -> None:
                          f"named {name!r}")
 
 
+def proof_premise_lines(joints: list, robot: dict) -> list:
+    """One printed line per joint's proof premises, and one for the small-gain weights."""
+    def g(x):
+        return f"{float(x):.6g}"
+
+    lines = [f"premise joint {e['joint']}: k1={e['gains']['k1']!r} k2={e['gains']['k2']!r} k3={e['gains']['k3']!r}, "
+             f"V_j of {len(e['terms'])} terms with exact coefficients, section "
+             f"({', '.join(g(v) for v in e['section'])}), b in [{g(e['b_range'][0])}, {g(e['b_range'][1])}], "
+             f"|delta| <= D = {g(e['delta'])}, proven pair "
+             f"(alpha^, eta^) = ({g(e['alpha'])}, {g(e['eta'])}), scaling s = {g(e['scale'])}" for e in joints]
+    beta = max((float(v) for row in robot["beta_cap"] for v in row), default=0.0)
+    lines.append(f"premise small gain: lambda = ({', '.join(g(v) for v in robot['lam'])}), coupling bounds |B_ji| <= "
+                 f"beta_cap (largest {beta:.6g}), Young splits eps_ji as recorded (exact rationals)")
+    return lines
+
+
 def premise_lines(prem: dict, controller: str, degree: int) -> list:
-    """One printed line per premise."""
+    """One printed line per premise of the loop and the initial states."""
     rf = prem["robot_file"]
     lines = [f"premise robot: {prem['robot_name']!r}, "
              + ("the shipped default robot" if rf is None else f"file {rf}")
-             + f", sha256 {prem['robot_sha256']} (the file's)"]
+             + f", sha256 {prem['robot_sha256']} (matches the file)"]
     if "robot_uncertainty_sha256" in prem:
         side = prem["robot_uncertainty_sha256"]
-        lines.append("premise URDF uncertainty file: " + (f"sha256 {side} (the file's)" if side else
+        lines.append("premise URDF uncertainty file: " + (f"sha256 {side} (matches the file)" if side else
                                                           "none (the default uncertainty)"))
     fam = prem["families"]
     lines += [f"premise scenario: {prem['scenario']}",
