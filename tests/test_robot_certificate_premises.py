@@ -241,3 +241,20 @@ def test_premises_are_validated_field_by_field():
     urdf = dict(good, robot_file="arm.urdf")
     with pytest.raises(InputError, match="robot_uncertainty_sha256"):
         read_premises(urdf, [])
+
+
+def test_a_urdf_robot_is_pinned_with_its_uncertainty_file(tmp_path):
+    from exo_verify.lyapunov.robot.premises import check_robot_files, robot_digests
+
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text("<robot name='arm'/>\n")
+    sha = hashlib.sha256(urdf.read_bytes()).hexdigest()
+    assert robot_digests(str(urdf)) == {"robot_sha256": sha, "robot_uncertainty_sha256": None}
+    side = tmp_path / "arm.uncertainty.yaml"
+    side.write_text("default: {mass: 0.1, com: 0.05, inertia: 0.1}\n")
+    side_sha = hashlib.sha256(side.read_bytes()).hexdigest()
+    assert robot_digests(str(urdf))["robot_uncertainty_sha256"] == side_sha
+    with pytest.raises(InputError, match="robot.robot_uncertainty_sha256") as exc:   # written without the file
+        check_robot_files({"robot_file": str(urdf), "robot_name": "arm", "robot_sha256": sha,
+                           "robot_uncertainty_sha256": None})
+    assert side_sha in str(exc.value) and "arm.uncertainty.yaml" in str(exc.value)
