@@ -8,7 +8,15 @@ from __future__ import annotations
 
 import math
 
-from ..defaults import FAMILIES_EXTRA, FAMILY_ORDER, PROOF_MAX_BOXES, PROOF_MIN_WIDTH
+from ..defaults import (
+    DURATION,
+    FAMILIES_EXTRA,
+    FAMILY_ORDER,
+    PROOF_MAX_BOXES,
+    PROOF_MIN_WIDTH,
+    PROOF_TIME_LIMIT,
+    SAMPLE_PERIOD,
+)
 from ..errors import InputError
 
 FAMILY_CHOICES = (*FAMILY_ORDER, *FAMILIES_EXTRA, "auto")
@@ -36,7 +44,7 @@ def add_proof_budget(parser) -> None:
     parser.add_argument("--proof-boxes", type=int, default=PROOF_MAX_BOXES, metavar="N",
                         help=f"interval proof budget per joint, in boxes (default {PROOF_MAX_BOXES}); "
                              f"deterministic: the same verdict on any machine")
-    parser.add_argument("--proof-time", type=float, default=None, metavar="S",
+    parser.add_argument("--proof-time", type=float, default=PROOF_TIME_LIMIT, metavar="S",
                         help="optional wall-time safety net per proof in s (default off); a verdict it stops "
                              "says so, and may differ between machines")
 
@@ -77,7 +85,7 @@ def add_synthesis_options(parser) -> None:
     add_family(parser)
     parser.add_argument("--objective", default="torque", help="torque | rmse | margin (default torque)")
     add_require(parser)
-    parser.add_argument("--duration", type=float, default=10.0, help="tracking-scenario length, s (default 10)")
+    parser.add_argument("--duration", type=float, default=DURATION, help="tracking-scenario length, s (default 10)")
     add_robot(parser)
     add_progress(parser)
 
@@ -93,7 +101,7 @@ def check_synthesis_options(args) -> None:
     check_require(args.require)
     if args.objective not in OBJECTIVES:
         raise InputError(f"--objective {args.objective}: choose torque, rmse or margin")
-    n_steps_for(args.duration, 1e-3)  # the same limits as `exo-verify simulate`
+    n_steps_for(args.duration, SAMPLE_PERIOD)  # the same limits as `exo-verify simulate`
 
 
 def add_dask(parser, what: str = "the jobs") -> None:

@@ -36,6 +36,7 @@ import casadi as ca
 import numpy as np
 
 from ..compile_cache import c_source
+from ..defaults import SAMPLE_PERIOD
 from ..errors import InputError
 from ..symbolic_model.codegen import STRICT_FLAGS, install_files, model_build_command, model_c_files
 from .controller_step import controller_step_function, fixed_step_function
@@ -58,7 +59,7 @@ class ControllerCOptions:
     """
 
     name: str = "exo_controller"
-    h: float = 1e-3
+    h: float = SAMPLE_PERIOD
     compensation: bool = False
     torque_limit: Optional[float] = None
 

@@ -38,6 +38,7 @@ import time
 import casadi as ca
 import numpy as np
 
+from ..defaults import SAMPLE_PERIOD
 from .disturbance import disturbance_expr
 from .scenarios import DEFAULT_DURATION, get_scenario
 
@@ -70,7 +71,7 @@ def _scan_function(rate: ca.Function, n_t: int) -> ca.Function:
 
 
 def estimate_delta(model=None, scenario="tracking", n_plants: int = 100, duration: float = DEFAULT_DURATION,
-                   seed: int = 0, h: float = 1e-3, compensation: bool = False, disturbance: bool = True,
+                   seed: int = 0, h: float = SAMPLE_PERIOD, compensation: bool = False, disturbance: bool = True,
                    progress=None) -> tuple:
     """Estimate Delta_j (rad/s^3) per joint, worst over sampled plants (see the module docstring).
 

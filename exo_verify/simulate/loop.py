@@ -44,6 +44,7 @@ import casadi as ca
 import numpy as np
 
 from ..controllers import get_law
+from ..defaults import DURATION, SAMPLE_PERIOD
 from ..errors import InputError
 from .scenarios import Scenario
 from .step import metrics_step_function, step_function
@@ -81,7 +82,7 @@ class LoopOptions:
         Seed of the measurement noise.
     """
 
-    h: float = 1e-3
+    h: float = SAMPLE_PERIOD
     integrator: str = "rk4"
     substeps: int = 1
     tol: float = 1e-10
@@ -290,7 +291,7 @@ def n_steps_for(duration: float, h: float) -> int:
 
 
 def simulate(model, scenario: Scenario, controller: str, gains: dict, p_true=None,
-             duration: float = 10.0, options: LoopOptions = LoopOptions(), x0=None) -> Rollout:
+             duration: float = DURATION, options: LoopOptions = LoopOptions(), x0=None) -> Rollout:
     """Run one closed-loop rollout.
 
     Parameters

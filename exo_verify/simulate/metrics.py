@@ -24,8 +24,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..defaults import SETTLING_BAND
+
 #: Default settling band (rad).
-DEFAULT_BAND = 0.01
+DEFAULT_BAND = SETTLING_BAND
 
 METRIC_NAMES = ("rmse", "max_tau", "settling_time", "chattering", "energy")
 

@@ -41,11 +41,12 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from ..defaults import DURATION
 from ..errors import InputError
 
 #: Default simulated time (s): covers more than twice the slowest settling time the
 #: paper reports (4.2 s, Table 3) and more than 1.5 periods of eq. 30 (2 pi s).
-DEFAULT_DURATION = 10.0
+DEFAULT_DURATION = DURATION
 
 #: Table 5 of the paper, in our joint order, degrees (low, high).
 TABLE5_DEG = np.array([
