@@ -6,7 +6,8 @@ Usage (MyST)::
     ```
 
 Each list of records becomes a table (one row a record, nested records flattened to ``a.b`` columns); the
-scalar figures of the file become one two-column table.  Nothing is typed: re-running a benchmark and
+scalar figures of the file become one two-column table.  Columns of long texts (the basis of a verdict)
+are left out of the record tables; the JSON file holds them.  Nothing is typed: re-running a benchmark and
 rebuilding the manual updates the page.
 """
 
@@ -21,9 +22,13 @@ from sphinx.util.docutils import SphinxDirective
 RESULTS = Path(__file__).resolve().parents[2] / "benchmarks" / "results"
 #: figures that describe when or where a file was written, not what was measured
 SKIPPED = {"date", "benchmark"}
+#: a column of a record table whose texts are longer than this is left out (the JSON keeps it)
+LONG_TEXT = 40
 
 
 def _fmt(v) -> str:
+    if v is None:
+        return "-"
     if isinstance(v, float):
         return f"{v:.4g}"
     if isinstance(v, (list, tuple)):
@@ -77,8 +82,9 @@ def tables_of(data: dict, name: str) -> list[nodes.table]:
                 continue
             where = f"{path}{k}"
             if isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
-                recs = [_flat(x) for x in v]
-                cols = list(dict.fromkeys(c for r in recs for c in r))
+                recs = [r for r in (_flat(x) for x in v) if sum(x not in (None, "") for x in r.values()) > 1]
+                cols = [c for c in dict.fromkeys(c for r in recs for c in r)
+                        if not any(isinstance(r.get(c), str) and len(r[c]) > LONG_TEXT for r in recs)]
                 out.append(_table(cols, [[_fmt(r.get(c, "")) for c in cols] for r in recs], f"{name}: {where}"))
             elif isinstance(v, dict):
                 walk(v, where + ".")

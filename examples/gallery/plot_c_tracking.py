@@ -5,7 +5,8 @@ The paper's tracking experiment, against Tables 3 and 4
 ``simulate_gains`` runs the sampled closed loop (1 kHz, torque held) of section 4.1 with the Table 1
 DIC gains on one plant drawn from the uncertainty set, and returns the metrics the paper tabulates.  The
 paper publishes neither its inertial parameters nor its settling-time definition, so the figures are
-compared in order of magnitude, not reproduced.
+compared in order of magnitude, not reproduced: on this plant most joints do not settle within the
+0.01 rad band (``exo-verify simulate`` prints the same Table 3 and Table 4 with the paper's figures).
 """
 
 import matplotlib.pyplot as plt
@@ -16,10 +17,10 @@ from exo_verify.simulate import simulate_gains
 from exo_verify.simulate.experiments import PAPER
 
 result = simulate_gains(paper_gainset("dic"), scenario="tracking", duration=10.0)
-print(f"{'joint':>5} {'RMSE ours':>10} {'(paper)':>8} {'max|tau| ours':>14} {'(paper)':>8}")
+print("joint  RMSE ours (paper)  max|tau| ours (paper)")
 for j, m in enumerate(result.metrics):
-    print(f"{j + 1:>5} {m['rmse']:>10.4f} {PAPER['rmse']['dic'][j]:>8.4f} {m['max_tau']:>14.3f} "
-          f"{PAPER['max_tau']['dic'][j]:>8.3f}")
+    rmse, tau = PAPER["rmse"]["dic"][j], PAPER["max_tau"]["dic"][j]
+    print(f"{j + 1:>5} {m['rmse']:>10.4f} ({rmse:.4f}) {m['max_tau']:>10.3f} ({tau:.3f})")
 
 # %%
 # Tracking error of every joint

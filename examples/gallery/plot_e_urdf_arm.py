@@ -16,6 +16,7 @@ import numpy as np
 
 from exo_verify.gains import GainSet
 from exo_verify.lyapunov import verify_gains
+from exo_verify.lyapunov.scaling import scale_gains
 from exo_verify.simulate import estimate_delta
 from exo_verify.symbolic_model import build_model
 
@@ -45,16 +46,20 @@ path.write_text(urdf)
 model = build_model(str(path))
 print(model.n, "joints:", model.robot.joint_names if hasattr(model.robot, "joint_names") else "")
 
-deltas, info = estimate_delta(model, n_plants=8, duration=4.0)
+deltas, info = estimate_delta(model, n_plants=4, duration=3.0)
 deltas = np.asarray(deltas, float)
 print("estimated Delta per joint:", np.round(deltas, 3))
 
 # %%
 # DIC gains scaled to each joint's Delta, then verified
+#
+# Table 1 joint 3's gains are proven at Delta = 1 by family gf5; the exact homogeneity law of the DIC
+# error system (``exo_verify.lyapunov.scaling``) carries them to each joint's Delta.
 
-base = np.array([28.5, 20.2, 25.3])  # Table 1 joint 3, proven at Delta = 1
-gains = {k: base[i] * deltas ** ((i + 1) / 3) for i, k in enumerate(("k1", "k2", "k3"))}
-report = verify_gains(GainSet("dic", gains, None, "scaled"), deltas, bisect=False, refute_sim=False)
+base = {"k1": 28.5, "k2": 20.2, "k3": 25.3}
+per_joint = [scale_gains("dic", base, d) for d in deltas]
+gains = {k: np.array([g[k] for g in per_joint]) for k in base}
+report = verify_gains(GainSet("dic", gains, None, "scaled"), deltas, family="gf5", bisect=False, refute_sim=False)
 for j in report.joints:
     print(f"joint {j.joint}: {j.verdict} ({j.family}) at Delta = {j.delta:.3g}")
 
