@@ -1,7 +1,7 @@
 """Sampled-data accuracy (``exo-verify simulate --accuracy``): the measurement, its fit, JSON and bad input.
 
 The well-tuned set: DIC with Levant-scaled gains k1 = 19 L^(2/3), k2 = 10 L^(1/2), k3 = 2.3 L, L_j the
-Delta of the tracking scenario with compensation (README, "The Delta this robot produces"), on the
+Delta of the tracking scenario with compensation (docs/simulation.md, "The Delta this robot produces"), on the
 exact plant with compensation.  Measured (3 periods of the scenario, RK4 x2): every joint settles, the
 e1 exponents are 2.95-3.02 and the e2 exponents 1.99-2.01 (theory: 3 and 2); the paper's DIC set, on
 the same loop, has joint 2 still converging in the check window and joints 1, 3-5 not in their
@@ -26,7 +26,7 @@ from exo_verify.simulate.loop import LoopOptions, Rollout
 #: the module fixtures are computed once: every test of this module runs on one xdist worker
 pytestmark = pytest.mark.xdist_group("simulate_accuracy")
 
-DELTA_COMPENSATED = np.array([22.1, 15.8, 152.7, 66.2, 213.2])   # rad/s^3, README
+DELTA_COMPENSATED = np.array([22.1, 15.8, 152.7, 66.2, 213.2])   # rad/s^3, docs/simulation.md
 PERIODS = (1e-3, 5e-4, 2.5e-4)
 DURATION = 6 * math.pi            # 3 periods of 'tracking': the shortest run the measurement accepts
 OPTIONS = LoopOptions(substeps=2, compensation=True)

@@ -86,7 +86,7 @@ def test_exercises_start_on_their_trajectory_inside_table5(name):
     assert not np.any(e) and not np.any(de)
     assert sc.initial_text().startswith("initial state on the trajectory: q(0) = q_d(0) = [")
     if name == "reaching":
-        assert sc.q0[3] == pytest.approx(np.pi / 2)          # the elbow starts at 90 deg (README)
+        assert sc.q0[3] == pytest.approx(np.pi / 2)          # the elbow starts at 90 deg (docs/simulation.md)
         assert "[10, 10, 0, 90, 0] deg" in sc.initial_text()
 
 
