@@ -46,5 +46,6 @@ sphinx_gallery_conf = {
 }
 
 html_theme = "alabaster"
-html_theme_options = {"page_width": "1100px", "sidebar_width": "240px"}
+html_theme_options = {"page_width": "1320px", "sidebar_width": "240px", "code_font_size": "0.8em",
+                      "body_max_width": "none"}
 html_static_path = []

@@ -45,7 +45,8 @@ with contextlib.redirect_stdout(out):
                    "--json", "--no-witness"])
 report = json.loads(out.getvalue())
 print("exit status", status, "- verdict:", report["verdict"])
-print({k: v for k, v in report.items() if not isinstance(v, (dict, list))})
+print(report["reason"])
+print(f"settling-time bound {report['settling_time_bound']:.1f} s (continuous-time loop)")
 
 # %%
 # The gains the verdict is about, per joint
