@@ -37,6 +37,78 @@ def number(value, where: str) -> float:
     return x
 
 
+#: Physical plausibility of robot descriptions (YAML and URDF alike): beyond these a value is a typo or
+#: a unit slip (mm for m, g for kg, degrees for radians), not a robot.
+MAX_MASS = 1e4            # kg, a link's mass
+MAX_LENGTH = 100.0        # m, a DH a or d, an origin's xyz, a COM offset
+MAX_GRAVITY = 100.0       # m/s^2, the norm of the gravity vector
+MAX_LIMIT = 4 * math.pi   # rad, a joint limit (two turns each way)
+MIN_PRINCIPAL_RATIO = 1e-9   # a principal moment below this fraction of the link's largest is refused
+MIN_GYRATION = 1e-6       # m: a principal moment below m (1 um)^2 is refused (a point mass has inertia 0)
+MAX_FILE_BYTES = 10 * 2**20  # a description (robot, gains) file larger than this is refused unread
+
+
+def bounded(value, where: str, limit: float, unit: str) -> float:
+    """:func:`number`, refused when its magnitude exceeds ``limit`` (``unit`` names the unit in the message)."""
+    x = number(value, where)
+    if abs(x) > limit:
+        raise InputError(f"{where}: {x:g} {unit} exceeds the plausible magnitude {limit:g} {unit}")
+    return x
+
+
+def check_mass(mass: float, where: str) -> None:
+    """A link mass: 0 (a massless link) or in (0, MAX_MASS] kg."""
+    if mass < 0:
+        raise InputError(f"{where}: must be positive (or 0 for a massless link), got {mass:g}")
+    if mass > MAX_MASS:
+        raise InputError(f"{where}: {mass:g} kg exceeds the plausible {MAX_MASS:g} kg (grams given?)")
+
+
+def check_gravity(g, where: str) -> None:
+    norm = math.sqrt(sum(x * x for x in g))
+    if norm > MAX_GRAVITY:
+        raise InputError(f"{where}: |g| = {norm:g} m/s^2 exceeds the plausible {MAX_GRAVITY:g} m/s^2")
+
+
+def check_limits(lower: float, upper: float, where: str) -> None:
+    """A joint range: lower below upper, both within two turns."""
+    if lower >= upper:
+        raise InputError(f"{where}: lower {lower:g} must be below upper {upper:g} (reversed?)")
+    if max(abs(lower), abs(upper)) > MAX_LIMIT:
+        raise InputError(f"{where}: [{lower:g}, {upper:g}] exceeds two turns (|limit| <= 4 pi = {MAX_LIMIT:.4g} rad); "
+                         f"angles are in radians (degrees given?)")
+
+
+def check_inertia_scale(eig, mass: float, where: str) -> None:
+    """Principal moments (ascending) of a nonzero inertia of a link of ``mass``: none above m (100 m)^2,
+    none below m (1 um)^2 nor below MIN_PRINCIPAL_RATIO times the largest (a value lost in rounding or a
+    unit slip, not a body)."""
+    top = float(max(abs(eig[0]), abs(eig[-1])))
+    cap = mass * MAX_LENGTH ** 2
+    if top > cap:
+        raise InputError(f"{where}: principal moment {top:g} kg m^2 exceeds mass * (100 m)^2 = {cap:g} kg m^2")
+    floor = mass * MIN_GYRATION ** 2
+    if eig[0] < floor:
+        raise InputError(f"{where}: principal moment {eig[0]:g} kg m^2 is below mass * (1 um)^2 = {floor:g} kg m^2 "
+                         f"(give inertia 0 for a point mass)")
+    if eig[0] < MIN_PRINCIPAL_RATIO * eig[-1]:
+        raise InputError(f"{where}: principal moment {eig[0]:g} kg m^2 is below {MIN_PRINCIPAL_RATIO:g} times the "
+                         f"largest ({eig[-1]:g} kg m^2)")
+
+
+def read_text(path, kind: str) -> str:
+    """The UTF-8 text of a file of at most MAX_FILE_BYTES (InputError otherwise, naming the file)."""
+    p = Path(path)
+    size = p.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise InputError(f"{path}: {size} bytes, larger than the {MAX_FILE_BYTES // 2**20} MB accepted for a {kind}")
+    data = p.read_bytes()
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start})") from None
+
+
 def unknown_keys(mapping: dict, allowed) -> list:
     """The keys of ``mapping`` not in ``allowed``, as sorted text.
 
@@ -107,7 +179,14 @@ def read_yaml(path, kind: str):
     if not p.is_file():
         raise InputError(f"{path}: {kind} not found")
     try:
-        return yaml.load(p.read_text(), Loader=_UniqueKeyLoader)  # noqa: S506 -- a SafeLoader subclass
+        text = read_text(p, kind)
+        if text.lstrip().startswith("<"):
+            hint = ("a URDF is read when its name ends in .urdf" if kind == "robot file"
+                    else "a URDF is given as --robot")
+            raise InputError(f"{path}: XML (a URDF robot description?), not a YAML {kind}; {hint}")
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 -- a SafeLoader subclass
+    except InputError:
+        raise
     except (_DuplicateKey, _LoneSurrogate) as exc:
         raise InputError(f"{path}: {exc}") from None
     except yaml.YAMLError as exc:

@@ -90,9 +90,9 @@ BAD = {
     "mimic joint": (arm(j1_extra='<mimic joint="j2" multiplier="1"/>'), "joint 'j1': mimic joints are not supported"),
     "malformed XML": (arm().replace("</robot>", "</robo>"), "malformed XML"),
     "non-finite joint origin": (arm().replace('xyz="0.2 -0.05 0.1"', 'xyz="0.2 nan 0.1"'),
-                                "joint 'j2' origin: every xyz and rpy value must be finite"),
+                                "joint 'j2' origin xyz: must be finite, got nan"),
     "infinite inertial origin": (arm(l2_inertial=_inertial(0.8, xyz="0.1 inf 0")),
-                                 "link 'link2' inertial origin: every xyz and rpy value must be finite"),
+                                 "link 'link2' inertial origin xyz: must be finite, got inf"),
     "triangle inequality": (arm(l2_inertial=_inertial(0.8, a=0.01, b=0.01, c=0.05)), "violate the triangle inequality"),
 }
 

@@ -52,7 +52,17 @@ from typing import Optional
 import numpy as np
 
 from ..errors import InputError
-from ..validation import number, read_yaml, unknown_keys
+from ..validation import (
+    MAX_LENGTH,
+    bounded,
+    check_gravity,
+    check_inertia_scale,
+    check_limits,
+    check_mass,
+    number,
+    read_yaml,
+    unknown_keys,
+)
 
 CONVENTIONS = ("dh", "mdh")
 TOP_KEYS = {"name", "gravity", "convention", "links", "description", "sources", "assumptions", "base", "tool"}
@@ -60,9 +70,6 @@ LINK_KEYS = {"name", "dh", "mass", "com", "inertia", "limits", "uncertainty", "n
 DRIVE_KEYS = ("armature", "motor_inertia", "gear_ratio")
 FRICTION_KEYS = ("viscous", "coulomb")
 FRAME_KEYS = ("xyz", "rpy")
-#: Joint ranges up to two turns each way are accepted (wrists and turrets beyond one turn); a
-#: larger number is taken for degrees.
-MAX_LIMIT = 4 * 3.141592653589793
 DH_KEYS = ("a", "alpha", "d", "offset")
 UNCERTAINTY_KEYS = ("mass", "com", "inertia")
 
@@ -130,19 +137,22 @@ class RobotDescription:
 _num = number
 
 
-def _vec(value, n: int, where: str) -> tuple:
+def _vec(value, n: int, where: str, limit=None, unit: str = "m") -> tuple:
     if not isinstance(value, (list, tuple)):
         raise InputError(f"{where}: expected a list of {n} numbers, got {value!r}")
     if len(value) != n:
         raise InputError(f"{where}: expected {n} numbers, got {len(value)}")
+    if limit is not None:
+        return tuple(bounded(v, f"{where}[{i}]", limit, unit) for i, v in enumerate(value))
     return tuple(_num(v, f"{where}[{i}]") for i, v in enumerate(value))
 
 
-def check_inertia(mat: np.ndarray, where: str) -> None:
+def check_inertia(mat: np.ndarray, where: str, mass=None) -> None:
     """Refuse a symmetric 3x3 inertia that no rigid body has (zero, a point mass, is accepted).
 
     Positive definite, and the principal moments satisfy the triangle inequalities
-    I_a + I_b >= I_c; the message says which one fails and by how much.
+    I_a + I_b >= I_c; the message says which one fails and by how much.  With the link's ``mass``,
+    also plausible in scale (:func:`~exo_verify.validation.check_inertia_scale`).
     """
     if not np.allclose(mat, mat.T, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(mat).max())):
         raise InputError(f"{where}: inertia matrix is not symmetric")
@@ -151,6 +161,8 @@ def check_inertia(mat: np.ndarray, where: str) -> None:
     eig = np.linalg.eigvalsh(mat)
     with np.errstate(over="ignore"):    # moments near the float limit: the message rounds them
         _refuse_unphysical(eig, where)
+        if mass:    # a nonzero inertia with mass 0 is the caller's message
+            check_inertia_scale(eig, mass, where)
 
 
 def _refuse_unphysical(eig: np.ndarray, where: str) -> None:
@@ -164,11 +176,11 @@ def _refuse_unphysical(eig: np.ndarray, where: str) -> None:
                          f"({(c - a - b) / c:.1%} of I3); no rigid body has this inertia (the data are not physical)")
 
 
-def _inertia(value, where: str) -> tuple:
+def _inertia(value, where: str, mass: float) -> tuple:
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise InputError(f"{where}: expected a 3x3 matrix (three rows of three numbers)")
     mat = np.array([_vec(row, 3, f"{where}[{i}]") for i, row in enumerate(value)])
-    check_inertia(mat, where)
+    check_inertia(mat, where, mass)
     return tuple(tuple(float(x) for x in row) for row in mat)
 
 
@@ -195,18 +207,16 @@ def _parse_link(raw, i: int, where: str) -> Link:
     if extra:
         raise InputError(f"{w}.dh: unknown field(s) {', '.join(extra)}")
     a, alpha, d, offset = (_num(_require(dh, k, f"{w}.dh"), f"{w}.dh.{k}") for k in DH_KEYS)
+    for k, v in (("a", a), ("d", d)):
+        bounded(v, f"{w}.dh.{k} (link '{name}')", MAX_LENGTH, "m")
     mass = _num(_require(raw, "mass", w), f"{w}.mass")
-    if mass < 0:
-        raise InputError(f"{w}.mass: must be positive (or 0 for a massless link), got {mass}")
-    com = _vec(_require(raw, "com", w), 3, f"{w}.com")
-    inertia = _inertia(_require(raw, "inertia", w), f"{w}.inertia")
+    check_mass(mass, f"{w}.mass (link '{name}')")
+    com = _vec(_require(raw, "com", w), 3, f"{w}.com (link '{name}')", MAX_LENGTH)
+    inertia = _inertia(_require(raw, "inertia", w), f"{w}.inertia (link '{name}')", mass)
     if mass == 0 and any(any(row) for row in inertia):
         raise InputError(f"{w}.mass: 0 with a nonzero inertia (a massless link needs inertia 0)")
     limits = _vec(_require(raw, "limits", w), 2, f"{w}.limits")
-    if limits[0] >= limits[1]:
-        raise InputError(f"{w}.limits: lower {limits[0]} must be below upper {limits[1]} (reversed?)")
-    if max(abs(limits[0]), abs(limits[1])) > MAX_LIMIT:
-        raise InputError(f"{w}.limits: {list(limits)} exceeds two turns; angles are in radians (degrees given?)")
+    check_limits(*limits, f"{w}.limits (link '{name}')")
     unc = _require(raw, "uncertainty", w)
     if not isinstance(unc, dict):
         raise InputError(f"{w}.uncertainty: expected a mapping with mass, com, inertia")
@@ -281,7 +291,7 @@ def _frame(data, key: str, source: str):
         raise InputError(f"{w}: expected a mapping with xyz (m) and rpy (rad, URDF roll-pitch-yaw)")
     from .joints import as_tuple, rpy
 
-    xyz = _vec(block.get("xyz", [0, 0, 0]), 3, f"{w}.xyz")
+    xyz = _vec(block.get("xyz", [0, 0, 0]), 3, f"{w}.xyz", MAX_LENGTH)
     angles = _vec(block.get("rpy", [0, 0, 0]), 3, f"{w}.rpy")
     return as_tuple((rpy(*angles), np.array(xyz)))
 
@@ -297,6 +307,7 @@ def robot_from_dict(data, source: str = "<memory>") -> RobotDescription:
     if not isinstance(name, str) or not name:
         raise InputError(f"{source}: name: expected a non-empty string")
     gravity = _vec(_require(data, "gravity", source), 3, f"{source}: gravity")
+    check_gravity(gravity, f"{source}: gravity")
     convention = _require(data, "convention", source)
     if convention not in CONVENTIONS:
         raise InputError(f"{source}: convention: unknown convention {convention!r} "

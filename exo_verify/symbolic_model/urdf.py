@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..validation import number, read_yaml, unknown_keys
+from ..validation import MAX_LENGTH, bounded, check_limits, check_mass, number, read_text, read_yaml, unknown_keys
 from . import joints
 from .robot import UNCERTAINTY_KEYS, Link, RobotDescription, check_inertia
 
@@ -47,6 +47,46 @@ DEFAULT_UNCERTAINTY = (0.1, 0.05, 0.1)
 GRAVITY = (0.0, 0.0, -9.81)
 MOVING = ("revolute", "continuous")
 REFUSED = ("prismatic", "floating", "planar")
+#: attributes read as numbers (a list of them, space-separated) wherever they appear in a link or joint
+NUMERIC = ("xyz", "rpy", "value", "ixx", "ixy", "ixz", "iyy", "iyz", "izz", "lower", "upper", "effort",
+           "velocity", "damping", "friction", "radius", "length", "size", "scale", "multiplier", "offset")
+
+
+def _walk(el, tags):
+    """(tag path below the link or joint, element) of ``el``'s descendants."""
+    for sub in el:
+        yield tags + (sub.tag,), sub
+        yield from _walk(sub, tags + (sub.tag,))
+
+
+def _check_elements(path: str, root) -> None:
+    """Every link and joint named once, every number of theirs finite, origins, COM offsets and masses
+    plausible (see :mod:`exo_verify.validation`): one line naming the element and the value."""
+    seen = {}
+    for el in root:
+        if el.tag not in ("link", "joint"):
+            continue
+        name = el.get("name")
+        where = f"{path}: {el.tag} '{name}'"
+        if (el.tag, name) in seen:
+            raise InputError(f"{where}: defined twice (a {el.tag} name must be unique)")
+        seen[el.tag, name] = el
+        for tags, sub in _walk(el, ()):
+            for attr in NUMERIC:
+                text = sub.get(attr)
+                if text is None:
+                    continue
+                w = f"{where} {' '.join(tags + (attr,))}"
+                if not text.split():
+                    raise InputError(f"{w}: expected a number, got {text!r}")
+                for v in text.split():
+                    number(v, w)
+        origins = [el.find("origin")] if el.tag == "joint" else el.findall("inertial/origin")
+        for origin in origins:
+            for v in ((origin.get("xyz") or "").split() if origin is not None else ()):
+                bounded(v, f"{where} {'inertial ' if el.tag == 'link' else ''}origin xyz", MAX_LENGTH, "m")
+        for mass in el.findall("inertial/mass"):
+            check_mass(number(mass.get("value", "0"), f"{where} inertial mass"), f"{where} inertial mass")
 
 
 def _transform(matrix, where: str):
@@ -64,10 +104,12 @@ def _parse(path: str):
     p = Path(path)
     if not p.is_file():
         raise InputError(f"{path}: robot file not found")
+    text = read_text(p, "robot file")
     try:
-        ET.parse(p)   # strict well-formedness check first: yourdfpy would try to recover
+        root = ET.fromstring(text.encode("utf-8"))   # strict well-formedness check first: yourdfpy would recover
     except ET.ParseError as err:
         raise InputError(f"{path}: malformed XML: {err}") from None
+    _check_elements(path, root)
     try:
         import yourdfpy
     except ImportError:
@@ -96,8 +138,7 @@ class _Body:
         where = f"{path}: link '{link.name}' inertial"
         mass = number(inertial.mass, f"{where} mass")
         inertia = np.zeros((3, 3)) if inertial.inertia is None else np.asarray(inertial.inertia, dtype=float)
-        if mass < 0:
-            raise InputError(f"{where}: mass must not be negative, got {mass}")
+        check_mass(mass, where)
         if not np.any(inertia):
             if mass > 0:
                 raise InputError(f"{where}: zero inertia tensor with mass {mass} kg (not a rigid body; "
@@ -105,7 +146,7 @@ class _Body:
             return   # a massless placeholder link
         if mass == 0:
             raise InputError(f"{where}: a nonzero inertia tensor with zero mass")
-        check_inertia(inertia, f"{where} inertia")
+        check_inertia(inertia, f"{where} inertia", mass)
         R, c = joints.compose(T, _transform(inertial.origin, where))
         self.parts.append((mass, c, R @ inertia @ R.T))
 
@@ -232,8 +273,7 @@ def _link(path, j, A, mass, com, inertia, rel) -> Link:
         limits = (-math.pi, math.pi)
     else:
         limits = (number(j.limit.lower, f"{where} limit lower"), number(j.limit.upper, f"{where} limit upper"))
-        if limits[0] >= limits[1]:
-            raise InputError(f"{where}: limit lower {limits[0]} must be below upper {limits[1]}")
+        check_limits(*limits, f"{where} limit")
     dyn = j.dynamics
     viscous = 0.0 if dyn is None or dyn.damping is None else number(dyn.damping, f"{where} dynamics damping")
     coulomb = 0.0 if dyn is None or dyn.friction is None else number(dyn.friction, f"{where} dynamics friction")
