@@ -24,8 +24,10 @@ CASES = {
     "non-symmetric inertia": (lambda d: d["links"][2]["inertia"][0].__setitem__(1, 0.01), "not symmetric"),
     "non-positive-definite inertia": (
         lambda d: d["links"][0].__setitem__("inertia", [[1, 0, 0], [0, -1, 0], [0, 0, 1]]), "not positive definite"),
-    "negative mass": (lambda d: d["links"][3].__setitem__("mass", -2.0), "links[3].mass (link 'elbow_flexion_extension'): must be positive"),
-    "wrong vector length": (lambda d: d["links"][4].__setitem__("com", [0.1, 0.2]), "links[4].com (link 'wrist_flexion_extension'): expected 3 numbers"),
+    "negative mass": (lambda d: d["links"][3].__setitem__("mass", -2.0),
+                      "links[3].mass (link 'elbow_flexion_extension'): must be positive"),
+    "wrong vector length": (lambda d: d["links"][4].__setitem__("com", [0.1, 0.2]),
+                            "links[4].com (link 'wrist_flexion_extension'): expected 3 numbers"),
     "limits reversed": (lambda d: d["links"][0].__setitem__("limits", [1.0, -1.0]), "links[0].limits"),
     "unknown convention": (lambda d: d.__setitem__("convention", "mdh2"), "unknown convention"),
     "gravity length": (lambda d: d.__setitem__("gravity", [0, 0]), "gravity: expected 3 numbers"),
