@@ -30,6 +30,32 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def _ignore_interrupt() -> None:
+    """Initializer of the pool's worker processes: Ctrl-C reaches the whole process group, and the
+    parent stops its workers itself (a worker interrupted on its own would print a traceback)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def local_pool(workers: int) -> ProcessPoolExecutor:
+    """A process pool whose workers leave Ctrl-C to this process (see :func:`stop_pool`)."""
+    return ProcessPoolExecutor(workers, initializer=_ignore_interrupt)
+
+
+def stop_pool(pool: ProcessPoolExecutor, terminate: bool) -> None:
+    """Shut ``pool`` down; with ``terminate`` its worker processes are killed first instead of waited
+    for (jobs abandoned, or an interrupt: the standard pool has no public way to stop a running job)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    if terminate:
+        for proc in procs:
+            proc.terminate()
+        for proc in procs:
+            proc.join(2)
+    pool.shutdown(wait=True)
+
+
 def run_jobs(fn: Callable, jobs: Iterable, executor: Optional[Executor] = None,
              progress: Optional[Callable[[int, int], None]] = None, workers: Optional[int] = None) -> List:
     """``[fn(*job) for job in jobs]`` evaluated in parallel, results in job order.
@@ -50,8 +76,9 @@ def run_jobs(fn: Callable, jobs: Iterable, executor: Optional[Executor] = None,
                 progress(i + 1, total)
         return results
     own = executor is None
-    pool = ProcessPoolExecutor(workers) if own else executor
+    pool = local_pool(workers) if own else executor
     futures = {}
+    failed = False
     try:
         for i, job in enumerate(jobs):
             futures[pool.submit(fn, *job)] = i
@@ -60,12 +87,13 @@ def run_jobs(fn: Callable, jobs: Iterable, executor: Optional[Executor] = None,
             if progress:
                 progress(done, total)
     except BaseException:
+        failed = True
         for fut in futures:
             fut.cancel()
         raise
     finally:
-        if own:
-            pool.shutdown(cancel_futures=True)
+        if own:   # after a failure or Ctrl-C the jobs still running are not waited for
+            stop_pool(pool, terminate=failed)
     return results
 
 
@@ -88,7 +116,7 @@ class JobQueue:
 
         self.capacity = workers or default_workers()
         self._own = executor is None and self.capacity > 1
-        self._executor = ProcessPoolExecutor(self.capacity) if self._own else executor
+        self._executor = local_pool(self.capacity) if self._own else executor
         self._finished: "queue.Queue" = queue.Queue()
         self._waiting: list = []          # this process's jobs, not yet run (key, fn, args)
         self.running = 0
@@ -138,7 +166,7 @@ class JobQueue:
         workers are busy with them is replaced by a fresh one, so the next jobs start at once."""
         if self.running and self._own and self._executor is not None:
             self._stop()
-            self._executor = ProcessPoolExecutor(self.capacity)
+            self._executor = local_pool(self.capacity)
         self._finished = type(self._finished)()
         self._waiting.clear()
         self.running = 0
@@ -151,15 +179,9 @@ class JobQueue:
             self._executor = None
 
     def _stop(self) -> None:
-        pool = self._executor
-        procs = list((getattr(pool, "_processes", None) or {}).values())
-        pool.shutdown(wait=False, cancel_futures=True)
-        if self.running:
-            # the standard pool has no public way to stop a running job; its worker processes are
-            # terminated (the pool is discarded), else the caller would wait for work it abandoned
-            for proc in procs:
-                proc.terminate()
-        pool.shutdown(wait=True)
+        # running jobs' workers are terminated (the pool is discarded), else the caller would wait for
+        # work it abandoned
+        stop_pool(self._executor, terminate=bool(self.running))
         self.running = 0
 
     def __enter__(self):

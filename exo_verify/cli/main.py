@@ -70,8 +70,20 @@ def _top_help() -> str:
 INTERNAL_ERROR = 3
 
 
+def _interrupted() -> int:
+    from . import interrupt
+
+    interrupt.say()
+    return interrupt.STATUS
+
+
 def main(argv=None) -> int:
     """Entry point of the ``exo-verify`` console script; returns the exit status."""
+    from . import interrupt
+
+    interrupt.reset()
+    if argv is None:   # a command-line run (not a call from Python): Ctrl-C stops it within seconds
+        interrupt.watch()
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         if argv and argv[0] in ("-h", "--help") and len(argv) == 1:
@@ -90,9 +102,13 @@ def main(argv=None) -> int:
         except SystemExit as exc:  # --help
             return int(exc.code or 0)
         status = _module(name).run(args)
+        if interrupt.interrupted():   # a library that swallowed Ctrl-C: no verdict from an interrupted run
+            return _interrupted()
         sys.stdout.flush()
         return int(status)
     except InputError as exc:
+        if interrupt.interrupted():   # a failure Ctrl-C caused (e.g. in a library) is the interruption
+            return _interrupted()
         print(f"exo-verify: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # stdout closed early (e.g. `| head`): the report was not delivered
@@ -102,13 +118,16 @@ def main(argv=None) -> int:
         print("exo-verify: output pipe closed before the report was complete", file=sys.stderr)
         return 141  # never 0: a verdict that could not be written is not a success
     except OSError as exc:  # a file could not be read or written: unusable input, one line
+        if interrupt.interrupted():
+            return _interrupted()
         where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
         print(f"exo-verify: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("exo-verify: interrupted", file=sys.stderr)
-        return 130
+        return _interrupted()
     except Exception as exc:  # noqa: BLE001 -- never 0 or 1: those are verdicts
+        if interrupt.interrupted():
+            return _interrupted()
         cause = str(exc).splitlines()[0] if str(exc) else ""
         print(f"exo-verify: internal error ({type(exc).__name__}{': ' + cause if cause else ''}); "
               f"exit status {INTERNAL_ERROR}, not a verdict -- please report it with the command line",

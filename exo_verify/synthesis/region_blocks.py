@@ -195,17 +195,17 @@ class BlockMap:
 
 def block_map(controller, k1, k2, k3, delta, families, use_proof, refute, executor=None, progress=None) -> BlockMap:
     """Verdicts on the grid k1 (n1) x k2 (n2) by blocks; ``results[(i, j)]`` at (k1[j], k2[i])."""
-    from concurrent.futures import ProcessPoolExecutor
-
     from ..lyapunov.search.constraints import AFFINE_IN_GAINS
-    from ..parallel import default_workers
+    from ..parallel import default_workers, local_pool, stop_pool
 
     own = executor is None and default_workers() > 1
-    pool = ProcessPoolExecutor(default_workers()) if own else executor
+    pool = local_pool(default_workers()) if own else executor
+    failed = True
     try:
         bm = BlockMap(controller, k1, k2, k3, delta, families, use_proof, refute, pool, progress)
         bm.run(rows_affine=controller in AFFINE_IN_GAINS)
+        failed = False
     finally:
-        if own:
-            pool.shutdown(cancel_futures=True)
+        if own:   # after a failure or Ctrl-C the jobs still running are not waited for
+            stop_pool(pool, terminate=failed)
     return bm
