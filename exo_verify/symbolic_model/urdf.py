@@ -47,6 +47,8 @@ DEFAULT_UNCERTAINTY = (0.1, 0.05, 0.1)
 GRAVITY = (0.0, 0.0, -9.81)
 MOVING = ("revolute", "continuous")
 REFUSED = ("prismatic", "floating", "planar")
+AXIS_LENGTH = (1e-6, 1e6)   # an axis of another length is a typo, not a direction
+INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 #: attributes read as numbers (a list of them, space-separated) wherever they appear in a link or joint
 NUMERIC = ("xyz", "rpy", "value", "ixx", "ixy", "ixz", "iyy", "iyz", "izz", "lower", "upper", "effort",
            "velocity", "damping", "friction", "radius", "length", "size", "scale", "multiplier", "offset")
@@ -77,8 +79,9 @@ def _check_elements(path: str, root) -> None:
                 if text is None:
                     continue
                 w = f"{where} {' '.join(tags + (attr,))}"
-                if not text.split():
-                    raise InputError(f"{w}: expected a number, got {text!r}")
+                count = 3 if attr in ("xyz", "rpy", "size") else len(text.split()) if attr == "scale" else 1
+                if len(text.split()) != count or not count:
+                    raise InputError(f"{w}: expected {count or 'a'} number{'s' if count != 1 else ''}, got {text!r}")
                 for v in text.split():
                     number(v, w)
         origins = [el.find("origin")] if el.tag == "joint" else el.findall("inertial/origin")
@@ -86,7 +89,13 @@ def _check_elements(path: str, root) -> None:
             for v in ((origin.get("xyz") or "").split() if origin is not None else ()):
                 bounded(v, f"{where} {'inertial ' if el.tag == 'link' else ''}origin xyz", MAX_LENGTH, "m")
         for mass in el.findall("inertial/mass"):
-            check_mass(number(mass.get("value", "0"), f"{where} inertial mass"), f"{where} inertial mass")
+            if mass.get("value") is None:
+                raise InputError(f"{where} inertial mass: no value attribute")
+            check_mass(number(mass.get("value"), f"{where} inertial mass"), f"{where} inertial mass")
+        for inertia in el.findall("inertial/inertia"):   # urdfdom refuses a partial tensor; yourdfpy reads 0
+            missing = [k for k in INERTIA_KEYS if inertia.get(k) is None]
+            if missing:
+                raise InputError(f"{where} inertial inertia: missing {', '.join(missing)}")
 
 
 def _transform(matrix, where: str):
@@ -265,10 +274,14 @@ def load_urdf(path: str) -> RobotDescription:
 def _link(path, j, A, mass, com, inertia, rel) -> Link:
     where = f"{path}: joint '{j.name}'"
     axis = np.array([1.0, 0.0, 0.0] if j.axis is None else j.axis, dtype=float)
-    norm = float(np.linalg.norm(axis))
-    if not math.isfinite(norm) or norm == 0:
+    top = float(np.abs(axis).max())
+    if not math.isfinite(top) or top == 0:
         raise InputError(f"{where}: axis {axis.tolist()} is not a direction")
-    axis = axis / norm
+    length = top * float(np.linalg.norm(axis / top))   # scaled first: a huge axis's norm would overflow
+    if not AXIS_LENGTH[0] <= length <= AXIS_LENGTH[1]:
+        raise InputError(f"{where}: axis {axis.tolist()} has length {length:g}; a joint axis is a unit direction "
+                         f"(lengths {AXIS_LENGTH[0]:g} to {AXIS_LENGTH[1]:g} are normalised)")
+    axis = axis / length
     if j.type == "continuous" or j.limit is None or j.limit.lower is None or j.limit.upper is None:
         limits = (-math.pi, math.pi)
     else:
