@@ -36,6 +36,19 @@ CASES = {
     "uncertainty out of range": (lambda d: d["links"][0]["uncertainty"].__setitem__("mass", 1.5), "uncertainty.mass"),
     "triangle inequality": (
         lambda d: d["links"][0].__setitem__("inertia", [[1, 0, 0], [0, 1, 0], [0, 0, 3]]), "triangle inequality"),
+    "implausible mass": (lambda d: d["links"][3].__setitem__("mass", 1e30),
+                         "links[3].mass (link 'elbow_flexion_extension'): 1e+30 kg exceeds the plausible 10000 kg"),
+    "implausible inertia": (lambda d: d["links"][0].__setitem__("inertia", [[1e30, 0, 0], [0, 1e30, 0], [0, 0, 1e30]]),
+                            "links[0].inertia (link 'shoulder_flexion_extension'): principal moment 1e+30"),
+    "tiny inertia": (lambda d: d["links"][0].__setitem__("inertia", [[1e-30, 0, 0], [0, 1e-30, 0], [0, 0, 1e-30]]),
+                     "principal moment 1e-30 kg m^2 is below mass * (1 um)^2"),
+    "flat inertia": (lambda d: d["links"][0].__setitem__("inertia", [[1, 0, 0], [0, 1, 0], [0, 0, 1e-12]]),
+                     "is below 1e-09 times the largest"),
+    "implausible DH length": (lambda d: d["links"][1]["dh"].__setitem__("a", 1e30),
+                              "links[1].dh.a (link 'shoulder_abduction_adduction'): 1e+30 m exceeds"),
+    "implausible COM": (lambda d: d["links"][1].__setitem__("com", [0, 500, 0]),
+                        "links[1].com[1] (link 'shoulder_abduction_adduction'): 500 m exceeds"),
+    "implausible gravity": (lambda d: d.__setitem__("gravity", [0, 0, -9.81e30]), "gravity: |g| = 9.81e+30 m/s^2"),
 }
 
 

@@ -1,5 +1,7 @@
 """URDF files: what is read (fixed-joint merging, rpy, odd axes, side uncertainty) and what is refused."""
 
+import re
+
 import numpy as np
 import pytest
 from robot_compare import compare
@@ -94,14 +96,49 @@ BAD = {
     "infinite inertial origin": (arm(l2_inertial=_inertial(0.8, xyz="0.1 inf 0")),
                                  "link 'link2' inertial origin xyz: must be finite, got inf"),
     "triangle inequality": (arm(l2_inertial=_inertial(0.8, a=0.01, b=0.01, c=0.05)), "violate the triangle inequality"),
+    "limit beyond two turns": (arm().replace('lower="-2.5" upper="2.5"', 'lower="-180" upper="180"'),
+                               "joint 'j1' limit: [-180, 180] exceeds two turns"),
+    "limit not a number": (arm().replace('lower="-2.5"', 'lower="abc"'),
+                           "joint 'j1' limit lower: expected a number, got 'abc'"),
+    "link defined twice": (arm(extra_links='<link name="link2"/>'), "link 'link2': defined twice"),
+    "joint defined twice": (arm(extra_links='<link name="x"/>', extra_joints=(
+        '<joint name="j2" type="fixed"><parent link="tool"/><child link="x"/></joint>')), "joint 'j2': defined twice"),
+    "implausible mass": (arm(l2_inertial=_inertial(1e30)), "link 'link2' inertial mass: 1e+30 kg exceeds"),
+    "implausible inertia": (arm(l2_inertial=_inertial(0.8, a=1e30, b=1e30, c=1e30)),
+                            "link 'link2' inertial inertia: principal moment"),
+    "tiny inertia": (arm(l2_inertial=_inertial(0.8, a=1e-30, b=1e-30, c=1e-30)),
+                     "link 'link2' inertial inertia: principal moment"),
+    "far joint origin": (arm().replace('xyz="0.2 -0.05 0.1"', 'xyz="0.2 1e5 0.1"'),
+                         "joint 'j2' origin xyz: 100000 m exceeds"),
+    "far inertial origin": (arm(l2_inertial=_inertial(0.8, xyz="0.1 -200 0")),
+                            "link 'link2' inertial origin xyz: -200 m exceeds"),
+    "partial inertia": (arm().replace(' ixy="0.001"', '', 1), "inertial inertia: missing ixy"),
+    "two numbers for xyz": (arm().replace('xyz="0.2 -0.05 0.1"', 'xyz="0.2 -0.05"'),
+                            "joint 'j2' origin xyz: expected 3 numbers"),
 }
+
+
+def test_unreadable_urdf_files(tmp_path, capsys):
+    """Not UTF-8, larger than the accepted size, or a URDF given as a gains file: one line, exit 2."""
+    latin = tmp_path / "latin.urdf"
+    latin.write_bytes(arm().replace("test_arm", "test_\xe9").encode("latin-1"))
+    big = tmp_path / "big.urdf"
+    big.write_text(arm() + "<!--" + "x" * (10 * 2**20) + "-->")
+    good = _write(tmp_path, arm())
+    for argv, expected in ((["model", "--robot", str(latin)], "latin.urdf: not UTF-8 text (byte 0xe9"),
+                           (["model", "--robot", str(big)], "larger than the 10 MB accepted for a robot file"),
+                           (["--controller", "dic", "--gains", good], "arm.urdf: XML (a URDF robot description?), "
+                                                                      "not a YAML gains file")):
+        assert main(argv) == 2
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1 and expected in lines[0], lines
 
 
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_bad_urdf_is_one_line_exit_2(tmp_path, capsys, case):
     text, expected = BAD[case]
     path = _write(tmp_path, text)
-    with pytest.raises(InputError, match=expected.replace("(", r"\(").replace(")", r"\)")):
+    with pytest.raises(InputError, match=re.escape(expected)):
         build_model(path)
     assert main(["model", "--robot", path]) == 2
     out, err = capsys.readouterr()

@@ -137,14 +137,15 @@ class RobotDescription:
 _num = number
 
 
-def _vec(value, n: int, where: str, limit=None, unit: str = "m") -> tuple:
+def _vec(value, n: int, where: str, limit=None, unit: str = "m", label: str = "") -> tuple:
+    """``n`` finite numbers (at most ``limit`` in magnitude); ``label`` follows the field in messages."""
     if not isinstance(value, (list, tuple)):
-        raise InputError(f"{where}: expected a list of {n} numbers, got {value!r}")
+        raise InputError(f"{where}{label}: expected a list of {n} numbers, got {value!r}")
     if len(value) != n:
-        raise InputError(f"{where}: expected {n} numbers, got {len(value)}")
+        raise InputError(f"{where}{label}: expected {n} numbers, got {len(value)}")
     if limit is not None:
-        return tuple(bounded(v, f"{where}[{i}]", limit, unit) for i, v in enumerate(value))
-    return tuple(_num(v, f"{where}[{i}]") for i, v in enumerate(value))
+        return tuple(bounded(v, f"{where}[{i}]{label}", limit, unit) for i, v in enumerate(value))
+    return tuple(_num(v, f"{where}[{i}]{label}") for i, v in enumerate(value))
 
 
 def check_inertia(mat: np.ndarray, where: str, mass=None) -> None:
@@ -211,7 +212,7 @@ def _parse_link(raw, i: int, where: str) -> Link:
         bounded(v, f"{w}.dh.{k} (link '{name}')", MAX_LENGTH, "m")
     mass = _num(_require(raw, "mass", w), f"{w}.mass")
     check_mass(mass, f"{w}.mass (link '{name}')")
-    com = _vec(_require(raw, "com", w), 3, f"{w}.com (link '{name}')", MAX_LENGTH)
+    com = _vec(_require(raw, "com", w), 3, f"{w}.com", MAX_LENGTH, label=f" (link '{name}')")
     inertia = _inertia(_require(raw, "inertia", w), f"{w}.inertia (link '{name}')", mass)
     if mass == 0 and any(any(row) for row in inertia):
         raise InputError(f"{w}.mass: 0 with a nonzero inertia (a massless link needs inertia 0)")
