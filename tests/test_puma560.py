@@ -60,7 +60,8 @@ def corrected(data: dict) -> dict:
 
 def test_published_puma_data_are_refused_with_the_reason(puma):
     data = puma_dict(puma)
-    with pytest.raises(InputError, match=r"links\[0\].inertia \(link 'joint1'\): inertia matrix is not positive definite"):
+    not_pd = r"links\[0\].inertia \(link 'joint1'\): inertia matrix is not positive definite"
+    with pytest.raises(InputError, match=not_pd):
         robot_from_dict(data, "puma560.yaml")
     data["links"][0].update(mass=1.0, inertia=[[0.175, 0, 0], [0, 0.35, 0], [0, 0, 0.175]])
     with pytest.raises(InputError) as err:
