@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..validation import number, read_yaml, unknown_keys
+from ..validation import MAX_LENGTH, bounded, check_limits, check_mass, number, read_text, read_yaml, unknown_keys
 from . import joints
 from .robot import UNCERTAINTY_KEYS, Link, RobotDescription, check_inertia
 
@@ -47,6 +47,55 @@ DEFAULT_UNCERTAINTY = (0.1, 0.05, 0.1)
 GRAVITY = (0.0, 0.0, -9.81)
 MOVING = ("revolute", "continuous")
 REFUSED = ("prismatic", "floating", "planar")
+AXIS_LENGTH = (1e-6, 1e6)   # an axis of another length is a typo, not a direction
+INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+#: attributes read as numbers (a list of them, space-separated) wherever they appear in a link or joint
+NUMERIC = ("xyz", "rpy", "value", "ixx", "ixy", "ixz", "iyy", "iyz", "izz", "lower", "upper", "effort",
+           "velocity", "damping", "friction", "radius", "length", "size", "scale", "multiplier", "offset")
+
+
+def _walk(el, tags):
+    """(tag path below the link or joint, element) of ``el``'s descendants."""
+    for sub in el:
+        yield tags + (sub.tag,), sub
+        yield from _walk(sub, tags + (sub.tag,))
+
+
+def _check_elements(path: str, root) -> None:
+    """Every link and joint named once, every number of theirs finite, origins, COM offsets and masses
+    plausible (see :mod:`exo_verify.validation`): one line naming the element and the value."""
+    seen = {}
+    for el in root:
+        if el.tag not in ("link", "joint"):
+            continue
+        name = el.get("name")
+        where = f"{path}: {el.tag} '{name}'"
+        if (el.tag, name) in seen:
+            raise InputError(f"{where}: defined twice (a {el.tag} name must be unique)")
+        seen[el.tag, name] = el
+        for tags, sub in _walk(el, ()):
+            for attr in NUMERIC:
+                text = sub.get(attr)
+                if text is None:
+                    continue
+                w = f"{where} {' '.join(tags + (attr,))}"
+                count = 3 if attr in ("xyz", "rpy", "size") else len(text.split()) if attr == "scale" else 1
+                if len(text.split()) != count or not count:
+                    raise InputError(f"{w}: expected {count or 'a'} number{'s' if count != 1 else ''}, got {text!r}")
+                for v in text.split():
+                    number(v, w)
+        origins = [el.find("origin")] if el.tag == "joint" else el.findall("inertial/origin")
+        for origin in origins:
+            for v in ((origin.get("xyz") or "").split() if origin is not None else ()):
+                bounded(v, f"{where} {'inertial ' if el.tag == 'link' else ''}origin xyz", MAX_LENGTH, "m")
+        for mass in el.findall("inertial/mass"):
+            if mass.get("value") is None:
+                raise InputError(f"{where} inertial mass: no value attribute")
+            check_mass(number(mass.get("value"), f"{where} inertial mass"), f"{where} inertial mass")
+        for inertia in el.findall("inertial/inertia"):   # urdfdom refuses a partial tensor; yourdfpy reads 0
+            missing = [k for k in INERTIA_KEYS if inertia.get(k) is None]
+            if missing:
+                raise InputError(f"{where} inertial inertia: missing {', '.join(missing)}")
 
 
 def _transform(matrix, where: str):
@@ -64,10 +113,12 @@ def _parse(path: str):
     p = Path(path)
     if not p.is_file():
         raise InputError(f"{path}: robot file not found")
+    text = read_text(p, "robot file")
     try:
-        ET.parse(p)   # strict well-formedness check first: yourdfpy would try to recover
+        root = ET.fromstring(text.encode("utf-8"))   # strict well-formedness check first: yourdfpy would recover
     except ET.ParseError as err:
         raise InputError(f"{path}: malformed XML: {err}") from None
+    _check_elements(path, root)
     try:
         import yourdfpy
     except ImportError:
@@ -96,8 +147,7 @@ class _Body:
         where = f"{path}: link '{link.name}' inertial"
         mass = number(inertial.mass, f"{where} mass")
         inertia = np.zeros((3, 3)) if inertial.inertia is None else np.asarray(inertial.inertia, dtype=float)
-        if mass < 0:
-            raise InputError(f"{where}: mass must not be negative, got {mass}")
+        check_mass(mass, where)
         if not np.any(inertia):
             if mass > 0:
                 raise InputError(f"{where}: zero inertia tensor with mass {mass} kg (not a rigid body; "
@@ -105,7 +155,7 @@ class _Body:
             return   # a massless placeholder link
         if mass == 0:
             raise InputError(f"{where}: a nonzero inertia tensor with zero mass")
-        check_inertia(inertia, f"{where} inertia")
+        check_inertia(inertia, f"{where} inertia", mass)
         R, c = joints.compose(T, _transform(inertial.origin, where))
         self.parts.append((mass, c, R @ inertia @ R.T))
 
@@ -229,16 +279,19 @@ def load_urdf(path: str) -> RobotDescription:
 def _link(path, j, A, mass, com, inertia, rel) -> Link:
     where = f"{path}: joint '{j.name}'"
     axis = np.array([1.0, 0.0, 0.0] if j.axis is None else j.axis, dtype=float)
-    norm = float(np.linalg.norm(axis))
-    if not math.isfinite(norm) or norm == 0:
+    top = float(np.abs(axis).max())
+    if not math.isfinite(top) or top == 0:
         raise InputError(f"{where}: axis {axis.tolist()} is not a direction")
-    axis = axis / norm
+    length = top * float(np.linalg.norm(axis / top))   # scaled first: a huge axis's norm would overflow
+    if not AXIS_LENGTH[0] <= length <= AXIS_LENGTH[1]:
+        raise InputError(f"{where}: axis {axis.tolist()} has length {length:g}; a joint axis is a unit direction "
+                         f"(lengths {AXIS_LENGTH[0]:g} to {AXIS_LENGTH[1]:g} are normalised)")
+    axis = axis / length
     if j.type == "continuous" or j.limit is None or j.limit.lower is None or j.limit.upper is None:
         limits = (-math.pi, math.pi)
     else:
         limits = (number(j.limit.lower, f"{where} limit lower"), number(j.limit.upper, f"{where} limit upper"))
-        if limits[0] >= limits[1]:
-            raise InputError(f"{where}: limit lower {limits[0]} must be below upper {limits[1]}")
+        check_limits(*limits, f"{where} limit")
     dyn = j.dynamics
     viscous = 0.0 if dyn is None or dyn.damping is None else number(dyn.damping, f"{where} dynamics damping")
     coulomb = 0.0 if dyn is None or dyn.friction is None else number(dyn.friction, f"{where} dynamics friction")
