@@ -84,7 +84,9 @@ WORDS = st.sampled_from([
 STRINGS = st.text(max_size=12).map(json.dumps)   # ASCII-escaped double-quoted YAML strings
 PLAUSIBLE = st.floats(1e-3, 1e3).map(repr)
 NUMBERS = st.one_of(PLAUSIBLE, SPECIAL_NUMBERS, LONG_NUMBERS,
-                    st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True).map(float_token),
+                    # unbounded floats() include NaN, the infinities and subnormals by default (on every
+                    # Hypothesis 6; the allow_subnormal keyword itself only exists from 6.30)
+                    st.floats(allow_nan=True, allow_infinity=True).map(float_token),
                     st.integers(-10, 10**6).map(str),   # and integers of 300 to 420 digits, either sign:
                     st.tuples(st.integers(-10**6, 10**6), st.integers(300, 420)).map(lambda t: str(t[0] * 10**t[1])))
 SCALARS = st.one_of(NUMBERS, NUMBERS, WORDS, STRINGS)
