@@ -64,9 +64,23 @@ def _base(pin, robot):
     return pin.SE3(np.array(R, dtype=float), np.array(p, dtype=float))
 
 
+def _armature(robot):
+    """Reflected motor inertia per joint (kg m^2)."""
+    return np.array([getattr(link, "armature", 0.0) for link in robot.links], dtype=float)
+
+
+def native_armature(pin) -> bool:
+    """Whether Pinocchio's algorithms take ``model.armature`` (crba, rnea, aba).  The oldest release
+    of the test extra (pin 2.7) has no such field: there :class:`PinocchioReference` adds the terms."""
+    return hasattr(pin.Model, "armature")
+
+
 def _add_drive_terms(model, robot):
-    """Reflected motor inertia (Pinocchio's ``model.armature``)."""
-    model.armature = np.array([getattr(link, "armature", 0.0) for link in robot.links], dtype=float)
+    """Reflected motor inertia (Pinocchio's ``model.armature``, where Pinocchio has it)."""
+    import pinocchio as pin
+
+    if native_armature(pin):
+        model.armature = _armature(robot)
 
 
 def pinocchio_model(robot):
@@ -94,7 +108,9 @@ class PinocchioReference:
 
     ``model`` overrides the translation of the description (e.g. ``pinocchio.buildModelFromUrdf``).
     Pinocchio's own algorithms include ``model.armature`` (crba, rnea, aba); friction, which they
-    do not model, is added here as the joint torque ``viscous dq + coulomb sign(dq)``.
+    do not model, is added here as the joint torque ``viscous dq + coulomb sign(dq)``.  On a
+    Pinocchio without ``model.armature`` the armature is added here too: ``diag(a)`` to crba's M,
+    ``a ddq`` to rnea's torque, and the forward dynamics solves ``M ddq = tau - nle`` instead of aba.
     """
 
     def __init__(self, robot, model=None):
@@ -105,6 +121,8 @@ class PinocchioReference:
         if model is not None:
             _add_drive_terms(self.model, robot)
         self.data = self.model.createData()
+        #: the armature this class adds itself (zero where Pinocchio's algorithms include it)
+        self.armature = np.zeros(self.model.nv) if native_armature(pin) else _armature(robot)
         self.viscous = np.array([link.viscous for link in robot.links], dtype=float)
         self.coulomb = np.array([link.coulomb for link in robot.links], dtype=float)
         self.coulomb_negative = np.array([-link.coulomb if link.coulomb_negative is None else link.coulomb_negative
@@ -130,7 +148,7 @@ class PinocchioReference:
 
     def M(self, q):
         M = self.pin.crba(self.model, self.data, self.q(q))
-        return np.triu(M) + np.triu(M, 1).T
+        return np.triu(M) + np.triu(M, 1).T + np.diag(self.armature)
 
     def C(self, q, dq):
         return self.pin.computeCoriolisMatrix(self.model, self.data, self.q(q), np.asarray(dq, float)).copy()
@@ -140,8 +158,11 @@ class PinocchioReference:
 
     def inverse_dynamics(self, q, dq, ddq):
         tau = self.pin.rnea(self.model, self.data, self.q(q), *(np.asarray(x, float) for x in (dq, ddq))).copy()
-        return tau + self.friction(dq)
+        return tau + self.armature * np.asarray(ddq, float) + self.friction(dq)
 
     def forward_dynamics(self, q, dq, tau):
         tau = np.asarray(tau, float) - self.friction(dq)
-        return self.pin.aba(self.model, self.data, self.q(q), np.asarray(dq, float), tau).copy()
+        if not self.armature.any():
+            return self.pin.aba(self.model, self.data, self.q(q), np.asarray(dq, float), tau).copy()
+        nle = self.pin.nonLinearEffects(self.model, self.data, self.q(q), np.asarray(dq, float))
+        return np.linalg.solve(self.M(q), tau - nle)
