@@ -2,6 +2,7 @@
 gives the numbers of the reference graphs: ``mapaccum`` / ``fold`` over the fully inlined step
 (the rollout as it was compiled before the C loop), evaluated in CasADi's virtual machine."""
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -22,6 +23,9 @@ from exo_verify.simulate.step import step_function
 EXAMPLES = {"3sta": "examples/gains/table1_3sta.yaml", "dic": "examples/gains/table1_dic.yaml",
             "ntsmc": "examples/gains/table2_ntsmc.yaml"}
 N = 150   # samples: 0.15 s at 1 kHz, the transient (largest errors, the controllers' switching)
+#: CasADi keeps never_inline calls through the rk integrator's expand() from 3.7 on; with 3.6 the
+#: step comes out flat (the same arithmetic, the larger C that exo_verify.simulate.step describes)
+CALLS_KEPT = tuple(int(v) for v in ca.__version__.split(".")[:2]) >= (3, 7)
 
 
 def _gains(controller):
@@ -84,7 +88,8 @@ def test_called_and_inlined_steps_agree(default_model):
     """The step with the forward dynamics and the controller as calls is the same arithmetic."""
     sc, options = get_scenario("tracking"), LoopOptions()
     called, inlined = (step_function(default_model, sc, "3sta", options, inline=i) for i in (False, True))
-    assert called.n_instructions() < inlined.n_instructions() / 3
+    if CALLS_KEPT:
+        assert called.n_instructions() < inlined.n_instructions() / 3
     x, _, p, g, cfg, noise = _inputs(default_model, sc, "3sta", options)
     x = x.copy()
     for k in range(20):

@@ -11,7 +11,8 @@ step's expression graph (CasADi's ``never_inline``): the generated C then holds 
 and calls it, instead of one flat function with every RK4 stage inlined (four times the code of
 the forward dynamics, which no longer fits the instruction cache: about 1.3 x slower per step).
 The operations, their order and so their floating-point results are the same either way
-(``inline=True`` builds the flat expression; the tests compare the two).
+(``inline=True`` builds the flat expression; the tests compare the two).  CasADi keeps the calls
+through the integrator's ``expand()`` from 3.7 on; with CasADi 3.6 the step is the flat one.
 """
 
 from __future__ import annotations
