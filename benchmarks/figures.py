@@ -16,9 +16,20 @@ from pathlib import Path
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
+def _cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo`` on Linux, else what ``platform`` says)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def machine() -> dict:
-    """Cores, load average and Python of the machine the figures were measured on."""
-    return {"cpu_count": os.cpu_count(), "load_average_1min": round(os.getloadavg()[0], 2),
+    """Cores, CPU model, load average, Python and date of the machine the figures were measured on."""
+    return {"cpu_count": os.cpu_count(), "cpu_model": _cpu_model(), "load_average_1min": round(os.getloadavg()[0], 2),
             "python": platform.python_version(), "date": time.strftime("%Y-%m-%dT%H:%M:%S")}
 
 

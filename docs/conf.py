@@ -4,6 +4,8 @@ import os
 import sys
 from pathlib import Path
 
+from exo_verify import __version__
+
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE / "_ext"))
 os.environ.setdefault("MPLBACKEND", "Agg")
@@ -11,7 +13,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 project = "exo-verify"
 author = "exo-verify contributors"
 copyright = "exo-verify contributors, MIT licence"
-release = "0.1.0"
+release = version = __version__   # the package is the one source of the version
 
 extensions = [
     "myst_parser",

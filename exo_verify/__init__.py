@@ -18,4 +18,4 @@ published numbers).  Layers (imports only go down): the shared modules, then
 (see ``docs/architecture.md``).
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
