@@ -116,6 +116,7 @@ def test_proven_end_scales_exactly_with_the_gains():
     assert scaled.delta == L * base.delta
 
 
+@pytest.mark.slow
 def test_bracket_never_moves_a_proven_verdict():
     rep = verify_joint("dic", DIC4, 1.0, 4, paper=False, bracket=True)
     assert rep.verdict == "proven"

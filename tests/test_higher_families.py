@@ -89,7 +89,7 @@ def test_lp_columns_are_normalised():
 
 @pytest.mark.parametrize("controller, gains, family", [
     ("dic", (25.5, 3.2, 2.02), "gf7"),      # DIC joint 1 of Table 1: no family up to gf6 certifies it
-    ("3sta", (5.5, 1.7, 10.2), "gf8"),      # 3-STA joint 1 of Table 1
+    pytest.param("3sta", (5.5, 1.7, 10.2), "gf8", marks=pytest.mark.slow),      # 3-STA joint 1 of Table 1
 ], ids=["dic-gf7", "3sta-gf8"])
 def test_certificate_is_proven_and_passes_the_independent_checker(tmp_path, capsys, controller, gains, family):
     g = dict(zip(("k1", "k2", "k3"), gains))

@@ -5,6 +5,7 @@ import pytest
 from exo_verify.lyapunov import refute
 
 
+@pytest.mark.slow
 def test_k3_below_delta_diverges():
     r = refute("dic", {"k1": 3.0, "k2": 2.0, "k3": 0.9}, 1.0)
     assert r.refuted and r.policy and r.initial_state is not None

@@ -68,6 +68,7 @@ def test_block_map_has_the_verdicts_of_the_point_map():
     assert by_points.blocks is None
 
 
+@pytest.mark.slow
 def test_a_common_certificate_of_the_corners_is_proven_inside():
     from exo_verify.lyapunov import search_common_certificate
     from exo_verify.lyapunov.search import prepare_family
