@@ -25,6 +25,7 @@ def sta_bracket():
     return bracket_joint("3sta", STA1, "gf6")
 
 
+@pytest.mark.slow
 def test_proven_end_is_a_proof_at_that_delta(sta_bracket):
     b = sta_bracket
     assert b.proven.delta is not None and b.proven.proof.proven
@@ -34,6 +35,7 @@ def test_proven_end_is_a_proof_at_that_delta(sta_bracket):
     assert abs(b.ratio - b.refuted / b.proven.delta) < 1e-15 * b.ratio
 
 
+@pytest.mark.slow
 def test_bracket_certificate_is_replayed_by_check(sta_bracket, tmp_path, capsys):
     path = tmp_path / "bracket.json"
     write_bracket_certificate(path, "3sta", [(1, STA1, sta_bracket)])
@@ -49,6 +51,7 @@ def test_bracket_certificate_is_replayed_by_check(sta_bracket, tmp_path, capsys)
     assert "NOT CONFIRMED" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_bracket_certificate_with_a_false_ratio_is_not_confirmed(sta_bracket, tmp_path, capsys):
     path = tmp_path / "bracket.json"
     write_bracket_certificate(path, "3sta", [(1, STA1, sta_bracket)])
@@ -91,6 +94,7 @@ def test_a_refutation_below_a_proof_of_the_same_gains_is_rejected(where, tmp_pat
     assert "a refutation cannot lie below a proof" not in capsys.readouterr().out and status == 0
 
 
+@pytest.mark.slow
 def test_refuted_by_necessary_condition_must_be_k3(sta_bracket, tmp_path, capsys):
     if sta_bracket.refuted_by != "necessary condition":
         pytest.skip("this gain set is refuted by a witness below k3")

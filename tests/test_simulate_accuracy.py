@@ -72,6 +72,7 @@ def test_settled_means_stationary_over_the_last_two_periods():
     assert ok.tolist() == [False]
 
 
+@pytest.mark.slow
 def test_well_tuned_set_on_the_exact_plant_scales_like_the_theory(well_tuned):
     m = well_tuned.measurement
     assert m.settled.all()
@@ -85,6 +86,7 @@ def test_well_tuned_set_on_the_exact_plant_scales_like_the_theory(well_tuned):
     assert not ic["material"] and ic["max_exponent_change"] < 0.05 and ic["against"].startswith("RK4 x1")
 
 
+@pytest.mark.slow
 def test_paper_dic_gains_report_unsettled_and_unscaled_joints_without_fitting_them(paper_dic):
     assert paper_dic.fits[1] is None and not paper_dic.measurement.settled[:, 1].any()
     assert "not settled" in paper_dic.note(1)
@@ -95,6 +97,7 @@ def test_paper_dic_gains_report_unsettled_and_unscaled_joints_without_fitting_th
     assert "h^3" in text and "h^2" in text and "not fitted" in text and "integration check: not run" in text
 
 
+@pytest.mark.slow
 def test_json_shape(well_tuned):
     data = json.loads(json.dumps(well_tuned.to_json(), allow_nan=False))
     assert data["periods"] == list(PERIODS) and data["theory"]["e1_exponent"] == 3
@@ -121,6 +124,7 @@ def _cli(capsys, *argv):
     return code, out, err
 
 
+@pytest.mark.slow
 def test_cli_accuracy_json_and_ntsmc_skipped(capsys, tmp_path, monkeypatch, default_model, well_tuned):
     # the session's model, so that the CLI reuses the rollouts the fixture compiled (same numbers, 8 s less)
     monkeypatch.setattr("exo_verify.symbolic_model.build_model", lambda path=None: default_model)
