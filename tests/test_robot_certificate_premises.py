@@ -11,9 +11,7 @@ import hashlib
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
-import yaml
 
 from exo_verify.cli.main import main
 from exo_verify.errors import InputError
@@ -24,29 +22,6 @@ pytestmark = pytest.mark.xdist_group("robot_certificate_premises")
 
 COMBINATIONS = [(True, False), (True, True), (False, False), (False, True)]   # (disturbance, compensation)
 NEW_PREMISES = ("robot_name", "robot_sha256", "disturbance", "initial_integral_state", "families")
-
-
-@pytest.fixture(scope="module")
-def two_joint(tmp_path_factory):
-    """Elbow and wrist of the shipped robot as a 2-joint robot, with gains scaled from (8, 8, 2)."""
-    d = tmp_path_factory.mktemp("robot2")
-    data = yaml.safe_load(DEFAULT.read_text())
-    data["links"] = data["links"][3:5]
-    data["name"] = "elbow-wrist"
-    robot = d / "robot2.yaml"
-    robot.write_text(yaml.safe_dump(data))
-    from exo_verify.lyapunov.robot.model_bounds import ModelRegion, model_bounds
-    from exo_verify.simulate.scenarios import get_scenario
-    from exo_verify.symbolic_model import build_model
-    from exo_verify.synthesis.robot_search import scaled_gains
-
-    model = build_model(str(robot))
-    z = np.zeros(2)
-    mb = model_bounds(model, get_scenario("tracking", 2), ModelRegion(z, z, z, z), uncertainty_scale=0.1)
-    g, _ = scaled_gains("dic", (8.0, 8.0, 2.0), mb.delta_rest, mb.coupling)
-    gains = d / "gains2.yaml"
-    gains.write_text(yaml.safe_dump({"controller": "dic", "gains": {k: [float(x) for x in v] for k, v in g.items()}}))
-    return robot, gains, d
 
 
 @pytest.fixture(scope="module")
