@@ -4,6 +4,7 @@ exactness without uncertainty, monotonicity in the region, unusable input."""
 import casadi as ca
 import numpy as np
 import pytest
+from rollout import central_rate, plant_symbols, random_states
 
 from exo_verify.errors import InputError
 from exo_verify.lyapunov.robot import model_leaves as ml
@@ -24,12 +25,10 @@ def model():
 def _e3_rate_functions(model, scenario, compensation: bool):
     """(e3, its derivative along the motion with L' = 0, formula (D)) as Functions of
     (t, q, dq, L, u0, u), written here independently of the package's expressions."""
-    n, c = model.n, float(compensation)
-    t, q, dq, L, u0 = ca.SX.sym("t"), ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("L", n), ca.SX.sym("u0", n)
-    u = ca.SX.sym("u", 3 * n)
-    par, p0, zero = model.parametric, ca.DM(model.p_nominal), ca.DM.zeros(n)
-    p = ml.parameter_expr(model.robot, u)
-    M, Mn = par.M(q, p), par.M(q, p0)
+    c = float(compensation)
+    s = plant_symbols(model)
+    t, q, dq, L, u0, u, par, p0, zero, p, M, Mn = (s.t, s.q, s.dq, s.L, s.u0, s.u, s.par, s.p0, s.zero, s.p, s.M,
+                                                   s.Mn)
     h, hn = par.inverse_dynamics(q, dq, zero, p), par.inverse_dynamics(q, dq, zero, p0)
     F = disturbance_expr(t, q, dq)
     q_d, dq_d, ddq_d = scenario.desired(t)
@@ -56,13 +55,7 @@ def test_delta_rest_identity_against_the_derivative_of_e3(model, compensation):
     sc = get_scenario("tracking")
     e3_f, rate_f, d_f, _ = _e3_rate_functions(model, sc, compensation)
     printed = ml.sample_function(model, sc, compensation, True, True)
-    rng = np.random.default_rng(11)
-    for _ in range(20):
-        t = rng.uniform(0, 2 * np.pi)
-        q_d, dq_d, _ = (np.asarray(v).ravel() for v in sc.desired(t))
-        e1, e2 = rng.uniform(-0.1, 0.1, 5), rng.uniform(-0.3, 0.3, 5)
-        L, u0, u = rng.uniform(-20, 20, 5), rng.uniform(-10, 10, 5), rng.uniform(-1, 1, 15)
-        args = (t, q_d + e1, dq_d + e2, L, u0, u)
+    for t, e1, e2, _, u0, u, args in random_states(sc, 11):
         e3 = np.asarray(e3_f(*args)).ravel()
         rate = np.asarray(rate_f(*args)).ravel()
         b, delta = printed(t, t, e1, e2, e3, u0, u)
@@ -80,20 +73,7 @@ def test_delta_rest_against_finite_differences_along_a_rollout(model):
     q_d, dq_d, _ = (np.asarray(v).ravel() for v in sc.desired(t0))
     x0 = np.concatenate([q_d + 0.01, dq_d - 0.02])
 
-    def f(t, x):
-        return np.concatenate([x[5:], np.asarray(ddq_f(t, x[:5], x[5:], L, u0, u)).ravel()])
-
-    def rk4(t, x, step):
-        k1 = f(t, x)
-        k2 = f(t + step / 2, x + step / 2 * k1)
-        k3 = f(t + step / 2, x + step / 2 * k2)
-        k4 = f(t + step, x + step * k3)
-        return x + step / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-
-    step = 1e-4
-    forward, backward = rk4(t0, x0, step), rk4(t0, x0, -step)
-    e3 = [np.asarray(e3_f(t, x[:5], x[5:], L, u0, u)).ravel() for t, x in ((t0 + step, forward), (t0 - step, backward))]
-    fd = (e3[0] - e3[1]) / (2 * step)
+    fd = central_rate(lambda t, q, dq: e3_f(t, q, dq, L, u0, u), lambda t, q, dq: ddq_f(t, q, dq, L, u0, u), t0, x0, 5)
     rate = np.asarray(rate_f(t0, x0[:5], x0[5:], L, u0, u)).ravel()
     assert np.max(np.abs(fd - rate)) <= 1e-5 * (1 + np.max(np.abs(rate)))
 

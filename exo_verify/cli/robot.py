@@ -17,6 +17,7 @@ import math
 from . import options
 
 LADDER = (0.0, 0.1, 1.0)
+VELOCITY_TERMS = ("delta", "e2")
 
 
 def add_arguments(parser) -> None:
@@ -27,6 +28,10 @@ def add_arguments(parser) -> None:
                                                              "shoulder-rotation or reaching")
     parser.add_argument("--compensation", action="store_true", help="torque M_nom u + C_nom dq + G_nom")
     parser.add_argument("--no-disturbance", action="store_true", help="switch off the disturbance of eq. 31")
+    parser.add_argument("--velocity-terms", choices=VELOCITY_TERMS, default="delta",
+                        help="where the velocity-dependent terms of the plant go: delta (default; differentiated "
+                             "into the perturbation of the e3 equation) or e2 (kept in the e2 equation, bounded by "
+                             "their coefficient); docs/robot_level.md, section 9")
     parser.add_argument("--uncertainty-scale", type=float, default=None, metavar="S",
                         help="one rung: the robot file's uncertainty block times S (default: the ladder 0, 0.1, 1)")
     parser.add_argument("--initial-errors", type=float, nargs=2, metavar=("E1", "E2"), default=None,
@@ -96,7 +101,8 @@ def run(args) -> int:
     reports = []
     for scale in rungs:
         rep = verify_robot(model, gs, scenario, scale, args.compensation, args.family, budget, say,
-                           witness=not args.no_witness, disturbance=not args.no_disturbance)
+                           witness=not args.no_witness, disturbance=not args.no_disturbance,
+                           velocity_in_e2=args.velocity_terms == "e2")
         reports.append(rep)
         if rep.proven and args.region_bracket:
             from ..lyapunov.robot.region_bracket import region_bracket

@@ -54,7 +54,7 @@ def robot_certificate_json(rep, gainset, model, scenario) -> dict:
                        "coefficients": [_f(c) for c in jr.coefficients],
                        "b_range": [_f(b) for b in p.b_range], "delta": _f(p.delta),
                        "alpha": _f(p.alpha), "eta": _f(p.eta), "scale": _f(jr.scale),
-                       "section": [float(v) for v in p.section],
+                       "section": [float(v) for v in p.section], "rate_target": float(p.rate_target),
                        "recorded": {"v_min": p.v_min, "v_max": p.v_max, "phi_max": p.phi_max,
                                     "kappa": p.kappa, "n_boxes": p.n_boxes}})
     sg_eps = rep.small_gain_eps
@@ -112,12 +112,15 @@ def _joint_entry(obj, i: int) -> dict:
         raise InputError(f"{where}.section: expected three positive numbers")
     if vals["delta"] <= 0 or vals["scale"] <= 0 or vals["alpha"] < 0 or vals["eta"] < 0:
         raise InputError(f"{where}: delta and scale must be positive, alpha and eta >= 0")
+    # the proof's rate target (absent in files written before it existed: their proofs used none)
+    target = _number(obj.get("rate_target", 0.0), f"{where}.rate_target", positive=False)
     rec = obj.get("recorded")
     if not isinstance(rec, dict) or "kappa" not in rec:
         raise InputError(f"{where}.recorded: missing claim field kappa (the rate of the joint)")
     return {"joint": obj["joint"], "controller": controller, "gains": {k: float(v) for k, v in g.items()},
             "family": obj["family"], "terms": terms, "coefficients": coeffs, "b_range": b_range,
-            "section": tuple(float(v) for v in sec), "rate": _number(rec["kappa"], f"{where}.recorded.kappa"), **vals}
+            "section": tuple(float(v) for v in sec), "rate": _number(rec["kappa"], f"{where}.recorded.kappa"),
+            "rate_target": target, **vals}
 
 
 def _number(x, where: str, positive: bool = True) -> float:
@@ -199,7 +202,8 @@ def check_robot(joints, robot, budget=None) -> dict:
     from .claims import compare, rate_and_settling_time, region_of_attraction
     from .joint_proof import prove_joint
     from .small_gain import exact_constants
-    from .verdict import RegionCheck
+    from .velocity_terms import adjusted_rates
+    from .verdict import RegionCheck, velocity_premise
 
     budget = budget or ProofBudget()
     m, problems, out, claims = int(robot["degree"]), [], [], []
@@ -227,7 +231,7 @@ def check_robot(joints, robot, budget=None) -> dict:
     proofs = []
     for ent in joints:
         p = prove_joint(ent["controller"], ent["gains"], ent["terms"], ent["coefficients"], ent["b_range"],
-                        ent["delta"], ent["alpha"], ent["eta"], budget, ent["section"])
+                        ent["delta"], ent["alpha"], ent["eta"], budget, ent["section"], ent["rate_target"])
         proofs.append(p)
         out.append({"joint": ent["joint"], "proven": p.proven, "reason": p.reason, "n_boxes": p.n_boxes})
         if not p.proven:
@@ -242,11 +246,13 @@ def check_robot(joints, robot, budget=None) -> dict:
         np.array([float(e["delta"]) for e in joints])
     chk = RegionCheck(model, get_scenario(prem["scenario"], model.n), prem["uncertainty_scale"],
                       prem["compensation"], gs, [e["section"] for e in joints], lam_s,
-                      [p.v_min for p in proofs], m, caps, prem["disturbance"])
+                      [p.v_min for p in proofs], m, caps, prem["disturbance"],
+                      velocity_premise(proofs, prem["velocity_terms"] == "e2"))
     claims.append(_level_claim(chk, c, lam_s, [p.v_min for p in proofs], m, caps[2]))
     for ent, p in zip(joints, proofs):
         claims.append(compare(f"rate kappa_{ent['joint']} of joint {ent['joint']}", ent["rate"], p.kappa, True))
-    kappa, T = rate_and_settling_time([p.kappa for p in proofs], lam_s, m, c)
+    # after the level claim chk's last closed region is that of the recorded c (its velocity shares)
+    kappa, T = rate_and_settling_time(adjusted_rates([p.kappa for p in proofs], chk.shares), lam_s, m, c)
     claims.append(compare("rate kappa of W", rec["kappa"], kappa, True))
     claims.append(compare("settling time bound T (s)", rec["settling_time_bound"], T, False))
     problems += [cl.text() for cl in claims if not cl.accepted]

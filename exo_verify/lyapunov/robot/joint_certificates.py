@@ -27,6 +27,8 @@ GAIN_CAP_RATIO = 2.1
 #: widening of the b range and of the coupling bounds beyond their values along the trajectory
 B_MARGIN, BETA_MARGIN = 0.25, 0.25
 FAMILIES_AUTO = ("gf6", "gf5", "gf4")
+#: the joint proofs' rate target: a share of the sampled rate, then none (:func:`.joint_proof.rate_targets`)
+RATE_TARGET = "auto"
 
 
 def delta_bound(mb, k3) -> np.ndarray:
@@ -65,7 +67,8 @@ def _prove_one(controller, g, js, delta_cap, b_range, pair, needed: float, budge
     """(JointProof, proven pair): the proof at the sampled pair backed off towards the share of the
     capacity the small-gain condition needs (``needed``, a fraction of the sampled Gamma)."""
     if pair is None:
-        res = prove_joint(controller, g, js.terms, js.coefficients, b_range, delta_cap, 0, 0, budget, js.section)
+        res = prove_joint(controller, g, js.terms, js.coefficients, b_range, delta_cap, 0, 0, budget, js.section,
+                          RATE_TARGET)
         return res, (Fraction(0), Fraction(0))
     m = int(js.terms[0].degree)
     res = None
@@ -73,7 +76,7 @@ def _prove_one(controller, g, js, delta_cap, b_range, pair, needed: float, budge
         share = max(target, needed * 1.01) ** (1.0 / (m - 1))       # alpha and eta backed off alike
         alpha, eta = Fraction(pair[0] * share), Fraction(pair[1] * share)
         res = prove_joint(controller, g, js.terms, js.coefficients, b_range, delta_cap, alpha, eta, budget,
-                          js.section)
+                          js.section, RATE_TARGET)
         if res.proven:
             return res, (alpha, eta)
     return res, None

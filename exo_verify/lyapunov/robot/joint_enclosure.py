@@ -107,9 +107,12 @@ class JointEvaluator:
     """Bounds of V and of Phi on batches of boxes with fixed side signs (same interface as
     :class:`exo_verify.lyapunov.proof.enclosure.Evaluator`, plus :meth:`v_upper`)."""
 
-    def __init__(self, jp: JointPolynomials, delta, alpha, eta):
+    def __init__(self, jp: JointPolynomials, delta, alpha, eta, rate_target=0.0):
         self.d = jp
         self.delta, self.alpha, self.eta = Fraction(delta), Fraction(alpha), Fraction(eta)
+        #: kappa*: :meth:`bounds` returns upper bounds of Phi + kappa* V^((m-1)/m), so that a box
+        #: proven (bound < 0) has Phi <= -kappa* V^((m-1)/m) on it (float >= 0; 0: Phi itself)
+        self.rate_target = float(rate_target)
         m = int(jp.degree) if Fraction(jp.degree).denominator == 1 else None
         if m is None:
             raise ValueError("the robot-level condition needs an integer degree m")
@@ -181,6 +184,10 @@ class JointEvaluator:
         for idx, s, tch in sign_groups(lo, signs):
             vlo[idx] = self.poly("V", s, s, 1).enclose(lo[idx], hi[idx])[0]
             wup[idx] = self._phi_upper(s, tch, lo[idx], hi[idx])
+        if self.rate_target > 0:
+            with np.errstate(over="ignore", invalid="ignore"):
+                shift = iv.up(self.rate_target * pow_upper(self.v_upper(lo, hi, signs), self.m - 1, self.m))
+                wup = np.where(np.isfinite(shift), iv.up(wup + shift), np.inf)
         return vlo, wup
 
     def point_values(self, x, signs):
@@ -211,6 +218,15 @@ class JointEvaluator:
             idx = np.nonzero(code == c)[0]
             s = tuple(int(v) for v in signs[idx[0]])
             out[idx] = self.poly("V", s, s, 1).enclose(lo[idx], hi[idx])[0]
+        return out
+
+    def dvdx2_upper(self, lo, hi, signs):
+        """Upper bounds of |dV/dx2| on boxes in u with side signs (every sign value on the planes)."""
+        out = np.zeros(lo.shape[0])
+        for idx, s, tch in sign_groups(lo, signs):
+            for t, sg in self.combos(s, tch):
+                up = _abs_bounds(self.poly("D", s, t, sg).enclose(lo[idx], hi[idx]))[1]
+                out[idx] = np.maximum(out[idx], up)
         return out
 
     def v_upper(self, lo, hi, signs):

@@ -64,6 +64,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Optional
 
 import casadi as ca
 import numpy as np
@@ -128,6 +129,10 @@ class ModelBounds:
     n_boxes : int                  time boxes of the final partition; n_samples : int.
     basis : str                    what the bounds rest on.
     seconds : dict                 time split (s): build, plan, leaves, algebra, samples, total.
+    velocity, sampled_velocity : ndarray (n, n) or None
+        With ``velocity_in_e2``: velocity[j, i] >= |(M^-1 dg/d(dq))_ji| (1/s), rigorous, so that the
+        e2 equation's velocity term satisfies |v_j| <= sum_i velocity[j, i] |e2_i|; and its sampled
+        maxima.  None otherwise.
     """
 
     b_lo: np.ndarray
@@ -143,6 +148,8 @@ class ModelBounds:
     n_samples: int
     basis: str
     seconds: dict = field(default_factory=dict)
+    velocity: Optional[np.ndarray] = None
+    sampled_velocity: Optional[np.ndarray] = None
 
 
 @dataclass
@@ -159,6 +166,7 @@ class _Context:
     leaves: dict
     sample: ca.Function
     layout: tf.Layout
+    velocity_in_e2: bool = False
     plans: dict = field(default_factory=dict)
 
 
@@ -167,13 +175,15 @@ _CONTEXTS: list = []
 
 def model_bounds(model, scenario, region: ModelRegion, uncertainty_scale: float = 1.0, compensation: bool = False,
                  disturbance: bool = True, budget: int = DEFAULT_BUDGET, n_samples: int = DEFAULT_SAMPLES,
-                 seed: int = 0) -> ModelBounds:
+                 seed: int = 0, velocity_in_e2: bool = False) -> ModelBounds:
     """Bounds of B_jj, |B_ji| and |delta_rest_j| over ``region`` (see the module docstring).
 
     model: :class:`~exo_verify.symbolic_model.Model`; scenario: a name (``tracking``,
     ``shoulder-rotation``, ``reaching``) or a :class:`Scenario`; uncertainty_scale in [0, 1] scales the
     robot file's half-widths; budget: time boxes evaluated to choose the slices (>= 8); n_samples,
-    seed: the sampled maxima.  Raises InputError (one line) for unusable input.
+    seed: the sampled maxima; velocity_in_e2: e3 takes a at the desired velocity and the velocity
+    terms stay in the e2 equation (docs/robot_level.md, section 9).  Raises InputError (one line) for
+    unusable input.
     """
     start = time.perf_counter()
     _check_smooth(model.robot)
@@ -184,17 +194,17 @@ def model_bounds(model, scenario, region: ModelRegion, uncertainty_scale: float 
         raise InputError(f"scenario: expected a scenario name or a Scenario for {model.n} joints, got {scenario!r}")
     region_arrays = region.arrays(model.n) if isinstance(region, ModelRegion) else \
         ModelRegion(*region).arrays(model.n)
-    ctx = _context(model, scenario, bool(compensation), bool(disturbance))
+    ctx = _context(model, scenario, bool(compensation), bool(disturbance), bool(velocity_in_e2))
     built = time.perf_counter()
     plan = mp.plan(ctx, scale, budget)
     planned = time.perf_counter()
     seconds = {"build": built - start, "plan": planned - built, "leaves": 0.0, "algebra": 0.0}
-    y, delta, _ = mp.evaluate(ctx, plan, region_arrays, scale, plan, seconds)
+    y, delta, _, g = mp.evaluate(ctx, plan, region_arrays, scale, plan, seconds)
     sampled_at = time.perf_counter()
     samples = _samples(ctx, region_arrays, scale, n_samples, seed)
     done = time.perf_counter()
     seconds.update(samples=done - sampled_at, total=done - start)
-    return _result(y, delta, samples, plan, scale, ctx, seconds, n_samples)
+    return _result(y, delta, g, samples, plan, scale, ctx, seconds, n_samples)
 
 
 def _check_smooth(robot) -> None:
@@ -216,30 +226,32 @@ def _check_scalar(value, name: str, lo: float, hi: float) -> float:
     return v
 
 
-def _context(model, scenario, compensation: bool, disturbance: bool) -> _Context:
+def _context(model, scenario, compensation: bool, disturbance: bool, velocity_in_e2: bool = False) -> _Context:
     """The cached functions for (model, scenario, flags); a scenario name is resolved once."""
     name_key = scenario if isinstance(scenario, str) else id(scenario)
-    key = (name_key, compensation, disturbance)
+    key = (name_key, compensation, disturbance, velocity_in_e2)
     for ctx in _CONTEXTS:
         if ctx.model is model and ctx.key == key and (isinstance(scenario, str) or ctx.scenario is scenario):
             return ctx
     if isinstance(scenario, str):
         scenario = get_scenario(scenario, model.n)
     shared = (scenario.period == 2 * math.pi) or not disturbance
-    leaves = ml.leaf_functions(model, compensation, disturbance, shared)
+    leaves = ml.leaf_functions(model, compensation, disturbance, shared, velocity_in_e2)
     ctx = _Context(model, scenario, key, shared, IntervalFunction(ml.trajectory_function(scenario)),
                    {k: IntervalFunction(f) for k, f in leaves.items()},
-                   ml.sample_function(model, scenario, compensation, disturbance, shared), tf.Layout(1 + 2 * model.n))
+                   ml.sample_function(model, scenario, compensation, disturbance, shared, velocity_in_e2),
+                   tf.Layout(1 + 2 * model.n), velocity_in_e2)
     _CONTEXTS.append(ctx)
     del _CONTEXTS[:-8]
     return ctx
 
 
 def _samples(ctx: _Context, region, s: float, count: int, seed: int) -> tuple:
-    """B (count, n, n) and delta_rest (count, n) in floats at random points of the region."""
+    """B (count, n, n), delta_rest (count, n) and, with the velocity terms in e2, M^-1 dg/d(dq)
+    (count, n, n) (else None) in floats at random points of the region."""
     n = ctx.model.n
     if count <= 0:
-        return np.zeros((0, n, n)), np.zeros((0, n))
+        return np.zeros((0, n, n)), np.zeros((0, n)), (np.zeros((0, n, n)) if ctx.velocity_in_e2 else None)
     rng = np.random.default_rng(seed)
 
     def draw(half, size):
@@ -249,24 +261,31 @@ def _samples(ctx: _Context, region, s: float, count: int, seed: int) -> tuple:
     t = rng.uniform(0.0, ctx.scenario.period, count)
     td = t if ctx.shared_time else rng.uniform(0.0, 2 * math.pi, count)
     e1, e2, e3, u0 = (draw(h, (count, n)) for h in region)
-    b, delta = ctx.sample.map(count)(t[None], td[None], e1.T, e2.T, e3.T, u0.T, draw(s, (count, 3 * n)).T)
-    return np.asarray(b).T.reshape(count, n, n).transpose(0, 2, 1), np.asarray(delta).T
+    out = ctx.sample.map(count)(t[None], td[None], e1.T, e2.T, e3.T, u0.T, draw(s, (count, 3 * n)).T)
+    if not isinstance(out, (list, tuple)):
+        out = [out]
+
+    def matrices(x):
+        return np.asarray(x).T.reshape(count, n, n).transpose(0, 2, 1)
+
+    return matrices(out[0]), np.asarray(out[1]).T, (matrices(out[2]) if ctx.velocity_in_e2 else None)
 
 
-def _result(y, delta, samples, plan: mp.Plan, s: float, ctx: _Context, seconds: dict, count: int) -> ModelBounds:
+def _result(y, delta, g, samples, plan: mp.Plan, s: float, ctx: _Context, seconds: dict, count: int) -> ModelBounds:
     n = ctx.model.n
     diag = np.diagonal(y, axis1=1, axis2=2).max(axis=0)
     b_lo = np.where(diag == 0, 1.0, np.nextafter(1.0 - diag, -np.inf))
     b_hi = np.where(diag == 0, 1.0, np.nextafter(1.0 + diag, np.inf))
-    b_s, d_s = samples
+    b_s, d_s, g_s = samples
     b_diag = np.diagonal(b_s, axis1=1, axis2=2)
-    finite = bool(np.all(np.isfinite(y)) and np.all(np.isfinite(delta)))
+    finite = bool(np.all(np.isfinite(y)) and np.all(np.isfinite(delta)) and (g is None or np.all(np.isfinite(g))))
     times = ("one time variable over [0, 2 pi]" if ctx.shared_time else
              f"trajectory time over [0, {ctx.scenario.period:g}] s and disturbance time over [0, 2 pi] independent")
     basis = (f"interval evaluation (outward rounding, Arb sin/cos) of the model's CasADi expressions on "
              f"{len(plan.t_lo)} time boxes ({times}) in second-order Taylor forms in (time, e1, e2); parameter "
              f"factors |u| <= {s:g} x the file's half-widths in mean-value form; inverse of M_nom preconditioned "
              "by its affine Taylor polynomial; B = (I + E)^-1 by a weighted Neumann bound"
+             + ("; velocity terms in the e2 equation (e3 with a at the desired velocity)" if ctx.velocity_in_e2 else "")
              + ("" if finite else "; NOT established on some boxes (+inf)"))
     empty = count == 0
     off = ~np.eye(n, dtype=bool)
@@ -274,4 +293,6 @@ def _result(y, delta, samples, plan: mp.Plan, s: float, ctx: _Context, seconds: 
                        np.full(n, np.nan) if empty else b_diag.min(axis=0),
                        np.full(n, np.nan) if empty else b_diag.max(axis=0),
                        np.where(off, np.abs(b_s).max(axis=0, initial=0.0), 0.0),
-                       np.abs(d_s).max(axis=0, initial=0.0), finite, len(plan.t_lo), count, basis, seconds)
+                       np.abs(d_s).max(axis=0, initial=0.0), finite, len(plan.t_lo), count, basis, seconds,
+                       None if g is None else g.max(axis=0),
+                       None if g_s is None else np.abs(g_s).max(axis=0, initial=0.0))

@@ -135,10 +135,14 @@ def b_bound(first, widening: np.ndarray, s: float, mid: np.ndarray, v: np.ndarra
 
 
 def delta_bound(nom: dict, unc, p, y: np.ndarray, s: float, e3, u0, lay: tf.Layout, w: np.ndarray,
-                mids: iv.Mids) -> np.ndarray:
+                mids: iv.Mids, velocity_in_e2: bool = False) -> np.ndarray:
     """Upper bound (N, n) of |delta_rest| (module docstring).  nom: forms of the nominal leaves and
     of ddq_d, dddq_d; unc: intervals of the u-Jacobian leaves and E (None at s = 0);
-    p: M_nom^-1 from :func:`.taylor_forms.inverse`; y: |B - I| <= y; e3, u0: half-widths (n,)."""
+    p: M_nom^-1 from :func:`.taylor_forms.inverse`; y: |B - I| <= y; e3, u0: half-widths (n,).
+    With ``velocity_in_e2`` the leaves g, g_s are those at the desired velocity (g_s the whole
+    derivative of g^) and the g_v terms are absent: (D) with g_v = 0 (docs/robot_level.md, 9)."""
+    if velocity_in_e2:
+        return _delta_bound_velocity(nom, unc, p, y, s, e3, lay, w, mids)
     n = y.shape[-1]
     mnd = nom["Mnd"]
 
@@ -181,3 +185,47 @@ def delta_bound(nom: dict, unc, p, y: np.ndarray, s: float, e3, u0, lay: tf.Layo
         pert = iv.add_up_nonneg(first, iv.add_up_nonneg(mv(iv.matmul_up(a_mag, y), u0), mv(y, bracket)))
         bound = iv.add_up_nonneg(bound, pert)
     return np.where(np.isnan(bound), np.inf, bound)
+
+
+def _delta_bound_velocity(nom: dict, unc, p, y: np.ndarray, s: float, e3, lay: tf.Layout, w: np.ndarray,
+                          mids: iv.Mids) -> np.ndarray:
+    """(D) with g_v = 0 and g, g_s at the desired velocity: delta_rest = f0 + pert, f0 = q0 - dddq_d,
+    q0 = P (M_nom' P g^ - g^'), pert = c2 + dK W + Bm (q0 + c2 + dK W), dK = M_nom' E - Delta M'."""
+    n = y.shape[-1]
+    mnd = nom["Mnd"]
+
+    def inv(b):
+        return tf.solve(p, b, lay, w, mids)
+
+    q0 = inv(tf.sub(tf.mul(mnd, inv(nom["g0"]), lay, w, mids), nom["gs0"]))
+    bound = tf.magnitude(tf.sub(q0, nom["dddq_d"]), lay, w)[..., 0]
+    if unc is not None:
+        q0 = tf.magnitude(q0, lay, w)[..., 0]
+        mnd_r = tf.enclose(mnd, lay, w)
+
+        def sr(x):
+            return tf.solve_range(p, x if isinstance(x, tf.Form) else tf.constant(x), lay, w, mids)
+
+        jmd, jgs = (tf.enclose(unc[k], lay, w) for k in ("JMd", "Jgs"))
+        d_k = block_spread(sr(iv.sub(tf.matmul(mnd_r, unc["E"], mids), jmd)), s, n)
+        c2 = iv.sub(tf.matmul(mnd_r, sr(unc["Jg"]), mids), jgs)
+        d_c2 = tf.sum_up_fast(iv.mul_up_nonneg(iv.mag(sr(c2)), s), axis=2)
+        w_mag = iv.add_up_nonneg(tf.magnitude(nom["ddq_d"], lay, w)[..., 0], e3)
+        first = iv.add_up_nonneg(d_c2, iv.matmul_up(d_k, w_mag[..., None])[..., 0])
+        bracket = iv.add_up_nonneg(q0, first)
+        pert = iv.add_up_nonneg(first, iv.matmul_up(y, bracket[..., None])[..., 0])
+        bound = iv.add_up_nonneg(bound, pert)
+    return np.where(np.isnan(bound), np.inf, bound)
+
+
+def velocity_bound(nom: dict, unc, p, y: np.ndarray, s: float, lay: tf.Layout, w: np.ndarray,
+                   mids: iv.Mids) -> np.ndarray:
+    """G (N, n, n) >= |M^-1 dg/d(dq)| over the box: M^-1 = B M_nom^-1, dg/d(dq) = g_v,nom + Delta g_v,
+    so |M^-1 g_v| <= (I + |B - I|) (|M_nom^-1 g_v,nom| + sum_k |M_nom^-1 Jv_k| s)."""
+    n = y.shape[-1]
+    g = tf.magnitude(tf.solve(p, nom["gv0"], lay, w, mids), lay, w)
+    if unc is not None:
+        d_a = block_spread(tf.solve_range(p, unc["Jgv"], lay, w, mids), s, n)
+        g = iv.add_up_nonneg(g, d_a)
+    out = iv.matmul_up(iv.add_up_nonneg(iv.eye_like(y), y), g)
+    return np.where(np.isnan(out), np.inf, out)

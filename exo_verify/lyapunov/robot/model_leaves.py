@@ -32,14 +32,16 @@ def parameter_expr(robot, u):
     return ca.vertcat(*entries)
 
 
-def plant(model, disturbance: bool) -> tuple:
-    """Symbols (q, dq, td, u) and (M(p(u)), M_nom, h(p(u)), h_nom, F) at them."""
+def plant(model, disturbance: bool, velocity=None) -> tuple:
+    """Symbols (q, dq, td, u) and (M(p(u)), M_nom, h(p(u)), h_nom, F) at them; with ``velocity`` (an
+    SX symbol), h, h_nom and F are taken at that velocity instead of dq (M does not depend on it)."""
     n, par = model.n, model.parametric
     q, dq, td, u = (ca.SX.sym(name, k) for name, k in (("q", n), ("dq", n), ("td", 1), ("u", 3 * n)))
+    v = dq if velocity is None else velocity
     p_u, p0, zero = parameter_expr(model.robot, u), ca.DM(model.p_nominal), ca.DM.zeros(n)
-    F = disturbance_expr(td, q, dq) if disturbance else ca.SX.zeros(n)
-    return (q, dq, td, u), (par.M(q, p_u), par.M(q, p0), par.inverse_dynamics(q, dq, zero, p_u),
-                            par.inverse_dynamics(q, dq, zero, p0), F)
+    F = disturbance_expr(td, q, v) if disturbance else ca.SX.zeros(n)
+    return (q, dq, td, u), (par.M(q, p_u), par.M(q, p0), par.inverse_dynamics(q, v, zero, p_u),
+                            par.inverse_dynamics(q, v, zero, p0), F)
 
 
 def _u_blocks(x, u):
@@ -77,7 +79,24 @@ def _hessian(x, rate, e):
     return ca.horzcat(*cols)
 
 
-def leaf_functions(model, compensation: bool, disturbance: bool, shared: bool) -> dict:
+def _velocity_inner(model, c: float, disturbance: bool) -> tuple:
+    """Functions (q, dq, td, v, a) -> (g^, g^') and (q, dq, td, v, a, u) -> (dh^/du, dh^'/du) with
+    h, h_nom, F taken at the desired velocity v: g^ = (1 - c) h_nom(q, v) + F(t, q, v) and its
+    derivative along q' = dq, v' = a (= ddq_d), t' = 1 (docs/robot_level.md, section 9)."""
+    n = model.n
+    v, a = ca.SX.sym("v", n), ca.SX.sym("a", n)
+    (q, dq, td, u), (_, _, h, hn, F) = plant(model, disturbance, v)
+
+    def rate(x):
+        return ca.jtimes(x, q, dq) + ca.jtimes(x, v, a)
+
+    nominal = [(1 - c) * hn + F, (1 - c) * rate(hn) + ca.jacobian(F, td) + rate(F)]
+    uncertain = [ca.jacobian(h, u), ca.jacobian(rate(h), u)]
+    return (ca.Function("velocity_inner", [q, dq, td, v, a], nominal),
+            ca.Function("velocity_uncertain_inner", [q, dq, td, v, a, u], uncertain))
+
+
+def leaf_functions(model, compensation: bool, disturbance: bool, shared: bool, velocity_in_e2: bool = False) -> dict:
     """SX Functions of the trajectory values (q_d, dq_d, ddq_d, dddq_d), t_dist, e1, e2 [, u]:
 
     ``nominal``: M_nom, M_nom' (= dM_nom/dq dq), g = (1 - c) h_nom + F, g_s = (1 - c) h_nom' +
@@ -85,7 +104,9 @@ def leaf_functions(model, compensation: bool, disturbance: bool, shared: bool) -
     dX/de2] ((r c) x (1 + 2n)); ``hessian``: their Hessians ((r c) x P); ``uncertain`` (+ u): the
     u-Jacobians [dM'/du_k], dh/du, dh'/du, [d(dh/ddq)/du_k]; ``uncertain_rate``: their D; ``mass``
     (+ u): [dM/du_k] (n x K n) and its D; ``mass_second``: D^2 [dM/du_k]; ``mass_hessian``:
-    [d^2 M/du_k du_l] (n x K K n)."""
+    [d^2 M/du_k du_l] (n x K K n).  With ``velocity_in_e2`` g, g_s, dh/du and dh'/du are those of
+    :func:`_velocity_inner` (at the desired velocity; g_s then holds the whole derivative of g^),
+    while g_v and d(dh/ddq)/du stay at the true velocity (they bound the e2 equation's coefficient)."""
     n, c = model.n, float(compensation)
     (q, dq, td, u), (M, Mn, h, hn, F) = plant(model, disturbance)
     nominal = [Mn, ca.jtimes(Mn, q, dq), (1 - c) * hn + F,
@@ -102,8 +123,12 @@ def leaf_functions(model, compensation: bool, disturbance: bool, shared: bool) -
     def rate(x):
         return ca.jtimes(x, z, v)
 
-    nom = ca.Function("nominal_inner", [q, dq, td], nominal)(*args)
-    unc = ca.Function("uncertain_inner", [q, dq, td, u], uncertain)(*args, u)
+    nom = list(ca.Function("nominal_inner", [q, dq, td], nominal)(*args))
+    unc = list(ca.Function("uncertain_inner", [q, dq, td, u], uncertain)(*args, u))
+    if velocity_in_e2:
+        vel_nom, vel_unc = _velocity_inner(model, c, disturbance)
+        nom[2:4] = vel_nom(*args, dqd, ddqd)
+        unc[1:3] = vel_unc(*args, dqd, ddqd, u)
     jm = ca.Function("mass_inner", [q, u], [_u_blocks(M, u)])(args[0], u)
     ins, opts, e = [qd, dqd, ddqd, jd, t_d, e1, e2], {"cse": True}, ca.vertcat(e1, e2)
 
@@ -120,22 +145,34 @@ def leaf_functions(model, compensation: bool, disturbance: bool, shared: bool) -
             "mass_hessian": fn("mass_u_hessian", [u], [_u_blocks_wide(jm, u)])}
 
 
-def sample_function(model, scenario: Scenario, compensation: bool, disturbance: bool, shared: bool) -> ca.Function:
+def sample_function(model, scenario: Scenario, compensation: bool, disturbance: bool, shared: bool,
+                    velocity_in_e2: bool = False) -> ca.Function:
     """Float Function (t, t_dist, e1, e2, e3, u0, u) -> (B, delta_rest) from the printed formulas
-    (solve, not formula (D)): the independent float path of the sampled maxima."""
+    (solve, not formula (D)): the independent float path of the sampled maxima.  With
+    ``velocity_in_e2`` e3 takes a at the desired velocity, and a third output is M^-1 dg/d(dq) at the
+    true state (the coefficient whose magnitude bounds the e2 equation's velocity term)."""
     n, c = model.n, float(compensation)
     (q, dq, td, u), (M, Mn, h, hn, F) = plant(model, disturbance)
     W, u0 = ca.SX.sym("W", n), ca.SX.sym("u0", n)
     B = ca.solve(M, Mn)
-    L = ca.solve(Mn, M @ W - c * hn + h + F)
+    vel, acc = ca.SX.sym("v", n), ca.SX.sym("a", n)
+    if velocity_in_e2:
+        (q2, _, td2, u2), (_, _, h2, hn2, F2) = plant(model, disturbance, vel)
+        g = ca.Function("at_velocity", [q2, td2, vel, u2], [h2 + F2 - c * hn2])(q, td, vel, u)
+    else:
+        g = h + F - c * hn
+    L = ca.solve(Mn, M @ W + g)
     ddq = B @ u0 + W
 
     def rate(x):
-        return ca.jtimes(x, q, dq) + ca.jtimes(x, dq, ddq) + ca.jacobian(x, td)
+        out = ca.jtimes(x, q, dq) + ca.jacobian(x, td)
+        return out + (ca.jtimes(x, vel, acc) if velocity_in_e2 else ca.jtimes(x, dq, ddq))
 
-    inner = ca.Function("printed", [q, dq, td, u, W, u0], [B, ca.solve(
-        M, ca.jtimes(Mn, q, dq) @ L - ca.jtimes(M, q, dq) @ W + c * rate(hn) - rate(h) - rate(F))])
+    outs = [B, ca.solve(M, ca.jtimes(Mn, q, dq) @ L - ca.jtimes(M, q, dq) @ W - rate(g))]
+    if velocity_in_e2:
+        outs.append(ca.solve(M, ca.jacobian(h + F - c * hn, dq)))
+    inner = ca.Function("printed", [q, dq, td, u, W, u0, vel, acc], outs)
     t, t_d, e1, e2, e3 = ca.SX.sym("t"), ca.SX.sym("t_dist"), ca.SX.sym("e1", n), ca.SX.sym("e2", n), ca.SX.sym("e3", n)
     q_d, dq_d, ddq_d = scenario.desired(t)
-    b, d = inner(q_d + e1, dq_d + e2, t if shared else t_d, u, e3 + ddq_d, u0)
-    return ca.Function("printed_bounds", [t, t_d, e1, e2, e3, u0, u], [b, d - scenario.jerk(t)])
+    res = inner(q_d + e1, dq_d + e2, t if shared else t_d, u, e3 + ddq_d, u0, dq_d, ddq_d)
+    return ca.Function("printed_bounds", [t, t_d, e1, e2, e3, u0, u], [res[0], res[1] - scenario.jerk(t), *res[2:]])

@@ -73,7 +73,8 @@ class Plan:
 
 
 def evaluate(ctx, boxes, region, s: float, refs, seconds=None) -> tuple:
-    """Per box: |B - I| <= y (N, n, n) and |delta_rest| <= delta (N, n); with refs None, the refs.
+    """Per box: |B - I| <= y (N, n, n), |delta_rest| <= delta (N, n), the refs (made when refs is None)
+    and, when the context keeps the velocity terms in e2, G (N, n, n) >= |M^-1 dg/d(dq)| (else None).
 
     Nominal leaves as second-order forms in (tau, e1, e2) (Taylor with the integral remainder,
     module docstring): c = X(t_c, 0), g = (D X, dX/de)(t_c, 0) (region-independent, kept in the
@@ -133,11 +134,13 @@ def evaluate(ctx, boxes, region, s: float, refs, seconds=None) -> tuple:
     if refs is None:
         refs = Plan(t_lo, t_hi, r, v_d, mid, v, mids.stored, len(t_lo), cache)
     y = me.b_bound(e_first, e_wide, s, refs.mid, refs.v) if s > 0 else np.zeros((len(t_c), n, n))
-    delta = me.delta_bound(nom, unc, p, y, s, e3, u0, lay, w, mids)
+    split = ctx.velocity_in_e2
+    delta = me.delta_bound(nom, unc, p, y, s, e3, u0, lay, w, mids, split)
+    g = me.velocity_bound(nom, unc, p, y, s, lay, w, mids) if split else None
     if seconds is not None:
         seconds["leaves"] += mid_tick - tick
         seconds["algebra"] += time.perf_counter() - mid_tick
-    return y, delta, refs
+    return y, delta, refs, g
 
 
 def _centre_leaves(ctx, centre_args) -> dict:
@@ -200,8 +203,8 @@ def _probe(n: int) -> tuple:
 def _plan_values(ctx, boxes: Plan, s: float) -> tuple:
     """(quantities on the zero region and on the probe region (N, 2 Q), refs of the boxes)."""
     n = ctx.model.n
-    y, delta, refs = evaluate(ctx, boxes, (np.zeros(n),) * 4, s, None)
-    yp, dp, _ = evaluate(ctx, refs, _probe(n), s, refs)
+    y, delta, refs, _ = evaluate(ctx, boxes, (np.zeros(n),) * 4, s, None)
+    yp, dp, _, _ = evaluate(ctx, refs, _probe(n), s, refs)
     return np.concatenate([_quantities(y, delta), _quantities(yp, dp)], axis=1), refs
 
 

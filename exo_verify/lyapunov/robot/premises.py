@@ -32,6 +32,13 @@ INITIAL_STATE_RULE = ("|e3_j(0)| <= region.e3_max[j] for every joint j, where e3
                       "t = 0 with B = M^-1 M_nom and a = M^-1 (c h_nom - h - F) of the true plant (c = 1 with "
                       "compensation, F of eq. 31 when the disturbance is on); on the exact model "
                       "L(0) = B^-1 (ddq_d(0) - a) gives e3(0) = 0")
+#: the same rule when the velocity terms stay in the e2 equation (docs/robot_level.md, section 9)
+INITIAL_STATE_RULE_E2 = ("|e3_j(0)| <= region.e3_max[j] for every joint j, where e3(0) = B L(0) + a - ddq_d(0) at "
+                         "t = 0 with B = M^-1 M_nom and a = M^-1 (c h_nom - h - F) of the true plant taken at the "
+                         "desired velocity dq_d(0) (c = 1 with compensation, F of eq. 31 when the disturbance is "
+                         "on); on the exact model L(0) = B^-1 (ddq_d(0) - a) gives e3(0) = 0")
+#: where the velocity terms go (``velocity_terms``; optional, files without it were written with "delta")
+VELOCITY_TERMS = ("delta", "e2")
 #: premise fields of the robot block (every one required)
 PREMISES = ("robot_file", "robot_name", "robot_sha256", "scenario", "disturbance", "compensation",
             "uncertainty_scale", "initial_integral_state", "families")
@@ -76,7 +83,9 @@ def premises_json(rep, model, scenario) -> dict:
         raise ValueError(f"a robot certificate needs one family for every joint, got {used}")
     return {"robot_file": robot_file, "robot_name": model.robot.name, **robot_digests(robot_file),
             "scenario": scenario.name, "disturbance": bool(rep.disturbance), "compensation": bool(rep.compensation),
-            "uncertainty_scale": float(rep.uncertainty_scale), "initial_integral_state": INITIAL_STATE_RULE,
+            "uncertainty_scale": float(rep.uncertainty_scale),
+            "velocity_terms": "e2" if rep.velocity_in_e2 else "delta",
+            "initial_integral_state": INITIAL_STATE_RULE_E2 if rep.velocity_in_e2 else INITIAL_STATE_RULE,
             "families": {"option": option, "candidates": list(candidates), "used": used[0]}}
 
 
@@ -116,11 +125,15 @@ def read_premises(robot: dict, joints: list) -> dict:
     s = robot["uncertainty_scale"]
     if isinstance(s, bool) or not isinstance(s, (int, float)) or not (math.isfinite(s) and 0 <= s <= 1):
         raise InputError(f"robot.uncertainty_scale: expected a number in [0, 1], got {s!r}")
-    if robot["initial_integral_state"] != INITIAL_STATE_RULE:
-        raise InputError(f"robot.initial_integral_state: unknown rule {robot['initial_integral_state']!r} (this "
-                         f"checker derives the region under the rule {INITIAL_STATE_RULE!r})")
+    velocity = robot.get("velocity_terms", "delta")
+    if velocity not in VELOCITY_TERMS:
+        raise InputError(f"robot.velocity_terms: expected one of {', '.join(VELOCITY_TERMS)}, got {velocity!r}")
+    rule = INITIAL_STATE_RULE_E2 if velocity == "e2" else INITIAL_STATE_RULE
+    if robot["initial_integral_state"] != rule:
+        raise InputError(f"robot.initial_integral_state: unknown rule {robot['initial_integral_state']!r} (with "
+                         f"velocity_terms {velocity} this checker derives the region under the rule {rule!r})")
     out.update(scenario=robot["scenario"], disturbance=robot["disturbance"], compensation=robot["compensation"],
-               uncertainty_scale=float(s), initial_integral_state=INITIAL_STATE_RULE,
+               uncertainty_scale=float(s), velocity_terms=velocity, initial_integral_state=rule,
                families=_families(robot["families"], joints))
     return out
 
@@ -180,7 +193,8 @@ def proof_premise_lines(joints: list, robot: dict) -> list:
              f"V_j of {len(e['terms'])} terms with exact coefficients, section "
              f"({', '.join(g(v) for v in e['section'])}), b in [{g(e['b_range'][0])}, {g(e['b_range'][1])}], "
              f"|delta| <= D = {g(e['delta'])}, proven pair "
-             f"(alpha^, eta^) = ({g(e['alpha'])}, {g(e['eta'])}), scaling s = {g(e['scale'])}" for e in joints]
+             f"(alpha^, eta^) = ({g(e['alpha'])}, {g(e['eta'])}), scaling s = {g(e['scale'])}, rate target "
+             f"kappa* = {g(e['rate_target'])}" for e in joints]
     beta = max((float(v) for row in robot["beta_cap"] for v in row), default=0.0)
     lines.append(f"premise small gain: lambda = ({', '.join(g(v) for v in robot['lam'])}), coupling bounds |B_ji| <= "
                  f"beta_cap (largest {beta:.6g}), Young splits eps_ji as recorded (exact rationals)")
@@ -203,6 +217,8 @@ def premise_lines(prem: dict, controller: str, degree: int) -> list:
               "premise compensation: " + ("on (tau = M_nom u + C_nom dq + G_nom)" if prem["compensation"]
                                           else "off (tau = M_nom u)"),
               f"premise uncertainty scale: {prem['uncertainty_scale']!r} x the robot file's uncertainty block",
+              "premise velocity terms: " + ("kept in the e2 equation (e3 takes a at the desired velocity)"
+                                            if prem["velocity_terms"] == "e2" else "differentiated into delta"),
               f"premise initial integral state: {prem['initial_integral_state']}",
               f"premise families: option {fam['option']} (tries {', '.join(fam['candidates'])}), {fam['used']} "
               f"used for every joint",

@@ -103,6 +103,8 @@ class RobotReport:
     beta_cap: Optional[object] = None      # the coupling bounds the small-gain check used (n x n)
     disturbance: bool = True               # eq. 31 applied
     families: Optional[tuple] = None       # (the --family option, the families it tries in order)
+    velocity_in_e2: bool = False           # velocity terms kept in the e2 equation (docs/robot_level.md, 9)
+    velocity_shares: Optional[list] = None  # per joint the share r_j of the decrease margin they take
 
     @property
     def proven(self) -> bool:
@@ -111,7 +113,9 @@ class RobotReport:
     def to_json(self) -> dict:
         return {"verdict": self.verdict, "reason": self.reason, "controller": self.controller,
                 "scenario": self.scenario, "uncertainty_scale": self.uncertainty_scale,
-                "compensation": self.compensation, "disturbance": self.disturbance, "degree": self.degree,
+                "compensation": self.compensation, "disturbance": self.disturbance,
+                "velocity_terms": "e2" if self.velocity_in_e2 else "delta",
+                "velocity_shares": self.velocity_shares, "degree": self.degree,
                 "settling_time_bound": _num(self.settling_time_bound), "kappa": _num(self.kappa),
                 "level": _num(self.level), "level_refused": _num(self.level_refused),
                 "region": self.initial_box, "invariant_box": self.region,
@@ -146,6 +150,9 @@ def format_report(rep: RobotReport) -> str:
             lines.append(f"  joint {j.joint}: {j.failing}")
     if rep.proven:
         lines.append("  region of attraction (initial errors): " + _box_text(rep.initial_box))
+        if rep.velocity_shares is not None:
+            lines.append("  velocity terms in the e2 equation: share of each joint's decrease margin "
+                         + ", ".join(f"{r:.3g}" for r in rep.velocity_shares) + " (the rates keep 1 - share)")
         lines.append(f"  settling time bound T <= {_fmt(rep.settling_time_bound, '.4g')} s (continuous-time loop; "
                      f"the 1 kHz hold is measured by `exo-verify simulate --accuracy`)")
         if rep.region_bracket is not None:

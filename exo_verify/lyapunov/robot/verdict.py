@@ -32,6 +32,7 @@ from .joint_certificates import FAMILIES_AUTO, delta_bound, joint_certificates, 
 from .region import box_from_rho, largest_level, rho_of_level, root_upper
 from .report import RobotJoint, RobotReport, region_json
 from .small_gain import small_gain
+from .velocity_terms import SHARE_MAX, adjusted_rates, velocity_shares
 
 #: section norm of the smallest level tried by the fixed point
 SMALL_RHO = 1e-6
@@ -44,21 +45,28 @@ def _zero_region(n):
     return Region(z, z, z, z)
 
 
-def _bounds(model, scenario, region, scale, compensation, disturbance=True):
+def _bounds(model, scenario, region, scale, compensation, disturbance=True, velocity_in_e2=False):
     from .model_bounds import model_bounds
 
     return model_bounds(model, scenario, region, uncertainty_scale=scale, compensation=compensation,
-                        disturbance=disturbance)
+                        disturbance=disturbance, velocity_in_e2=velocity_in_e2)
 
 
 class RegionCheck:
-    """check(c): do the model bounds on the region of W <= c stay within the capacities?"""
+    """check(c): do the model bounds on the region of W <= c stay within the capacities?
 
-    def __init__(self, model, scenario, scale, compensation, gset, sections, lam_s, v_min, m, caps, disturbance=True):
+    ``velocity``: None (the velocity terms differentiated into delta), or per joint the box-wise
+    ratios (psi, psiD, psiY) of its proof: the velocity terms stay in the e2 equation and each joint's
+    share r_j of :mod:`.velocity_terms` must be at most ``SHARE_MAX``; ``shares`` holds those of the
+    last level that closed."""
+
+    def __init__(self, model, scenario, scale, compensation, gset, sections, lam_s, v_min, m, caps, disturbance=True,
+                 velocity=None):
         self.args = (model, scenario, scale, compensation, disturbance)
         self.gset, self.sections, self.lam_s, self.v_min, self.m = gset, sections, lam_s, v_min, m
         self.b_cap, self.beta_cap, self.delta_cap = caps
-        self.last_ok, self.last_fail = None, None
+        self.velocity = velocity
+        self.last_ok, self.last_fail, self.shares = None, None, None
 
     def __call__(self, c) -> bool:
         from .model_bounds import ModelRegion as Region
@@ -67,9 +75,11 @@ class RegionCheck:
         rho = rho_of_level(c, self.lam_s, self.v_min, self.m)
         box = box_from_rho(self.gset.controller, [self.gset.joint(j) for j in range(self.gset.n_joints)],
                            self.sections, rho)
-        mb = _bounds(model, scenario, Region(box.e1_max, box.e2_max, box.e3_max, box.u0_max), scale, comp, dist)
+        mb = _bounds(model, scenario, Region(box.e1_max, box.e2_max, box.e3_max, box.u0_max), scale, comp, dist,
+                     self.velocity is not None)
         D = delta_bound(mb, self.gset.gains["k3"])
         problems = []
+        shares = self._shares(mb, rho, problems) if self.velocity is not None else None
         for j in range(len(D)):
             if not (self.b_cap[0][j] <= mb.b_lo[j] and mb.b_hi[j] <= self.b_cap[1][j]):
                 problems.append(f"joint {j + 1}: b in [{mb.b_lo[j]:.4g}, {mb.b_hi[j]:.4g}] leaves the proven "
@@ -88,15 +98,30 @@ class RegionCheck:
         if problems:
             self.last_fail = record
             return False
-        self.last_ok = record
+        self.last_ok, self.shares = record, shares
         return True
+
+    def _shares(self, mb, rho, problems):
+        """The shares r_j of the velocity terms (exact), appending a problem where one exceeds SHARE_MAX."""
+        ratios = self.velocity
+        g = np.asarray(mb.velocity, float)
+        if not (np.all(np.isfinite(g)) and np.all(np.isfinite(np.asarray(ratios, float)))):
+            problems.append("the velocity terms of the e2 equation could not be bounded on this region")
+            return None
+        shares = velocity_shares(self.lam_s, ratios, rho, g, self.m)
+        for j, r in enumerate(shares):
+            if r > SHARE_MAX:
+                problems.append(f"joint {j + 1}: the velocity terms of the e2 equation take {float(r):.3g} of the "
+                                f"decrease margin (at most {float(SHARE_MAX):g})")
+        return shares
 
 
 def verify_robot(model, gainset, scenario="tracking", uncertainty_scale: float = 1.0, compensation: bool = False,
                  family: str = "auto", budget: ProofBudget = ProofBudget(),
                  say: Optional[Callable[[str], None]] = None, witness: bool = True,
-                 disturbance: bool = True) -> RobotReport:
-    """The robot-level verdict of ``gainset`` (3-STA or DIC) on ``model`` for one uncertainty scale."""
+                 disturbance: bool = True, velocity_in_e2: bool = False) -> RobotReport:
+    """The robot-level verdict of ``gainset`` (3-STA or DIC) on ``model`` for one uncertainty scale;
+    ``velocity_in_e2``: keep the velocity terms in the e2 equation (docs/robot_level.md, section 9)."""
     say = say or (lambda msg: None)
     t0 = time.perf_counter()
     controller, n = gainset.controller, gainset.n_joints
@@ -109,11 +134,12 @@ def verify_robot(model, gainset, scenario="tracking", uncertainty_scale: float =
     joints = [RobotJoint(j + 1) for j in range(n)]
     rep = RobotReport(controller, sc.name, float(uncertainty_scale), bool(compensation), "not certified", "", joints)
     rep.disturbance = bool(disturbance)
+    rep.velocity_in_e2 = bool(velocity_in_e2)
     families = FAMILIES_AUTO if family == "auto" else (family,)
     rep.families = (family, tuple(families))
     say(f"scale {uncertainty_scale:g}: model bounds along the desired trajectory")
     tb = time.perf_counter()
-    mb0 = _bounds(model, sc, _zero_region(n), uncertainty_scale, compensation, disturbance)
+    mb0 = _bounds(model, sc, _zero_region(n), uncertainty_scale, compensation, disturbance, velocity_in_e2)
     rep.seconds["bounds"] = time.perf_counter() - tb
     coupled = uncertainty_scale != 0 and float(np.max(np.asarray(mb0.coupling, float))) > 0
     tp = time.perf_counter()
@@ -141,7 +167,7 @@ def verify_robot(model, gainset, scenario="tracking", uncertainty_scale: float =
     say(f"scale {uncertainty_scale:g}: fixed point of the region and the bounds")
     # W = sum (lambda_j s_j) V_j: lam_s carries the scalings, so the unscaled v_min of V_j goes here
     check = RegionCheck(model, sc, uncertainty_scale, compensation, gainset, [p.section for p in proofs], lam_s,
-                   [p.v_min for p in proofs], m, caps, disturbance)
+                        [p.v_min for p in proofs], m, caps, disturbance, velocity_premise(proofs, velocity_in_e2))
     c_ok, c_bad = fixed_point_level(check, lam_s, [p.v_min for p in proofs], m)
     rep.seconds["fixed_point"] = time.perf_counter() - tf
     rep.level, rep.level_refused = c_ok, c_bad
@@ -158,6 +184,13 @@ def fixed_point_level(check: RegionCheck, lam_s, v_min, m: int) -> tuple:
     from the level whose section norms are at most SMALL_RHO (deterministic: ``exo-verify check`` re-derives it)."""
     c_small = min(float(ls) * vm for ls, vm in zip(lam_s, v_min)) * SMALL_RHO ** m
     return largest_level(check, c_small)
+
+
+def velocity_premise(proofs, velocity_in_e2: bool):
+    """The ``velocity`` argument of :class:`RegionCheck`: None, or the box-wise ratios of every proof."""
+    if not velocity_in_e2:
+        return None
+    return [tuple(p.velocity_ratios) for p in proofs]
 
 
 def _scenario(scenario, model):
@@ -183,7 +216,9 @@ def _proven(rep, check, proofs, lam_s, s, sg, m, c, gainset):
     rep.initial_box = region_of_attraction(rep.controller, [gainset.joint(j) for j in range(gainset.n_joints)],
                                            [jr.terms for jr in rep.joints], [jr.coefficients for jr in rep.joints],
                                            [p.section for p in proofs], lam_s, c)
-    rep.kappa, rep.settling_time_bound = rate_and_settling_time([p.kappa for p in proofs], lam_s, m, c)
+    rep.velocity_shares = None if check.shares is None else [float(r) for r in check.shares]
+    rep.kappa, rep.settling_time_bound = rate_and_settling_time(
+        adjusted_rates([p.kappa for p in proofs], check.shares), lam_s, m, c)
     rep.weights = [float(ls) for ls in lam_s]
     rep.reason = (f"W = sum lambda_j s_j V_j (degree {m}) decreases on the region W <= {c:.4g}, which the model "
                   f"bounds keep inside the proven capacities")
