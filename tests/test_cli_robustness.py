@@ -78,7 +78,7 @@ def test_non_regular_output_targets_are_refused(tmp_path, capsys):
     link = tmp_path / "link.json"
     link.symlink_to(tmp_path / "target.json")
     for target in (fifo, link, "/dev/null"):
-        assert main(["--gains", g, "--certificate", str(target), "--no-largest-delta"]) == 2, target
+        assert main(["--gains", g, "--certificate", str(target)]) == 2, target
         assert "Traceback" not in capsys.readouterr().err
     assert fifo.exists() and not fifo.is_file() and link.is_symlink()
     assert os.path.exists("/dev/null") and not os.path.isfile("/dev/null")
@@ -98,7 +98,7 @@ def test_delta_outside_the_supported_scale_is_unusable_input(tmp_path, capsys, d
 def test_no_certificate_is_written_when_nothing_is_certified(tmp_path):
     g = _gains_file(tmp_path / "g.yaml", 5.0, delta=3.5)  # k3 = 3 <= Delta: refuted
     cert = tmp_path / "c.json"
-    assert main(["--gains", g, "--certificate", str(cert), "--no-largest-delta"]) == 1
+    assert main(["--gains", g, "--certificate", str(cert)]) == 1
     assert not cert.exists()
 
 

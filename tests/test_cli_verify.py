@@ -54,11 +54,20 @@ def test_bad_input_exit_2_names_problem(tmp_path, capsys, name, text, extra, mes
     assert not cert.exists()
 
 
+def test_removed_no_largest_delta_names_bracket(tmp_path, capsys):
+    """The removed --no-largest-delta: exit 2 at parsing, one line naming --bracket, nothing run."""
+    status, out, err = _run(["--gains", _file(tmp_path, GOOD), "--no-largest-delta"], capsys)
+    assert status == 2 and out == "" and "Traceback" not in err
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("exo-verify: error: --no-largest-delta")
+    assert "--bracket" in lines[0]
+
+
 def test_good_run_json_and_certificate(tmp_path, capsys):
     path = _file(tmp_path, GOOD)
     cert = tmp_path / "cert.json"
     status, out, err = _run(["--controller", "dic", "--gains", path, "--family", "gf5", "--json",
-                             "--no-largest-delta", "--require", "numeric", "--certificate", str(cert)], capsys)
+                             "--require", "numeric", "--certificate", str(cert)], capsys)
     rep = json.loads(out)
     assert status == 0 and rep["exit_status"] == 0
     j = rep["joints"][0]
@@ -73,8 +82,7 @@ def test_good_run_json_and_certificate(tmp_path, capsys):
 def test_human_table_and_exit_1_for_refuted(tmp_path, capsys):
     text = "controller: dic\ndelta: 1.0\ngains:\n  k1: [37.3, 37.3]\n  k2: [16.2, 16.2]\n  k3: [28.2, 0.8]\n"
     path = _file(tmp_path, text)
-    status, out, _ = _run(["--gains", path, "--family", "gf5", "--no-largest-delta", "--require", "numeric"],
-                          capsys)
+    status, out, _ = _run(["--gains", path, "--family", "gf5", "--require", "numeric"], capsys)
     assert status == 1
     rows = [ln for ln in out.splitlines() if ln.strip().startswith(("1 ", "2 "))]
     assert len(rows) == 2 and "refuted" in rows[1]

@@ -338,7 +338,7 @@ def _cli_options_case(pairs, flags, certificate):
 
 @bounded(60)
 @given(pairs=st.lists(OPTION_PAIRS, max_size=3),
-       flags=st.lists(st.sampled_from(["--json", "--no-largest-delta", "--bogus", "-x"]), max_size=2),
+       flags=st.lists(st.sampled_from(["--json", "--bracket", "--bogus", "-x"]), max_size=2),
        certificate=st.one_of(st.none(), st.sampled_from(CERTIFICATE_PATHS)))
 def test_cli_options(pairs, flags, certificate):
     _cli_options_case(pairs, flags, certificate)
@@ -354,7 +354,7 @@ def _real_cli_case(doc):
     with tempfile.TemporaryDirectory() as d:
         Path(d, "g.yaml").write_text(doc, encoding="utf-8")
         status, err = _run(["--gains", str(Path(d, "g.yaml")), "--certificate", str(Path(d, "c.json")),
-                            "--proof-boxes", "1", "--proof-time", "5", "--no-largest-delta", "--family", "paper",
+                            "--proof-boxes", "1", "--proof-time", "5", "--family", "paper",
                             "--json"])
         _check_contract(status, err, Path(d), {"g.yaml"})
 

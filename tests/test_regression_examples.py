@@ -1,7 +1,7 @@
 """Regression over the shipped examples: verdicts, margins, certificates and CLI outputs.
 
 The fixtures in ``tests/fixtures/regression/`` hold the JSON reports, certificates and printed
-output of the main job on Table 1 (DIC and 3-STA, without the largest-Delta search), of
+output of the main job on Table 1 (DIC and 3-STA, without the Delta bracket), of
 ``check`` on those certificates, of ``bracket`` on DIC joints 3 and 4, of a 4 x 4 map and of the
 refusal of an unsupported controller.  Every comparison goes through
 ``fixture_compare.assert_matches``: verdicts, families, terms and printed structure exactly,
@@ -70,8 +70,8 @@ def _verify(controller, tmp_path, capsys, *extra):
 
 
 @pytest.mark.parametrize("controller", ["dic", "3sta"])
-def test_verify_without_largest_delta_unchanged(controller, tmp_path, capsys):
-    status, report, cert = _verify(controller, tmp_path, capsys, "--no-largest-delta")
+def test_verify_without_bracket_unchanged(controller, tmp_path, capsys):
+    status, report, cert = _verify(controller, tmp_path, capsys)
     name = NAMES[controller]
     assert_matches(report, load_json(f"{name}_nold.json"))
     assert_matches(cert, load_json(f"{name}_nold_cert.json"))
@@ -92,7 +92,7 @@ def test_bracket_unchanged(tmp_path, capsys):
 @pytest.mark.slow
 @pytest.mark.parametrize("controller", ["dic", "3sta"])
 def test_verify_text_unchanged(controller, capsys):
-    status, out = _run(["--controller", controller, "--gains", GAINS[controller], "--no-largest-delta"], capsys)
+    status, out = _run(["--controller", controller, "--gains", GAINS[controller]], capsys)
     assert_matches(normalise_text(out), load_text(f"{NAMES[controller]}_nold.txt"))
 
 

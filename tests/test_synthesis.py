@@ -30,8 +30,7 @@ def test_synthesised_gains_pass_check(synthesis_margin, tmp_path, capsys):
     assert main(["check", str(paths["certificate"])]) == 0
     assert "proven" in capsys.readouterr().out.lower()
     # the gains file is a valid gains file that `exo-verify` certifies at its own delta
-    assert main(["--controller", "dic", "--gains", str(paths["gains"]), "--family", "gf6",
-                 "--no-largest-delta", "--json"]) == 0
+    assert main(["--controller", "dic", "--gains", str(paths["gains"]), "--family", "gf6", "--json"]) == 0
 
 
 def test_synthesised_gains_follow_the_scaling_law(synthesis_margin):
@@ -56,7 +55,7 @@ def test_map_agrees_with_direct_verification(tmp_path, capsys):
         f = tmp_path / f"g{i}{j}.yaml"
         f.write_text(yaml.safe_dump({"controller": "dic", "delta": 2.0,
                                      "gains": {"k1": [k1], "k2": [k2], "k3": [4.0]}}))
-        code = main(["--controller", "dic", "--gains", str(f), "--family", "gf6", "--no-largest-delta", "--json"])
+        code = main(["--controller", "dic", "--gains", str(f), "--family", "gf6", "--json"])
         report = json.loads(capsys.readouterr().out)
         verdict = report["joints"][0]["verdict"]
         if rmap.verdicts[i][j] == "proven":

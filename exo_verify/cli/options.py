@@ -6,6 +6,7 @@ Defaults come from :mod:`exo_verify.defaults`; every validation failure is an
 
 from __future__ import annotations
 
+import argparse
 import math
 
 from ..defaults import (
@@ -56,6 +57,23 @@ def add_robot(parser) -> None:
 
 def add_progress(parser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress display on stderr")
+
+
+class _Removed(argparse.Action):
+    """A removed option: passing it is unusable input, one line saying what to use instead."""
+
+    def __init__(self, option_strings, dest, instead: str, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, help=argparse.SUPPRESS,
+                         **kwargs)
+        self.instead = instead
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        parser.error(f"{option_string}: this option was removed; {self.instead}")
+
+
+def add_removed(parser, flag: str, instead: str) -> None:
+    """``flag`` is no longer an option: passing it exits 2 with one line, ``instead`` (not in --help)."""
+    parser.add_argument(flag, action=_Removed, instead=instead)
 
 
 def check_family(family: str) -> None:

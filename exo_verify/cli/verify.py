@@ -37,8 +37,8 @@ def add_arguments(parser) -> None:
                         help="also bracket every joint's Delta: the largest Delta with an interval proof and the "
                              "smallest refuted Delta (a column of the table, 'bracket' in the JSON and the "
                              "certificate)")
-    parser.add_argument("--no-largest-delta", action="store_true",
-                        help="no bracket (the default; kept for scripts written before --bracket)")
+    options.add_removed(parser, "--no-largest-delta",
+                        "leave it out (no bracket is the default) and use --bracket to ask for one")
     options.add_proof_budget(parser)
 
 
@@ -109,7 +109,7 @@ def run(args) -> int:
     say = stage_printer("exo-verify", timed=True)
     say(f"{gs.n_joints} joint(s), controller {gs.controller}, family {args.family}, Delta from {deltas.basis}")
     report = verify_gains(gs, deltas.values, family=args.family, bisect=False,
-                          bracket=args.bracket and not args.no_largest_delta, progress=say,
+                          bracket=args.bracket, progress=say,
                           workers=default_workers(),
                           budget=budget, delta_basis=deltas.basis)
     status = report.exit_status(args.require)
