@@ -21,7 +21,7 @@ from . import options
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--controller", choices=("dic", "3sta"), help="controller of the gains file")
+    options.add_controller(parser, lyapunov=True)
     parser.add_argument("--gains", required=True, help="gains file (YAML)")
     parser.add_argument("--joints", metavar="LIST", help="joints to bracket, e.g. 1,3 (default: all)")
     options.add_delta(parser)
@@ -94,7 +94,7 @@ def run(args) -> int:
 
         check_output_file(args.certificate, "--certificate")
     gs = load_gains(args.gains, args.controller)
-    if gs.controller not in ("dic", "3sta"):
+    if gs.controller not in options.controllers(lyapunov=True):
         raise InputError(f"{gs.source}: no Lyapunov analysis for {gs.controller} (brackets exist for dic and 3sta)")
     joints = parse_joints(args.joints, gs.n_joints)
     deltas = _deltas(args, gs)

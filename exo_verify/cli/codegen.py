@@ -11,23 +11,23 @@ given, it must agree with the file.  Every file is written, or none.
 
 from __future__ import annotations
 
+from . import options
+
 CONTROLLER_ONLY = ("compensation", "torque_limit", "sample_period", "controller_name")
 
 
 def add_arguments(parser):
     parser.add_argument("--out", required=True, metavar="DIR", help="directory for the C source, header and main.c")
-    parser.add_argument("--robot", metavar="FILE",
-                        help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
+    options.add_robot(parser)
     parser.add_argument("--name", default="exo_model", help="base name of the model's C files (default exo_model)")
-    parser.add_argument("--controller", choices=["3sta", "dic", "ntsmc"],
-                        help="also write the controller step (needs --gains; must agree with the gains file)")
+    options.add_controller(parser, meaning="also write the controller step (needs --gains; must agree with the "
+                                           "gains file)")
     parser.add_argument("--gains", metavar="FILE",
                         help="gains file of the controller step (fixed in the generated code)")
     parser.add_argument("--controller-name", default=None,
                         help="base name of the controller's C files and function (default exo_controller)")
-    parser.add_argument("--compensation", action="store_true",
-                        help="3-STA/DIC: torque M_nom u + C_nom dq + G_nom instead of M_nom u (eq. 7), as simulate")
-    parser.add_argument("--torque-limit", type=float, metavar="NM", help="saturation |tau| <= NM (default none)")
+    options.add_compensation(parser)
+    options.add_torque_limit(parser)
     parser.add_argument("--sample-period", type=float, metavar="S",
                         help="sample period h of the integral update L += h dL/dt (default 0.001 s, the simulator's)")
 
@@ -60,10 +60,10 @@ def run(args) -> int:
 
     if not args.name.isidentifier():
         raise InputError(f"--name {args.name!r}: must be a C identifier")
-    options = _controller_options(args)
+    step = _controller_options(args)
     check_output_dir(args.out, "--out")
     gainset = None
-    if options is not None:
+    if step is not None:
         from ..gains import load_gains
 
         gainset = load_gains(args.gains, args.controller)
@@ -76,14 +76,14 @@ def run(args) -> int:
         from ..simulate.experiments import check_joint_count
 
         check_joint_count(gainset, model)
-        result = write_firmware_c(model, gainset, args.out, options, args.name)
+        result = write_firmware_c(model, gainset, args.out, step, args.name)
         builds = result["build"]
     for path in result["files"].values():
         print(f"wrote {path}")
     print("functions: M(q), C(q,dq), G(q), inverse_dynamics(q,dq,ddq), forward_dynamics(q,dq,tau)"
           f" for {model.robot.name} ({model.n} joints, nominal parameters)")
     if gainset is not None:
-        print(f"controller: {options.name}(q, dq, q_d, dq_d, ddq_d, L, tau, L_next), the {gainset.controller} "
-              f"step of the simulator with the gains of {gainset.source}, h = {options.h:g} s")
+        print(f"controller: {step.name}(q, dq, q_d, dq_d, ddq_d, L, tau, L_next), the {gainset.controller} "
+              f"step of the simulator with the gains of {gainset.source}, h = {step.h:g} s")
     print("compile the example" + ("s" if len(builds) > 1 else "") + " with:\n" + "\n".join(f"  {b}" for b in builds))
     return 0

@@ -5,10 +5,11 @@ from __future__ import annotations
 import json
 import time
 
+from . import options
+
 
 def add_arguments(parser):
-    parser.add_argument("--robot", metavar="FILE",
-                        help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
+    options.add_robot(parser)
     parser.add_argument("--latex", action="store_true", help="print the entries of M, C and G in LaTeX")
     parser.add_argument("--digits", type=int, default=4,
                         help="significant digits of coefficients in --latex (default 4)")

@@ -50,6 +50,63 @@ def add_proof_budget(parser) -> None:
                              "says so, and may differ between machines")
 
 
+def controllers(lyapunov: bool = False) -> tuple:
+    """The controllers ``--controller`` names: every control law (:data:`exo_verify.controllers.LAWS`), or
+    with ``lyapunov`` those with a Lyapunov analysis (:data:`exo_verify.lyapunov.closed_loop.CONTROLLERS`)."""
+    from ..controllers import LAWS
+    from ..lyapunov.closed_loop import CONTROLLERS
+
+    return CONTROLLERS if lyapunov else tuple(LAWS)
+
+
+#: what ``--controller`` means where it names the controller of a gains file
+OF_THE_GAINS_FILE = "controller of the gains file (must agree with the file)"
+
+
+def add_controller(parser, lyapunov: bool = False, required: bool = False, also: tuple = (),
+                   meaning: str = OF_THE_GAINS_FILE, checked_at_parse: bool = True) -> None:
+    """``--controller``: one of :func:`controllers` (``lyapunov``: dic or 3sta) or of ``also``.
+
+    ``checked_at_parse=False``: argparse takes any name and the command refuses the others itself,
+    with its own message (the choices are only named in the help)."""
+    names = (*controllers(lyapunov), *also)
+    if checked_at_parse:
+        parser.add_argument("--controller", required=required, choices=names, help=meaning)
+    else:
+        parser.add_argument("--controller", required=required, help=f"{meaning}: {' or '.join(names)}")
+
+
+def _only_with(option: str) -> str:
+    return f"with {option}: " if option else ""
+
+
+def add_scenario(parser, only_with: str = "", checked_at_parse: bool = True) -> None:
+    """``--scenario``: one of :data:`exo_verify.simulate.scenarios.SCENARIOS` (``only_with``: the option
+    it needs; ``checked_at_parse=False``: the command refuses an unknown name itself)."""
+    from ..simulate.scenarios import SCENARIOS
+
+    named = "" if checked_at_parse else f": {', '.join(SCENARIOS)}"   # argparse lists its choices itself
+    parser.add_argument("--scenario", default="tracking", choices=SCENARIOS if checked_at_parse else None,
+                        help=f"{_only_with(only_with)}desired trajectory{named} "
+                             f"(default tracking: section 4.1, eq. 30)")
+
+
+def add_compensation(parser, only_with: str = "") -> None:
+    parser.add_argument("--compensation", action="store_true",
+                        help=_only_with(only_with) + "3-STA/DIC: torque M_nom u + C_nom dq + G_nom instead of "
+                                                     "M_nom u (eq. 7; default off)")
+
+
+def add_no_disturbance(parser, only_with: str = "") -> None:
+    parser.add_argument("--no-disturbance", action="store_true",
+                        help=_only_with(only_with) + "switch off the disturbance of eq. 31")
+
+
+def add_torque_limit(parser) -> None:
+    parser.add_argument("--torque-limit", type=float, metavar="NM",
+                        help="actuator saturation |tau| <= NM (default none)")
+
+
 def add_robot(parser) -> None:
     parser.add_argument("--robot", metavar="FILE",
                         help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
@@ -113,7 +170,7 @@ def check_synthesis_options(args) -> None:
     from ..simulate.loop import n_steps_for
     from ..synthesis.gain_search import OBJECTIVES
 
-    if args.controller not in ("dic", "3sta"):
+    if args.controller not in controllers(lyapunov=True):
         raise InputError(f"--controller {args.controller}: gain synthesis needs a Lyapunov analysis (dic or 3sta)")
     check_family(args.family)
     check_require(args.require)

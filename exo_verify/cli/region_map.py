@@ -13,7 +13,8 @@ from . import options
 
 
 def add_arguments(parser):
-    parser.add_argument("--controller", required=True, help="dic or 3sta")
+    options.add_controller(parser, lyapunov=True, required=True, meaning="controller of the map",
+                           checked_at_parse=False)
     parser.add_argument("--delta", type=float, default=1.0, help="bound on |d f/dt|, rad/s^3 (default 1)")
     parser.add_argument("--k3", type=float, required=True, help="the fixed k3 of the map (must exceed Delta)")
     parser.add_argument("--family", default="paper,gf4,gf6",
@@ -57,7 +58,7 @@ def run(args) -> int:
     from ..progress import ProgressBar
     from ..synthesis.region_map import plot_map, region_map
 
-    if args.controller not in ("dic", "3sta"):
+    if args.controller not in options.controllers(lyapunov=True):
         raise InputError(f"--controller {args.controller}: maps need a Lyapunov analysis (dic or 3sta)")
     for name in ("delta", "k3"):
         v = getattr(args, name)

@@ -11,7 +11,8 @@ from . import options
 
 
 def add_arguments(parser):
-    parser.add_argument("--controller", required=True, help="dic or 3sta")
+    options.add_controller(parser, lyapunov=True, required=True, meaning="controller of the gains to synthesise",
+                           checked_at_parse=False)
     options.add_delta(parser, default="auto")
     parser.add_argument("--out", required=True, metavar="DIR", help="directory for report.md, figures, gains")
     options.add_synthesis_options(parser)

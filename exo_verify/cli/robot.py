@@ -20,13 +20,12 @@ LADDER = (0.0, 0.1, 1.0)
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--controller", choices=("dic", "3sta"), help="controller of the gains file")
+    options.add_controller(parser, lyapunov=True)
     parser.add_argument("--gains", required=True, help="gains file (YAML)")
     options.add_robot(parser)
-    parser.add_argument("--scenario", default="tracking", help="desired trajectory: tracking (default), "
-                                                             "shoulder-rotation or reaching")
-    parser.add_argument("--compensation", action="store_true", help="torque M_nom u + C_nom dq + G_nom")
-    parser.add_argument("--no-disturbance", action="store_true", help="switch off the disturbance of eq. 31")
+    options.add_scenario(parser, checked_at_parse=False)   # get_scenario's message names the unknown one
+    options.add_compensation(parser)
+    options.add_no_disturbance(parser)
     parser.add_argument("--uncertainty-scale", type=float, default=None, metavar="S",
                         help="one rung: the robot file's uncertainty block times S (default: the ladder 0, 0.1, 1)")
     parser.add_argument("--initial-errors", type=float, nargs=2, metavar=("E1", "E2"), default=None,
@@ -81,7 +80,7 @@ def run(args) -> int:
     model = build_model(args.robot)
     scenario = get_scenario(args.scenario, model.n)
     rungs = _validate(args, model)
-    if gs.controller not in ("dic", "3sta"):
+    if gs.controller not in options.controllers(lyapunov=True):
         from ..errors import InputError
 
         raise InputError(f"{gs.source}: the robot-level verdict needs 3-STA or DIC gains")

@@ -19,19 +19,17 @@ from . import options
 
 
 def add_arguments(parser):
-    parser.add_argument("--controller", required=True, help="dic or 3sta")
+    options.add_controller(parser, lyapunov=True, required=True, meaning="controller of the gains to synthesise",
+                           checked_at_parse=False)
     options.add_delta(parser)
     parser.add_argument("--robot-level", action="store_true",
                         help="gains proven at robot level (docs/robot_level.md): smallest peak torque among the "
                              "proven candidates; the robot certificate is written beside the gains")
     parser.add_argument("--uncertainty-scale", type=float, default=1.0, metavar="S",
                         help="with --robot-level: the robot file's uncertainty block times S (default 1)")
-    parser.add_argument("--scenario", default="tracking",
-                        help="with --robot-level: desired trajectory (default tracking)")
-    parser.add_argument("--compensation", action="store_true",
-                        help="with --robot-level: torque M_nom u + C_nom dq + G_nom")
-    parser.add_argument("--no-disturbance", action="store_true",
-                        help="with --robot-level: switch off the disturbance of eq. 31")
+    options.add_scenario(parser, "--robot-level", checked_at_parse=False)   # unused without --robot-level
+    options.add_compensation(parser, "--robot-level")
+    options.add_no_disturbance(parser, "--robot-level")
     parser.add_argument("--joints", help="comma list of 1-based joints to synthesise (default all)")
     parser.add_argument("--out", metavar="FILE", help="write the gains file here (certificate beside it)")
     parser.add_argument("--json", action="store_true", help="machine-readable summary on stdout")

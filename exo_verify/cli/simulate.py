@@ -25,16 +25,14 @@ from . import options
 
 
 def add_arguments(parser):
-    parser.add_argument("--controller", required=True, choices=["3sta", "dic", "ntsmc", "all"],
-                        help="controller to simulate, or all three side by side")
+    options.add_controller(parser, required=True, also=("all",),
+                           meaning="controller to simulate, or all three side by side")
     parser.add_argument("--gains", metavar="FILE", action="append",
                         help="gains file (repeatable with --controller all; default there: the paper's Tables 1 and 2)")
-    parser.add_argument("--scenario", default="tracking", choices=["tracking", "shoulder-rotation", "reaching"],
-                        help="experiment (default tracking: section 4.1, eq. 30)")
+    options.add_scenario(parser)
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="simulated time in s (default 10: more than twice the paper's slowest settling time)")
-    parser.add_argument("--robot", metavar="FILE",
-                        help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
+    options.add_robot(parser)
     parser.add_argument("--plot", metavar="DIR",
                         help="write PNG figures like the paper's Figs. 2-6 into DIR, named after the scenario "
                              "(<scenario>_q.png, _errors.png, _torques.png; <scenario>.png for the exercises)")
@@ -47,11 +45,9 @@ def add_arguments(parser):
                         help="plant integrator between samples (default rk4, compiled; cvodes/idas: reference)")
     parser.add_argument("--substeps", type=int, default=None,
                         help="RK4 steps per sample (default 1; 4 with --accuracy)")
-    parser.add_argument("--compensation", action="store_true",
-                        help="3-STA/DIC: add the nominal C dq + G to tau = M_nom u (default off, eq. 7)")
-    parser.add_argument("--no-disturbance", action="store_true", help="switch off the disturbance of eq. 31")
-    parser.add_argument("--torque-limit", type=float, metavar="NM",
-                        help="actuator saturation |tau| <= NM (default none)")
+    options.add_compensation(parser)
+    options.add_no_disturbance(parser)
+    options.add_torque_limit(parser)
     parser.add_argument("--quantisation", type=float, default=0.0, metavar="RAD",
                         help="encoder step in rad (default 0: exact positions)")
     parser.add_argument("--noise", type=float, nargs=2, default=(0.0, 0.0), metavar=("SQ", "SDQ"),
@@ -67,7 +63,7 @@ def add_arguments(parser):
                              "exponents in h (theory: h^3, h^2); default duration 4 periods of the scenario")
     parser.add_argument("--sample-periods", type=float, nargs="+", metavar="S", default=None,
                         help="with --accuracy: the sample periods in s (default 0.001 0.0005 0.00025)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    options.add_progress(parser)
     options.add_dask(parser, "the Monte Carlo plants (with --monte-carlo)")
 
 

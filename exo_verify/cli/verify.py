@@ -23,8 +23,7 @@ PROOF_NOTE = "interval proof available"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--controller", choices=("dic", "3sta", "ntsmc"),
-                        help="controller of the gains file (must agree with the file)")
+    options.add_controller(parser)
     parser.add_argument("--gains", required=True, help="gains file (YAML)")
     options.add_delta(parser)
     options.add_family(parser)
