@@ -25,6 +25,8 @@ from typing import Iterable, Optional
 
 import casadi as ca
 
+from .files import replacing
+
 _CG_OPTS = {"with_header": True, "casadi_real": "double", "casadi_int": "long long int"}
 
 _SIGNATURE = re.compile(r"^((?:static |CASADI_SYMBOL_EXPORT )?\w+ \w+\(([^)]*)\)) \{$", re.M)
@@ -69,13 +71,11 @@ def cache_dir() -> Path:
 def compile_shared(c_file: Path, lib: Path, flags) -> None:
     """``gcc {flags} -fPIC -shared c_file -o lib -lm``, written atomically (RuntimeError with gcc's
     message on failure)."""
-    lib = Path(lib)
-    tmp_lib = lib.with_name(f".{lib.name}.{os.getpid()}.tmp")
-    cmd = ["gcc", *flags, "-fPIC", "-shared", str(c_file), "-o", str(tmp_lib), "-lm"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"gcc failed on {c_file}: {proc.stderr.strip()[:2000]}")
-    tmp_lib.replace(lib)  # atomic: concurrent builders never see a half-written library
+    with replacing(lib) as tmp_lib:   # atomic: concurrent builders never see a half-written library
+        cmd = ["gcc", *flags, "-fPIC", "-shared", str(c_file), "-o", str(tmp_lib), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError(f"gcc failed on {c_file}: {proc.stderr.strip()[:2000]}")
 
 
 def compile_library(functions, name: str = "exo_functions", cache: Optional[Path] = None,

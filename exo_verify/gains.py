@@ -19,7 +19,6 @@ one value (next to longer lists it is refused as a likely typo).  ``delta`` is t
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Optional
 
 import numpy as np
@@ -27,6 +26,7 @@ import yaml
 
 from .controllers import LAWS
 from .errors import InputError
+from .files import atomic_write
 from .validation import number, read_yaml, unknown_keys
 
 ALLOWED_TOP = ("controller", "delta", "gains")
@@ -180,8 +180,5 @@ def load_gains(path, controller: Optional[str] = None) -> GainSet:
 
 def save_gains(gs: GainSet, path, header: Optional[str] = None) -> None:
     """Write a gains file (atomically: a temporary file renamed into place); ``header`` becomes comments."""
-    p = Path(path)
-    tmp = p.with_suffix(p.suffix + ".tmp")
     lines = "".join(f"# {line}\n" for line in (header or "").splitlines())
-    tmp.write_text(lines + yaml.safe_dump(gs.to_yaml_dict(), sort_keys=False))
-    tmp.replace(p)
+    atomic_write(path, lines + yaml.safe_dump(gs.to_yaml_dict(), sort_keys=False))

@@ -49,10 +49,12 @@ def _range(text, default, name):
 
 
 def run(args) -> int:
+    from contextlib import nullcontext
     from pathlib import Path
 
     from ..defaults import FAMILY_ORDER
     from ..errors import InputError
+    from ..files import replacing
     from ..lyapunov import check_delta
     from ..lyapunov.scaling import EXPONENTS
     from ..progress import ProgressBar
@@ -92,17 +94,11 @@ def run(args) -> int:
         rmap = region_map(args.controller, args.delta, args.k3, k1r, k2r, args.n, args.n, families,
                           use_proof=not args.no_proof, refute=args.refute, executor=pool and pool.executor,
                           progress=bar, blocks=not args.no_blocks)
-    tmp_json = Path(args.json + ".tmp") if args.json else None
-    if tmp_json is not None:
-        tmp_json.write_text(json.dumps(rmap.to_json(), indent=1))
-    try:
-        plot_map(rmap, out)
-    except BaseException:
+    # the JSON grid is moved into place only once the figure is written too
+    with replacing(args.json) if args.json else nullcontext() as tmp_json:
         if tmp_json is not None:
-            tmp_json.unlink(missing_ok=True)
-        raise
-    if tmp_json is not None:
-        tmp_json.replace(args.json)
+            tmp_json.write_text(json.dumps(rmap.to_json(), indent=1))
+        plot_map(rmap, out)
     counts = ", ".join(f"{k}: {v}" for k, v in sorted(rmap.counts().items()))
     print(f"{args.n}x{args.n} map of {args.controller} at k3 = {args.k3:g}, Delta = {args.delta:g} "
           f"({rmap.seconds:.1f} s): {counts}")

@@ -29,12 +29,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
-import tempfile
 from fractions import Fraction
 
 from ..errors import InputError
+from ..files import atomic_write
 from ..validation import json_unique_keys
 from .proof import ProofResult
 from .terms import COORDINATES, Term
@@ -128,17 +127,7 @@ def write_certificate(path, entries, brackets=None) -> None:
     coefficients, proof, evidence) and optional ``brackets`` to ``path`` as JSON, atomically
     (temp file, then rename)."""
     text = json.dumps(certificate_json(entries, brackets), indent=1, allow_nan=False) + "\n"
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".cert-", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)  # certificates are meant to be checked by anyone
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    atomic_write(path, text, mode=0o644)  # certificates are meant to be checked by anyone
 
 
 # ------------------------------------------------------------------------------------------

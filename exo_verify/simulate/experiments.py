@@ -26,6 +26,7 @@ from typing import Optional
 import numpy as np
 
 from ..errors import InputError
+from ..files import replacing
 from ..progress import ProgressBar
 from . import metrics as mt
 from .loop import LoopOptions, Rollout, n_steps_for, simulate
@@ -307,7 +308,6 @@ def write_csv(results: list, path) -> None:
     applied from that sample on, empty at the last sample).
     """
     import csv
-    import os
     from pathlib import Path
 
     p = Path(path)
@@ -326,10 +326,8 @@ def write_csv(results: list, path) -> None:
             header += [f"{c}_{name}{j + 1}" for j in range(n)]
             cols += [arr[:, j] for j in range(n)]
     data = np.column_stack(cols)
-    tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
-    with open(tmp, "w", newline="") as fh:
+    with replacing(p) as tmp, open(tmp, "x", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(header)
         for row in data:
             w.writerow(["" if np.isnan(x) else repr(float(x)) for x in row])
-    tmp.replace(p)

@@ -14,7 +14,6 @@ Every file is written to a temporary name and renamed into place.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import matplotlib
@@ -23,6 +22,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..files import replacing  # noqa: E402
 from .experiments import CONTROLLER_LABEL  # noqa: E402
 from .scenarios import get_scenario  # noqa: E402
 
@@ -35,10 +35,9 @@ def _label(j: int) -> str:
 
 
 def _save(fig, path: Path) -> None:
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.png")
-    fig.savefig(tmp, dpi=110)
+    with replacing(path, suffix=".png") as tmp:   # the format follows the suffix
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
-    tmp.replace(path)
 
 
 def _per_joint(results, what: str, path: Path, ylabel: str) -> None:

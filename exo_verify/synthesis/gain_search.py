@@ -36,6 +36,7 @@ from typing import Callable, List, Optional, Sequence
 import numpy as np
 
 from ..errors import InputError
+from ..files import replacing
 from ..lyapunov import scaling
 from ..parallel import JobQueue
 from .certify_jobs import LazyCertifier, certify_all, certify_job, level_ok  # noqa: F401 (public here too)
@@ -316,7 +317,6 @@ def write_outputs(result: SynthesisResult, out_path) -> dict:
 
     Both are written atomically; returns their paths.
     """
-    import os
     from pathlib import Path
 
     from ..gains import save_gains
@@ -333,16 +333,11 @@ def write_outputs(result: SynthesisResult, out_path) -> dict:
     header = (f"synthesised by exo-verify search ({result.controller}, objective {result.objective}); "
               f"entries are robot joints {', '.join(map(str, result.joints))}\n"
               f"certificate: {cert.name} (check with: exo-verify check {cert.name})")
-    tmp_cert, tmp_gains = cert.with_name(f".{cert.name}.tmp"), out.with_name(f".{out.name}.tmp")
-    try:
+    # both written to temporary files first; only when both are complete is the pair moved into
+    # place (the certificate first: the inner block's move runs first), and any failure removes both
+    with replacing(out) as tmp_gains, replacing(cert) as tmp_cert:
         write_certificate(tmp_cert, entries)
         save_gains(result.gainset(), tmp_gains, header)
-    except BaseException:
-        for t in (tmp_cert, tmp_gains):
-            t.unlink(missing_ok=True)
-        raise
-    os.replace(tmp_cert, cert)   # both complete: move the pair into place
-    os.replace(tmp_gains, out)
     return {"gains": out, "certificate": cert}
 
 

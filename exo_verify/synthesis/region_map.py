@@ -22,6 +22,7 @@ from typing import List, Optional, Sequence
 
 import numpy as np
 
+from ..files import replacing
 from ..lyapunov import scaling
 from ..parallel import run_jobs
 from .point_verdict import (  # noqa: F401 (public here too)
@@ -167,9 +168,6 @@ def plot_map(rmap: RegionMap, path) -> None:
                for k in keys if k in present]
     ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
     fig.tight_layout()
-    tmp = f"{path}.tmp.png"
-    fig.savefig(tmp, dpi=120)
+    with replacing(path, suffix=".png") as tmp:   # the format follows the suffix
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
-    import os
-
-    os.replace(tmp, path)

@@ -17,6 +17,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..errors import InputError
+from ..files import atomic_write
 
 
 @dataclass
@@ -130,7 +131,5 @@ def write_markdown(rep: Report, out_dir) -> Path:
           "scenario, not a proven bound on the perturbation."]
     L += [f"Robot note: {note}" for note in rep.robot_notes]
     path = out / "report.md"
-    tmp = out / ".report.md.tmp"
-    tmp.write_text("\n".join(L) + "\n")
-    tmp.replace(path)
+    atomic_write(path, "\n".join(L) + "\n")
     return path
