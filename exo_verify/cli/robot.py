@@ -14,21 +14,20 @@ from __future__ import annotations
 import json
 import math
 
+from ..lyapunov.robot.velocity_terms import VELOCITY_TERMS
 from . import options
 
 LADDER = (0.0, 0.1, 1.0)
-VELOCITY_TERMS = ("delta", "e2")
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--controller", choices=("dic", "3sta"), help="controller of the gains file")
+    options.add_controller(parser, lyapunov=True)
     parser.add_argument("--gains", required=True, help="gains file (YAML)")
     options.add_robot(parser)
-    parser.add_argument("--scenario", default="tracking", help="desired trajectory: tracking (default), "
-                                                             "shoulder-rotation or reaching")
-    parser.add_argument("--compensation", action="store_true", help="torque M_nom u + C_nom dq + G_nom")
-    parser.add_argument("--no-disturbance", action="store_true", help="switch off the disturbance of eq. 31")
-    parser.add_argument("--velocity-terms", choices=VELOCITY_TERMS, default="delta",
+    options.add_scenario(parser, checked_at_parse=False)   # get_scenario's message names the unknown one
+    options.add_compensation(parser)
+    options.add_no_disturbance(parser)
+    parser.add_argument("--velocity-terms", choices=VELOCITY_TERMS, default=VELOCITY_TERMS[0],
                         help="where the velocity-dependent terms of the plant go: delta (default; differentiated "
                              "into the perturbation of the e3 equation) or e2 (kept in the e2 equation, bounded by "
                              "their coefficient); docs/robot_level.md, section 9")
@@ -86,7 +85,7 @@ def run(args) -> int:
     model = build_model(args.robot)
     scenario = get_scenario(args.scenario, model.n)
     rungs = _validate(args, model)
-    if gs.controller not in ("dic", "3sta"):
+    if gs.controller not in options.controllers(lyapunov=True):
         from ..errors import InputError
 
         raise InputError(f"{gs.source}: the robot-level verdict needs 3-STA or DIC gains")

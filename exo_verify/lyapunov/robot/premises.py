@@ -26,6 +26,7 @@ from pathlib import Path
 from ...errors import InputError
 from ...simulate.scenarios import SCENARIOS, get_scenario
 from .joint_certificates import FAMILIES_AUTO
+from .velocity_terms import VELOCITY_TERMS  # ``velocity_terms``: optional, a file without it used delta
 
 #: what the region of attraction assumes of the integral state L(0) (docs/robot_level.md, section 5)
 INITIAL_STATE_RULE = ("|e3_j(0)| <= region.e3_max[j] for every joint j, where e3(0) = B L(0) + a - ddq_d(0) at "
@@ -37,8 +38,6 @@ INITIAL_STATE_RULE_E2 = ("|e3_j(0)| <= region.e3_max[j] for every joint j, where
                          "t = 0 with B = M^-1 M_nom and a = M^-1 (c h_nom - h - F) of the true plant taken at the "
                          "desired velocity dq_d(0) (c = 1 with compensation, F of eq. 31 when the disturbance is "
                          "on); on the exact model L(0) = B^-1 (ddq_d(0) - a) gives e3(0) = 0")
-#: where the velocity terms go (``velocity_terms``; optional, files without it were written with "delta")
-VELOCITY_TERMS = ("delta", "e2")
 #: premise fields of the robot block (every one required)
 PREMISES = ("robot_file", "robot_name", "robot_sha256", "scenario", "disturbance", "compensation",
             "uncertainty_scale", "initial_integral_state", "families")

@@ -31,6 +31,8 @@ from __future__ import annotations
 from fractions import Fraction
 from typing import Sequence
 
+#: where the velocity terms of the plant go: differentiated into delta (the first, the default) or kept in e2
+VELOCITY_TERMS = ("delta", "e2")
 #: the largest share r_j of a joint's decrease the velocity terms may take (the rate keeps 1 - r_j)
 SHARE_MAX = Fraction(1, 2)
 
