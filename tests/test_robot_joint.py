@@ -128,3 +128,29 @@ def test_kappa_lower_is_checked_exactly():
         k = kappa_lower(phi, vmax, m)
         assert 0 < k and F(k) ** m * F(vmax) ** (m - 1) <= F(phi) ** m
         assert k == pytest.approx(phi / vmax ** ((m - 1) / m), rel=1e-12)
+
+
+def test_a_rate_target_raises_the_proven_rate_and_no_point_refutes_it():
+    """The proof at a rate target shows Phi <= -kappa V^((m-1)/m) with kappa at least the target; at
+    random points of the section a rigorous lower bound of Phi never exceeds -kappa V^((m-1)/m) (with V
+    bounded above): such a point would refute the proven rate."""
+    from exo_verify.lyapunov.proof.branch_and_bound import is_even, section
+    from exo_verify.lyapunov.robot.joint_proof import face_grid
+
+    e = _entries("dic_cert.json")[0]
+    plain = prove_joint(e["controller"], e["gains"], e["terms"], e["coefficients"], (1, 1), e["delta"])
+    aimed = prove_joint(e["controller"], e["gains"], e["terms"], e["coefficients"], (1, 1), e["delta"],
+                        rate_target="auto")
+    assert plain.proven and aimed.proven and plain.rate_target == 0
+    assert aimed.rate_target > 0 and aimed.kappa >= aimed.rate_target and aimed.kappa > 10 * plain.kappa
+    assert len(aimed.velocity_ratios) == 3 and all(0 < r < np.inf for r in aimed.velocity_ratios)
+    jp = derive_joint(e["controller"], e["gains"], e["terms"], e["coefficients"], [F(1)])
+    ev = JointEvaluator(jp, e["delta"], 0, 0)
+    lo, hi, sg = face_grid(is_even(e["terms"], e["coefficients"]), section(float(e["delta"])), 24)
+    rng = np.random.default_rng(5)
+    x = lo + rng.uniform(0, 1, lo.shape) * (hi - lo)
+    v_up, phi_lo = ev.point_values(x, sg)
+    m = int(jp.degree)
+    assert np.all(phi_lo <= -aimed.kappa * v_up ** ((m - 1) / m) * (1 - 1e-9))
+    # and the sampled rate is within the ladder of shares of the proven one (0.05 x the sampled rate or more)
+    assert np.min(-phi_lo / v_up ** ((m - 1) / m)) < 25 * aimed.kappa

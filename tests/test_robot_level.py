@@ -37,7 +37,8 @@ def _proven_with_certificate(two_joint, capsys, scale: str, name: str):
 @pytest.mark.slow
 def test_exact_model_is_proven_with_region_and_settling_time(two_joint, capsys):
     rep, cert = _proven_with_certificate(two_joint, capsys, "0", "cert0.json")
-    assert rep["settling_time_bound"] > 0 and np.isfinite(rep["settling_time_bound"])
+    # the joint proofs at their rate target (docs/robot_level.md, section 3) give a bound in seconds, not hours
+    assert 0 < rep["settling_time_bound"] < 1.0
     for key in ("e1_max", "e2_max", "e3_max"):
         assert len(rep["region"][key]) == 2 and all(v > 0 for v in rep["region"][key])
     for j in rep["joints"]:
@@ -176,6 +177,28 @@ def test_gains_far_above_the_bound_get_the_gain_limited_capacity(two_joint):
         assert j.delta_bound <= j.delta_cap and j.delta_cap > 10 * j.delta_rest
     small = search_robot_gains(model, "dic", sc, 0.0, True, grid=[(8.0, 8.0, 2.0)], disturbance=False)
     assert all(a > b for a, b in zip(rep.initial_box["e1_max"], small.report.initial_box["e1_max"]))
+
+
+@pytest.mark.slow
+def test_velocity_terms_in_e2_are_proven_recorded_and_checked(two_joint, capsys):
+    """--velocity-terms e2 (docs/robot_level.md, section 9): proven with the shares it used, recorded as a
+    premise with its own rule for L(0), re-derived by check; the premise changed alone is refused."""
+    robot, gains, d = two_joint
+    cert = d / "cert_e2.json"
+    status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", "0", "--json",
+                             "--certificate", cert, "--no-witness", "--velocity-terms", "e2"], capsys)
+    rep = json.loads(out)
+    assert status == 0 and rep["verdict"] == "proven" and rep["velocity_terms"] == "e2", rep["reason"]
+    assert len(rep["velocity_shares"]) == 2 and all(0 < r <= 0.5 for r in rep["velocity_shares"])
+    status, out, err = _run(["check", cert], capsys)
+    assert status == 0 and "premise velocity terms: kept in the e2 equation" in out
+    assert "desired velocity dq_d(0)" in out and "0 rejected" in out
+    obj = json.loads(cert.read_text())
+    obj["robot"]["velocity_terms"] = "delta"
+    changed = d / "cert_e2_changed.json"
+    changed.write_text(json.dumps(obj))
+    status, out, err = _run(["check", changed], capsys)
+    assert status == 2 and "robot.initial_integral_state" in err and len(err.strip().splitlines()) == 1
 
 
 @pytest.mark.slow

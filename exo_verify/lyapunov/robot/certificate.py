@@ -21,14 +21,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
 
 from ...errors import InputError
+from ...files import atomic_write
 from ...validation import json_unique_keys
 from ..certificate import fraction_str, parse_rational
 from ..terms import COORDINATES, Term
@@ -71,17 +70,7 @@ def robot_certificate_json(rep, gainset, model, scenario) -> dict:
 def write_robot_certificate(path, rep, gainset, model, scenario) -> None:
     """Write the robot certificate atomically (temporary file, then rename)."""
     text = json.dumps(robot_certificate_json(rep, gainset, model, scenario), indent=1, allow_nan=False) + "\n"
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".cert-", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    atomic_write(path, text, mode=0o644)
 
 
 def _joint_entry(obj, i: int) -> dict:
