@@ -12,6 +12,11 @@ FAMILY_ORDER = ("paper", "gf4", "gf5", "gf6", "gf7", "gf8")
 #: Families selectable by name but not tried by auto (none today: gf7 and gf8 prove DIC Table 1
 #: joints 1, 2, 5, which no family up to gf6 certifies).
 FAMILIES_EXTRA = ()
+#: Families of the robot-level joint certificates tried by ``exo-verify robot --family auto``, in order:
+#: gf6 first (the cheapest that usually proves), then the smaller ones, then gf7 and gf8 (larger LPs and
+#: proofs, tried only when the others fail); and the families ``--family`` accepts.
+ROBOT_FAMILY_ORDER = ("gf6", "gf5", "gf4", "gf7", "gf8")
+ROBOT_FAMILIES = ("auto", "gf4", "gf5", "gf6", "gf7", "gf8")
 #: Delta (rad/s^3) outside this range: the exact coefficients of V(e / Delta) leave double precision.
 DELTA_RANGE = (1e-4, 1e5)
 #: Gains normalised to Delta = 1 outside this range are beyond the LP's and the simulation's numerics.

@@ -203,10 +203,15 @@ def test_premises_are_validated_field_by_field():
             "initial_integral_state": INITIAL_STATE_RULE,
             "families": {"option": "gf5", "candidates": ["gf5"], "used": "gf5"}}
     assert read_premises(good, [])["families"]["used"] == "gf5"
+    assert read_premises(good, [])["velocity_terms"] == "delta"         # absent: the only formulation there was
+    for candidates in (["gf6", "gf5", "gf4", "gf7", "gf8"], ["gf6", "gf5", "gf4"]):   # auto now, and before gf7/gf8
+        fam = {"option": "auto", "candidates": candidates, "used": "gf5"}
+        assert read_premises(dict(good, families=fam), [])["families"]["candidates"] == candidates
     bad = [("disturbance", "yes", "robot.disturbance"), ("compensation", 1, "robot.compensation"),
            ("uncertainty_scale", 2.0, "robot.uncertainty_scale"), ("scenario", "marathon", "robot.scenario"),
            ("robot_sha256", "xyz", "robot.robot_sha256"), ("families", {"option": "auto", "candidates": ["gf5"],
-                                                                        "used": "gf5"}, "robot.families.candidates")]
+                                                                        "used": "gf5"}, "robot.families.candidates"),
+           ("velocity_terms", "e3", "robot.velocity_terms")]
     for key, value, field in bad:
         with pytest.raises(InputError, match=field.replace(".", r"\.")):
             read_premises(dict(copy.deepcopy(good), **{key: value}), [])

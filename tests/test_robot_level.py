@@ -246,3 +246,24 @@ def test_the_summary_names_the_rung_where_the_ladder_stopped(two_joint, capsys, 
     assert status == 1
     assert last == ("robot-level verdict at uncertainty scale 1: not certified (the ladder stopped at scale 0: "
                     "not certified; scale 1 not tried) (exit 1)")
+
+
+def test_auto_tries_gf7_and_gf8_after_the_smaller_families(two_joint, monkeypatch):
+    """--family auto goes on to gf7 and gf8 when gf6, gf5 and gf4 prove nothing (gains proven per joint
+    with gf8 would otherwise be 'not certified' without a hint), and says which family failed last."""
+    import exo_verify.lyapunov.robot.joint_certificates as jc
+    from exo_verify.gains import load_gains
+    from exo_verify.lyapunov.robot.verdict import verify_robot
+    from exo_verify.symbolic_model import build_model
+
+    tried = []
+
+    def nothing_proves(rep, gainset, caps, fam, coupled, budget):
+        tried.append(fam)
+        return f"family {fam}: stand-in failure"
+
+    monkeypatch.setattr(jc, "_family_certificates", nothing_proves)
+    robot, gains, _ = two_joint
+    rep = verify_robot(build_model(str(robot)), load_gains(gains), "tracking", 0.0, witness=False)
+    assert tried[:5] == ["gf6", "gf5", "gf4", "gf7", "gf8"]
+    assert rep.verdict == "not certified" and "last: family gf8" in rep.reason

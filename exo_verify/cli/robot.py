@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import math
 
+from ..defaults import ROBOT_FAMILIES, ROBOT_FAMILY_ORDER
 from ..lyapunov.robot.velocity_terms import VELOCITY_TERMS
 from . import options
 
@@ -36,8 +37,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--initial-errors", type=float, nargs=2, metavar=("E1", "E2"), default=None,
                         help="also decide whether every initial error |e1| <= E1 rad, |e2| <= E2 rad/s (all joints, "
                              "e3 = 0) lies in the proven region")
-    parser.add_argument("--family", default="auto", help="candidate family of the joint certificates: gf4, gf5, "
-                                                         "gf6 or auto (gf6, gf5, gf4)")
+    parser.add_argument("--family", default="auto",
+                        help="candidate family of the joint certificates: gf4 ... gf8, or auto (default: "
+                             + ", ".join(ROBOT_FAMILY_ORDER) + ", in that order)")
     parser.add_argument("--json", action="store_true", help="machine-readable report on stdout")
     parser.add_argument("--certificate", metavar="OUT.json", help="write the robot certificate when proven")
     parser.add_argument("--no-witness", action="store_true", help="do not look for a diverging simulation")
@@ -54,9 +56,9 @@ def _validate(args, model):
     scale = args.uncertainty_scale
     if scale is not None and not (math.isfinite(scale) and 0 <= scale <= 1):
         raise InputError(f"--uncertainty-scale {scale}: must be in [0, 1]")
-    if args.family not in ("auto", "gf4", "gf5", "gf6"):
-        raise InputError(f"--family {args.family}: choose gf4, gf5, gf6 or auto (the robot-level condition needs "
-                         f"degree >= 3 generalized forms)")
+    if args.family not in ROBOT_FAMILIES:
+        raise InputError(f"--family {args.family}: choose {', '.join(ROBOT_FAMILIES)} (the robot-level condition "
+                         f"needs degree >= 3 generalized forms)")
     if args.region_bracket < 0:
         raise InputError(f"--region-bracket {args.region_bracket}: the number of runs must be 0 (off) or positive")
     if args.initial_errors is not None and not all(v > 0 and math.isfinite(v) for v in args.initial_errors):

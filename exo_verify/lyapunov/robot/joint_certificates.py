@@ -14,6 +14,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from ...defaults import ROBOT_FAMILY_ORDER
 from ...parallel import run_jobs
 from .joint_proof import prove_joint
 from .joint_search import capacity_pair, search_joint
@@ -26,7 +27,10 @@ DELTA_MARGINS = (2.0, 1.3, 1.05)
 GAIN_CAP_RATIO = 2.1
 #: widening of the b range and of the coupling bounds beyond their values along the trajectory
 B_MARGIN, BETA_MARGIN = 0.25, 0.25
-FAMILIES_AUTO = ("gf6", "gf5", "gf4")
+#: the families --family auto tries, in order (exo_verify.defaults.ROBOT_FAMILY_ORDER)
+FAMILIES_AUTO = ROBOT_FAMILY_ORDER
+#: the order auto tried before gf7 and gf8 joined it (a certificate that records it is read as such)
+FAMILIES_AUTO_BEFORE = ("gf6", "gf5", "gf4")
 #: the joint proofs' rate target: a share of the sampled rate, then none (:func:`.joint_proof.rate_targets`)
 RATE_TARGET = "auto"
 

@@ -23,9 +23,10 @@ import hashlib
 import math
 from pathlib import Path
 
+from ...defaults import ROBOT_FAMILIES
 from ...errors import InputError
 from ...simulate.scenarios import SCENARIOS, get_scenario
-from .joint_certificates import FAMILIES_AUTO
+from .joint_certificates import FAMILIES_AUTO, FAMILIES_AUTO_BEFORE
 from .velocity_terms import VELOCITY_TERMS  # ``velocity_terms``: optional, a file without it used delta
 
 #: what the region of attraction assumes of the integral state L(0) (docs/robot_level.md, section 5)
@@ -41,7 +42,6 @@ INITIAL_STATE_RULE_E2 = ("|e3_j(0)| <= region.e3_max[j] for every joint j, where
 #: premise fields of the robot block (every one required)
 PREMISES = ("robot_file", "robot_name", "robot_sha256", "scenario", "disturbance", "compensation",
             "uncertainty_scale", "initial_integral_state", "families")
-ROBOT_FAMILIES = ("auto", "gf4", "gf5", "gf6")
 
 
 def _sha256(path) -> str:
@@ -145,6 +145,8 @@ def _families(fam, joints) -> dict:
     if fam["option"] not in ROBOT_FAMILIES:
         raise InputError(f"robot.families.option: expected one of {', '.join(ROBOT_FAMILIES)}, got {fam['option']!r}")
     tried = list(FAMILIES_AUTO) if fam["option"] == "auto" else [fam["option"]]
+    if fam["option"] == "auto" and fam["candidates"] == list(FAMILIES_AUTO_BEFORE):
+        tried = list(FAMILIES_AUTO_BEFORE)      # written when auto tried gf6, gf5, gf4 only
     if fam["candidates"] != tried:
         raise InputError(f"robot.families.candidates: the option {fam['option']} tries {', '.join(tried)}, the "
                          f"certificate says {fam['candidates']!r}")
