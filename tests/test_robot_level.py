@@ -82,6 +82,11 @@ def test_a_region_larger_than_the_fixed_point_is_refused(two_joint, capsys):
     status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", "0",
                              "--initial-errors", "0.1", "1.0", "--no-witness"], capsys)
     assert status == 1 and "refused" in out
+    # a settling time the proof cannot give is refused with the proven bound; one it gives is met
+    for asked, expected, words in (("1e-6", 1, "refused: the proven bound is"), ("10", 0, "meets it")):
+        status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", "0",
+                                 "--settling-time", asked, "--no-witness"], capsys)
+        assert status == expected and words in out.strip().splitlines()[-2]
 
 
 @pytest.mark.parametrize("extra,message", [
@@ -89,6 +94,7 @@ def test_a_region_larger_than_the_fixed_point_is_refused(two_joint, capsys):
     (["--scenario", "marathon"], "unknown scenario"),
     (["--uncertainty-scale", "3"], "must be in [0, 1]"),
     (["--family", "paper"], "degree >= 3"),
+    (["--settling-time", "-1"], "positive number of seconds"),
 ])
 def test_bad_input_is_one_line_and_exit_2(two_joint, capsys, extra, message):
     robot, gains, d = two_joint

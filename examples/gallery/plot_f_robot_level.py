@@ -46,7 +46,7 @@ with contextlib.redirect_stdout(out):
 report = json.loads(out.getvalue())
 print("exit status", status, "- verdict:", report["verdict"])
 print(report["reason"])
-print(f"settling-time bound {report['settling_time_bound']:.1f} s (continuous-time loop)")
+print(f"settling-time bound {report['settling_time_bound']:.3g} s (continuous-time loop)")
 
 # %%
 # The gains the verdict is about, per joint

@@ -37,6 +37,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--initial-errors", type=float, nargs=2, metavar=("E1", "E2"), default=None,
                         help="also decide whether every initial error |e1| <= E1 rad, |e2| <= E2 rad/s (all joints, "
                              "e3 = 0) lies in the proven region")
+    parser.add_argument("--settling-time", type=float, default=None, metavar="T",
+                        help="also require the proven settling-time bound to be at most T seconds (exit 1 with the "
+                             "proven bound when it is longer)")
     parser.add_argument("--family", default="auto",
                         help="candidate family of the joint certificates: gf4 ... gf8, or auto (default: "
                              + ", ".join(ROBOT_FAMILY_ORDER) + ", in that order)")
@@ -61,6 +64,8 @@ def _validate(args, model):
                          f"needs degree >= 3 generalized forms)")
     if args.region_bracket < 0:
         raise InputError(f"--region-bracket {args.region_bracket}: the number of runs must be 0 (off) or positive")
+    if args.settling_time is not None and not (math.isfinite(args.settling_time) and args.settling_time > 0):
+        raise InputError(f"--settling-time {args.settling_time}: expected a positive number of seconds")
     if args.initial_errors is not None and not all(v > 0 and math.isfinite(v) for v in args.initial_errors):
         raise InputError(f"--initial-errors {args.initial_errors}: an empty region; give two positive numbers")
     wants_uncertainty = scale is None or scale > 0
@@ -126,6 +131,16 @@ def run(args) -> int:
         if not args.json:
             print(f"initial errors |e1| <= {args.initial_errors[0]:g} rad, |e2| <= {args.initial_errors[1]:g} rad/s: "
                   f"{inside['reason']}")
+    settling = None
+    if args.settling_time is not None and status == 0:
+        bound = final.settling_time_bound
+        settling = {"asked": args.settling_time, "proven": bound, "met": bool(bound <= args.settling_time)}
+        status = 0 if settling["met"] else 1
+        if not args.json:
+            print(f"settling time T <= {args.settling_time:g} s: " + (
+                f"the proven bound {bound:.4g} s meets it" if settling["met"] else
+                f"refused: the proven bound is {bound:.4g} s ({bound / args.settling_time:.3g} x the time asked; "
+                f"the rates kappa_j of the joint proofs and the level of W set it)"))
     if args.certificate and status == 0:
         from ..lyapunov.robot.certificate import write_robot_certificate
 
@@ -135,11 +150,14 @@ def run(args) -> int:
         out = final.to_json()
         out["ladder"] = [r.to_json() for r in reports]
         out["initial_errors"] = inside
+        out["settling_time"] = settling
         out["exit_status"] = status
         out["robot_notes"] = list(model.robot.notes)
         print(json.dumps(out, indent=2, default=str))
     else:
         top = "proven" if status == 0 else ("refuted" if final.verdict == "refuted" else "not certified")
+        if status == 1 and final.proven and final.uncertainty_scale == rungs[-1]:
+            top = "proven, but what was asked of it above is refused"
         stopped = "" if final.uncertainty_scale == rungs[-1] else (
             f" (the ladder stopped at scale {final.uncertainty_scale:g}: {final.verdict}; "
             f"scale {rungs[-1]:g} not tried)")
