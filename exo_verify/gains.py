@@ -8,12 +8,18 @@ A gains file is YAML::
       k1: [25.5, 23.2, 28.5, 37.3, 23.6]
       k2: [3.2, 3.2, 20.2, 16.2, 3.2]
       k3: [2.02, 24.8, 25.3, 28.2, 14.7]
+    robot:                     # optional: the robot the gains belong to (written by `search`)
+      name: exo5-upper-limb
+      file: null               # null: the shipped robot
+      sha256: 7cb3...          # of the robot file; uncertainty_sha256: of a URDF's uncertainty file
+      uncertainty_sha256: null
 
 Gains of 3-STA and DIC: ``k1, k2, k3``; of NTSMC: ``rho, k1, k2, omega1, omega2``.
 A gain given as a single number applies to every joint; a one-value list only when every list has
 one value (next to longer lists it is refused as a likely typo).  ``delta`` is the bound on
-|d f_j/dt| of the lumped perturbation (rad/s^3).  Every problem is reported as an
-:class:`~exo_verify.errors.InputError` naming the file and the field.
+|d f_j/dt| of the lumped perturbation (rad/s^3).  ``robot`` is the record of
+:mod:`exo_verify.robot_identity`; the commands that use gains on a robot compare it with theirs.
+Every problem is reported as an :class:`~exo_verify.errors.InputError` naming the file and the field.
 """
 
 from __future__ import annotations
@@ -27,9 +33,10 @@ import yaml
 from .controllers import LAWS
 from .errors import InputError
 from .files import atomic_write
+from .robot_identity import read_record
 from .validation import number, read_yaml, unknown_keys
 
-ALLOWED_TOP = ("controller", "delta", "gains")
+ALLOWED_TOP = ("controller", "delta", "gains", "robot")
 
 
 @dataclass
@@ -46,12 +53,16 @@ class GainSet:
         Bound on |d f/dt| per joint (rad/s^3), when the file gives one.
     source : str
         Where the gains came from (file path), for messages.
+    robot : dict or None
+        The robot the gains belong to (:mod:`exo_verify.robot_identity`), None when the file does
+        not say.
     """
 
     controller: str
     gains: dict
     delta: object = None
     source: str = "<memory>"
+    robot: Optional[dict] = None
 
     @property
     def n_joints(self) -> int:
@@ -66,6 +77,8 @@ class GainSet:
         if self.delta is not None:
             out["delta"] = self.delta if isinstance(self.delta, str) else [float(x) for x in self.delta]
         out["gains"] = {k: [float(x) for x in v] for k, v in self.gains.items()}
+        if self.robot is not None:
+            out["robot"] = dict(self.robot)
         return out
 
 
@@ -146,7 +159,8 @@ def gains_from_dict(data, source: str = "<memory>", controller: Optional[str] = 
     delta = None
     if "delta" in data and data["delta"] is not None:
         delta = parse_delta(data["delta"], f"{source}: delta", n)
-    gs = GainSet(name, gains, delta, source)
+    robot = None if data.get("robot") is None else read_record(data["robot"], f"{source}: robot")
+    gs = GainSet(name, gains, delta, source, robot)
     if name == "ntsmc":
         _check_ntsmc(gs)
     return gs

@@ -7,12 +7,15 @@ number is trusted and no search is done.  A robot-level certificate (format 2) i
 the robot-level prover (which shares the prover's code; see the README), after its robot file was
 found to have the recorded sha256; every premise is printed, and every claim (level, region, rates,
 T) is re-derived from the premises and compared with the recorded one (docs/robot_level.md, section 7).
+A per-joint certificate's robot record (:mod:`exo_verify.robot_identity`) must name ``--robot`` (the
+shipped robot without it) unless ``--accept-other-robot``; one without the record is read with a note.
 
 Exit status: 0 every joint proven (and, for a robot certificate, every claim accepted); 1 some joint
 not proven (the joint, the problem and the recorded box where it fails are named) or a robot claim
 beyond what its premises give (the claim and both values are named); 2 unreadable or malformed
 file, a family label that does not match the terms, Delta or gains outside the supported range, a
-missing premise, an unknown scenario, a robot file whose sha256 is not the recorded one.
+missing premise, an unknown scenario, a robot file whose sha256 is not the recorded one, a per-joint
+certificate of another robot than ``--robot``.
 """
 
 from __future__ import annotations
@@ -24,6 +27,8 @@ from . import options
 def add_arguments(parser) -> None:
     parser.add_argument("certificate", metavar="OUT.json", help="certificate file written by --certificate")
     options.add_proof_budget(parser)
+    options.add_robot(parser)
+    options.add_accept_other_robot(parser)
 
 
 def _exact(x) -> str:
@@ -33,7 +38,7 @@ def _exact(x) -> str:
 
 def run(args) -> int:
     from ..lyapunov import check
-    from ..lyapunov.certificate import read_certificate_full
+    from ..lyapunov.certificate import read_certificate_parts
     from ..lyapunov.checker import check_brackets, family_label, validate_entries
     from ..lyapunov.robot.certificate import load_format2
     from ..validation import refuse_special_file
@@ -41,8 +46,13 @@ def run(args) -> int:
     refuse_special_file(args.certificate, "certificate file")   # a FIFO would block the read below
     robot = load_format2(args.certificate)
     if robot is not None:
+        given = [o for o, v in (("--robot", args.robot), ("--accept-other-robot", args.accept_other_robot)) if v]
+        if given:
+            raise InputError(f"{', '.join(given)}: only for a per-joint certificate; a robot certificate names "
+                             f"its robot file itself (robot.robot_file)")
         return _check_robot(args, robot, options.proof_budget(args))
-    entries, brackets = read_certificate_full(args.certificate)
+    entries, brackets, recorded = read_certificate_parts(args.certificate)
+    options.check_robot_record(args, recorded, f"certificate {args.certificate}")
     validate_entries(entries)
     results = check(entries)
     checked = check_brackets(brackets, [item.entry for item in results if item.ok])

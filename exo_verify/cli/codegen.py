@@ -6,14 +6,15 @@
 With ``--gains`` the controller step is written too (:mod:`exo_verify.simulate.controller_c`):
 ``exo_controller.c``/``.h`` (``--controller-name``) with the file's gains fixed in the code, and the
 example loop ``controller_main.c``.  ``--controller`` may be omitted (the file names its controller);
-given, it must agree with the file.  Every file is written, or none.
+given, it must agree with the file.  A gains file that records another robot than ``--robot`` (the
+shipped robot without it) is refused unless ``--accept-other-robot``.  Every file is written, or none.
 """
 
 from __future__ import annotations
 
 from . import options
 
-CONTROLLER_ONLY = ("compensation", "torque_limit", "sample_period", "controller_name")
+CONTROLLER_ONLY = ("compensation", "torque_limit", "sample_period", "controller_name", "accept_other_robot")
 
 
 def add_arguments(parser):
@@ -30,6 +31,7 @@ def add_arguments(parser):
     options.add_torque_limit(parser)
     parser.add_argument("--sample-period", type=float, metavar="S",
                         help="sample period h of the integral update L += h dL/dt (default 0.001 s, the simulator's)")
+    options.add_accept_other_robot(parser)
 
 
 def _controller_options(args):
@@ -67,6 +69,7 @@ def run(args) -> int:
         from ..gains import load_gains
 
         gainset = load_gains(args.gains, args.controller)
+        options.check_robot_record(args, gainset.robot, gainset.source)
     model = build_model(args.robot)
     if gainset is None:
         result = write_model_c(model, args.out, args.name)

@@ -112,6 +112,28 @@ def add_robot(parser) -> None:
                         help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
 
 
+def add_accept_other_robot(parser) -> None:
+    """``--accept-other-robot``: use a file whose robot record names another robot (a note says so)."""
+    from ..robot_identity import ACCEPT_OPTION
+
+    parser.add_argument(ACCEPT_OPTION, action="store_true",
+                        help="use a gains file or certificate that records another robot than the one used here "
+                             "(default: refused, exit 2); a note on stderr names both robots")
+
+
+def check_robot_record(args, recorded, source: str) -> None:
+    """Compare the robot record of the file ``source`` with ``--robot`` (the shipped robot without
+    it): InputError (exit 2, one line naming both) on a mismatch unless ``--accept-other-robot``;
+    a note on stderr when it is accepted or the file has no record."""
+    import sys
+
+    from ..lyapunov.robot_record import check_record
+
+    note = check_record(recorded, getattr(args, "robot", None), source, args.accept_other_robot)
+    if note:
+        print(note, file=sys.stderr)
+
+
 def add_progress(parser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress display on stderr")
 

@@ -144,6 +144,9 @@ def _robot_level(args) -> int:
               "gains": None if res.gainset is None else {k: v.tolist() for k, v in res.gainset.gains.items()},
               "peak_torque": res.peak_torque, "report": None if res.report is None else res.report.to_json()}
     if res.gainset is not None and args.out is not None:
+        from ..lyapunov.robot_record import model_record
+
+        res.gainset.robot = model_record(model)
         write_robot_certificate(cert, res.report, res.gainset, model, scenario)
         save_gains(res.gainset, out, f"synthesised by exo-verify search --robot-level (uncertainty scale "
                                      f"{res.uncertainty_scale:g}); robot certificate: {cert.name}")

@@ -12,6 +12,9 @@ controller; the files are simulated side by side in the order given).  With one 
 
     exo-verify simulate --controller dic --gains examples/gains/table1_dic.yaml --accuracy --plant nominal
 
+A gains file that records another robot than ``--robot`` (the shipped robot without it) is refused
+unless ``--accept-other-robot`` (exo_verify.robot_identity).
+
 ``--accuracy`` measures the sampled-data accuracy instead (:mod:`exo_verify.simulate.accuracy`): the
 steady |e1|, |e2| at each sample period of ``--sample-periods`` and their fitted exponents in h.
 """
@@ -63,24 +66,33 @@ def add_arguments(parser):
                              "exponents in h (theory: h^3, h^2); default duration 4 periods of the scenario")
     parser.add_argument("--sample-periods", type=float, nargs="+", metavar="S", default=None,
                         help="with --accuracy: the sample periods in s (default 0.001 0.0005 0.00025)")
+    options.add_accept_other_robot(parser)
     options.add_progress(parser)
     options.add_dask(parser, "the Monte Carlo plants (with --monte-carlo)")
 
 
+def _load(args, path, controller=None):
+    """A gains file whose robot record was compared with --robot (exo_verify.robot_identity)."""
+    from ..gains import load_gains
+
+    gs = load_gains(path, controller)
+    options.check_robot_record(args, gs.robot, gs.source)
+    return gs
+
+
 def _gainsets(args):
     from ..errors import InputError
-    from ..gains import load_gains
 
     files = args.gains or []
     if args.controller != "all":
         if len(files) != 1:
             raise InputError(f"--controller {args.controller} needs exactly one --gains FILE (got {len(files)})")
-        return [load_gains(files[0], args.controller)]
+        return [_load(args, files[0], args.controller)]
     if not files:  # the paper's own gains (Tables 1 and 2), the numbers of the shipped example files
         from ..paper import paper_gainset
 
         return [paper_gainset(c) for c in ("3sta", "dic", "ntsmc")]
-    return [load_gains(f) for f in files]
+    return [_load(args, f) for f in files]
 
 
 def _options(args, substeps: int = 1):

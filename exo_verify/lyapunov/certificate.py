@@ -11,7 +11,8 @@ Layout (format ``exo-verify-certificate/1``)::
                            "n_boxes": 1234, "seconds": 1.5, "reason": "...",
                            "tree": {"section": [a1, a2, a3], "half": true,
                                     "roots": ["0LL", "L", ...]}} or null,
-                 "evidence": {...free-form...}}]}
+                 "evidence": {...free-form...}}],
+     "robot": {"name": "exo5-upper-limb", "file": null, "sha256": "7cb3...", "uncertainty_sha256": null}}
 
 Gains and delta are JSON numbers written with Python's shortest round-trip repr, so the exact
 binary floats that were proven are read back bit for bit.  Coefficients are exact rationals
@@ -20,7 +21,9 @@ itself: the section's x half-widths, whether only the faces x_k = +a_k are cover
 initial box the bisection tree in pre-order (``0``/``1``/``2`` halve along that coordinate, ``L``
 a leaf; :mod:`exo_verify.lyapunov.proof.tree`).  ``exo-verify check`` trusts none of the numbers
 and replays every leaf box with its own derivation and arithmetic
-(:mod:`exo_verify.lyapunov.independent`).
+(:mod:`exo_verify.lyapunov.independent`).  ``robot`` (:mod:`exo_verify.robot_identity`) names the
+robot the certificate belongs to (``check`` compares it with ``--robot``); a file without it, written
+before the record existed, is read.
 
 :func:`read_certificate` validates strictly and raises :class:`InputError` naming the field.
 """
@@ -34,12 +37,15 @@ from fractions import Fraction
 
 from ..errors import InputError
 from ..files import atomic_write
+from ..robot_identity import read_record
 from ..validation import json_unique_keys
 from .proof import ProofResult
 from .terms import COORDINATES, Term
 
 FORMAT = "exo-verify-certificate/1"
-_TOP_KEYS = {"format", "joints", "brackets"}
+_TOP_KEYS = {"format", "joints", "brackets", "robot"}
+#: ``robot=`` of the writers: the record of the shipped robot (``verify`` and ``bracket`` run on it)
+SHIPPED = "shipped"
 _REQUIRED = {"joint", "controller", "gains", "delta", "family", "terms", "coefficients"}
 _OPTIONAL = {"coordinates", "proof", "evidence"}
 _GAIN_NAMES = ("k1", "k2", "k3")
@@ -113,20 +119,27 @@ def entry_json(ent, i: int = 0) -> dict:
     }
 
 
-def certificate_json(entries, brackets=None) -> dict:
+def certificate_json(entries, brackets=None, robot=SHIPPED) -> dict:
     """The JSON object of a certificate for ``entries`` (see :func:`write_certificate`) and, when
-    given, ``brackets`` (JSON objects of :mod:`.bracket_certificate`)."""
+    given, ``brackets`` (JSON objects of :mod:`.bracket_certificate`); ``robot``: the robot record
+    (:data:`SHIPPED`: the shipped robot's, None: none)."""
     out = {"format": FORMAT, "joints": [entry_json(ent, i) for i, ent in enumerate(entries)]}
     if brackets:
         out["brackets"] = list(brackets)
+    if robot == SHIPPED:
+        from .robot_record import robot_record
+
+        robot = robot_record(None)
+    if robot is not None:
+        out["robot"] = read_record(robot, "robot")
     return out
 
 
-def write_certificate(path, entries, brackets=None) -> None:
+def write_certificate(path, entries, brackets=None, robot=SHIPPED) -> None:
     """Write ``entries`` (list of dicts: joint, controller, gains, delta, family, terms,
-    coefficients, proof, evidence) and optional ``brackets`` to ``path`` as JSON, atomically
-    (temp file, then rename)."""
-    text = json.dumps(certificate_json(entries, brackets), indent=1, allow_nan=False) + "\n"
+    coefficients, proof, evidence), optional ``brackets`` and the ``robot`` record (see
+    :func:`certificate_json`) to ``path`` as JSON, atomically (temp file, then rename)."""
+    text = json.dumps(certificate_json(entries, brackets, robot), indent=1, allow_nan=False) + "\n"
     atomic_write(path, text, mode=0o644)  # certificates are meant to be checked by anyone
 
 
@@ -268,6 +281,12 @@ def read_certificate(path) -> list:
 def read_certificate_full(path):
     """(entries, brackets) of the certificate file ``path``; brackets read by
     :func:`.bracket_certificate.read_bracket` (an empty list when the file has none)."""
+    return read_certificate_parts(path)[:2]
+
+
+def read_certificate_parts(path):
+    """(entries, brackets, robot) of the certificate file ``path``: :func:`read_certificate_full`
+    and the robot record (None when the file has none)."""
     try:
         with open(path, encoding="utf-8") as fh:
             text = fh.read()
@@ -317,4 +336,5 @@ def read_certificate_full(path):
         seen.add(ent["joint"])
     if len({b["joint"] for b in brackets}) != len(brackets):
         raise InputError(f"certificate {path}: a joint has two brackets")
-    return entries, brackets
+    robot = None if obj.get("robot") is None else read_record(obj["robot"], f"certificate {path}: robot")
+    return entries, brackets, robot

@@ -72,6 +72,7 @@ class SynthesisResult:
     objective : str
     objective_values : list          per joint: the objective value of the choice
     seconds : float
+    robot : dict or None             the robot record (exo_verify.robot_identity) of the model searched on
     """
 
     controller: str
@@ -85,12 +86,13 @@ class SynthesisResult:
     objective_values: List[float]
     seconds: float = 0.0
     notes: List[str] = field(default_factory=list)
+    robot: Optional[dict] = None
 
     def gainset(self):
         from ..gains import GainSet
 
         return GainSet(self.controller, {k: np.asarray(v, float) for k, v in self.gains.items()},
-                       np.asarray(self.deltas, float), "<synthesised>")
+                       np.asarray(self.deltas, float), "<synthesised>", self.robot)
 
 
 def _scaled(controller: str, normalised: dict, delta: float) -> dict:
@@ -178,8 +180,10 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
     if bad:
         raise SynthesisFailed(f"the chosen gains of joint(s) {', '.join(bad)} did not reach '{require}' when "
                               f"verified at their own Delta; nothing is reported as certified")
+    from ..lyapunov.robot_record import model_record
+
     return SynthesisResult(controller, deltas[np.array(joints) - 1], joints, normalised, gains, reports,
-                           results, objective, values, time.perf_counter() - t0, notes)
+                           results, objective, values, time.perf_counter() - t0, notes, model_record(model))
 
 
 def _none_certified(n, family, require):
@@ -336,7 +340,7 @@ def write_outputs(result: SynthesisResult, out_path) -> dict:
     # both written to temporary files first; only when both are complete is the pair moved into
     # place (the certificate first: the inner block's move runs first), and any failure removes both
     with replacing(out) as tmp_gains, replacing(cert) as tmp_cert:
-        write_certificate(tmp_cert, entries)
+        write_certificate(tmp_cert, entries, robot=result.robot)
         save_gains(result.gainset(), tmp_gains, header)
     return {"gains": out, "certificate": cert}
 

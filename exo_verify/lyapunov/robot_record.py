@@ -1,0 +1,49 @@
+"""The ``robot`` record of a robot file (:mod:`exo_verify.robot_identity`), with the sha256 of the
+robot certificates' premises (:func:`exo_verify.lyapunov.robot.premises.robot_digests`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+from ..errors import InputError
+from ..robot_identity import compare_records
+
+
+def _shipped(robot_file) -> bool:
+    from ..symbolic_model.robot import default_robot_path
+
+    return robot_file is None or Path(robot_file).resolve() == default_robot_path().resolve()
+
+
+def robot_record(robot_file=None, name: Optional[str] = None) -> dict:
+    """The record ``{name, file, sha256, uncertainty_sha256}`` of ``robot_file`` (None: the shipped
+    robot); ``name`` when the caller has the description loaded, else it is loaded."""
+    from .robot.premises import robot_digests
+
+    file = None if _shipped(robot_file) else str(robot_file)
+    try:
+        digests = robot_digests(file)
+    except OSError as exc:
+        raise InputError(f"{robot_file}: cannot read the robot file ({exc.strerror or exc})") from None
+    if name is None:
+        from ..symbolic_model import load_robot
+
+        name = load_robot(file).name
+    return {"name": name, "file": file, "sha256": digests["robot_sha256"],
+            "uncertainty_sha256": digests.get("robot_uncertainty_sha256")}
+
+
+def model_record(model) -> Optional[dict]:
+    """The record of the robot of ``model`` (a :class:`~exo_verify.symbolic_model.Model`; None: the
+    shipped robot), or None for a robot built in memory (no file to name)."""
+    if model is None:
+        return robot_record(None)
+    if not Path(str(model.robot.source)).is_file():
+        return None
+    return robot_record(model.robot.source, model.robot.name)
+
+
+def check_record(recorded: Optional[dict], robot_file, source: str, accept: bool = False) -> Optional[str]:
+    """:func:`~exo_verify.robot_identity.compare_records` of ``recorded`` with the robot file in use."""
+    return compare_records(recorded, robot_record(robot_file), source, accept)
