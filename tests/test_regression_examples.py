@@ -62,11 +62,21 @@ def _run(argv, capsys):
     return status, out
 
 
+def _certificate(path):
+    """The certificate at ``path`` prepared like its fixture: its robot record, which the fixtures
+    predate, split off and required to be the shipped robot's (the main job and ``bracket`` run on it)."""
+    from exo_verify.lyapunov.robot_record import robot_record
+
+    cert = json.loads(path.read_text())
+    assert cert.pop("robot") == robot_record(None)
+    return actual_json(cert)
+
+
 def _verify(controller, tmp_path, capsys, *extra):
     cert = tmp_path / "cert.json"
     status, out = _run(["--controller", controller, "--gains", GAINS[controller], "--json",
                         "--certificate", cert, *extra], capsys)
-    return status, actual_json(json.loads(out)), actual_json(json.loads(cert.read_text()))
+    return status, actual_json(json.loads(out)), _certificate(cert)
 
 
 @pytest.mark.parametrize("controller", ["dic", "3sta"])
@@ -85,7 +95,7 @@ def test_bracket_unchanged(tmp_path, capsys):
     status, out = _run(["bracket", "--controller", "dic", "--gains", GAINS["dic"], "--joints", "3,4", "--json",
                         "--certificate", cert], capsys)
     assert_matches(actual_json(json.loads(out)), load_json("dic_bracket.json"))
-    assert_matches(actual_json(json.loads(cert.read_text())), load_json("dic_bracket_cert.json"))
+    assert_matches(_certificate(cert), load_json("dic_bracket_cert.json"))
     assert status == 0
 
 

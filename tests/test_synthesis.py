@@ -27,6 +27,9 @@ def test_synthesised_gains_pass_check(synthesis_margin, tmp_path, capsys):
     paths = write_outputs(res, tmp_path / "gains.yaml")
     data = yaml.safe_load(paths["gains"].read_text())
     assert data["controller"] == "dic" and len(data["gains"]["k1"]) == 2
+    from exo_verify.lyapunov.robot_record import robot_record
+
+    assert data["robot"] == robot_record(None) == json.loads(paths["certificate"].read_text())["robot"]
     assert main(["check", str(paths["certificate"])]) == 0
     assert "proven" in capsys.readouterr().out.lower()
     # the gains file is a valid gains file that `exo-verify` certifies at its own delta

@@ -19,6 +19,7 @@ import importlib
 import sys
 
 from ..errors import InputError
+from . import options
 
 #: subcommand name -> (module in exo_verify.cli, one-line help)
 SUBCOMMANDS = {
@@ -105,6 +106,8 @@ def main(argv=None) -> int:
         if interrupt.interrupted():   # a library that swallowed Ctrl-C: no verdict from an interrupted run
             return _interrupted()
         sys.stdout.flush()
+        for note in options.notes_after_run(args):   # e.g. a gains file of another robot, accepted
+            print(note, file=sys.stderr)
         return int(status)
     except InputError as exc:
         if interrupt.interrupted():   # a failure Ctrl-C caused (e.g. in a library) is the interruption

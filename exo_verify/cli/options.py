@@ -121,17 +121,25 @@ def add_accept_other_robot(parser) -> None:
                              "(default: refused, exit 2); a note on stderr names both robots")
 
 
+#: the attribute of the parsed options holding the notes printed on stderr after a completed run
+NOTES = "notes_after_run"
+
+
 def check_robot_record(args, recorded, source: str) -> None:
     """Compare the robot record of the file ``source`` with ``--robot`` (the shipped robot without
     it): InputError (exit 2, one line naming both) on a mismatch unless ``--accept-other-robot``;
-    a note on stderr when it is accepted or the file has no record."""
-    import sys
-
+    a note when it is accepted or the file has no record, printed on stderr once the command has
+    completed (:func:`notes_after_run`: an exit 2 stays one line)."""
     from ..lyapunov.robot_record import check_record
 
     note = check_record(recorded, getattr(args, "robot", None), source, args.accept_other_robot)
     if note:
-        print(note, file=sys.stderr)
+        setattr(args, NOTES, [*getattr(args, NOTES, []), note])
+
+
+def notes_after_run(args) -> list:
+    """The notes :func:`check_robot_record` kept for the end of the run."""
+    return list(getattr(args, NOTES, []))
 
 
 def add_progress(parser) -> None:

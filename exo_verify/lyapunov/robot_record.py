@@ -22,14 +22,14 @@ def robot_record(robot_file=None, name: Optional[str] = None) -> dict:
     from .robot.premises import robot_digests
 
     file = None if _shipped(robot_file) else str(robot_file)
+    if name is None:   # loaded first: a missing or malformed robot file gets the robot file's messages
+        from ..symbolic_model import load_robot
+
+        name = load_robot(file).name
     try:
         digests = robot_digests(file)
     except OSError as exc:
         raise InputError(f"{robot_file}: cannot read the robot file ({exc.strerror or exc})") from None
-    if name is None:
-        from ..symbolic_model import load_robot
-
-        name = load_robot(file).name
     return {"name": name, "file": file, "sha256": digests["robot_sha256"],
             "uncertainty_sha256": digests.get("robot_uncertainty_sha256")}
 
