@@ -112,6 +112,21 @@ def add_robot(parser) -> None:
                         help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
 
 
+def robot_model(args, gainset, simulates: bool = False):
+    """The model of ``--robot`` for a command that reads a gains file (with ``simulates``, the shipped
+    robot's without it), or None when nothing uses a robot (``--delta auto`` then builds the shipped one).
+
+    A gains file whose joint count is neither 1 nor the robot's is refused here, before any work."""
+    if args.robot is None and not simulates:
+        return None
+    from ..simulate.experiments import check_joint_count
+    from ..symbolic_model import build_model
+
+    model = build_model(args.robot)
+    check_joint_count(gainset, model)
+    return model
+
+
 def add_progress(parser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress display on stderr")
 

@@ -39,6 +39,7 @@ def add_arguments(parser) -> None:
     options.add_removed(parser, "--no-largest-delta",
                         "leave it out (no bracket is the default) and use --bracket to ask for one")
     options.add_proof_budget(parser)
+    options.add_robot(parser)
 
 
 def _check_options(args):
@@ -67,13 +68,15 @@ def _write_certificate(path, report, say) -> None:
         say(f"no joint certified: no certificate written to {path}")
 
 
-def _print(args, gs, report, status, sim) -> None:
+def _print(args, gs, deltas, report, status, sim) -> None:
     from ..lyapunov import format_table
 
     if args.json:
         out = {"format": "exo-verify-report/1", "controller": gs.controller, "gains_file": gs.source,
                "delta_source": report.delta_basis, "family": args.family, "require": args.require,
                "proof": PROOF_NOTE, "exit_status": status, "joints": [r.to_json() for r in report.joints]}
+        if deltas.estimated_on is not None:
+            out["delta_estimated_on"] = deltas.estimated_on
         if sim is not None:
             out["simulation"] = sim.metrics
         print(json.dumps(out, indent=2, default=str))
@@ -97,14 +100,10 @@ def run(args) -> int:
                          f"use 'exo-verify simulate' for these gains")
     from ..lyapunov import check_range, resolve_deltas, verify_gains
 
-    deltas = resolve_deltas(args.delta, gs.n_joints, gs.delta, gs.source)
+    model = options.robot_model(args, gs, simulates=args.simulate)
+    deltas = resolve_deltas(args.delta, gs.n_joints, gs.delta, gs.source, model=model)
     for j in range(gs.n_joints):
         check_range(gs.controller, gs.joint(j), float(deltas.values[j]), j + 1)
-    if args.simulate:
-        from ..simulate.experiments import check_joint_count
-        from ..symbolic_model import build_model
-
-        check_joint_count(gs, build_model())
     say = stage_printer("exo-verify", timed=True)
     say(f"{gs.n_joints} joint(s), controller {gs.controller}, family {args.family}, Delta from {deltas.basis}")
     report = verify_gains(gs, deltas.values, family=args.family, bisect=False,
@@ -117,8 +116,8 @@ def run(args) -> int:
         from ..simulate.experiments import simulate_gains
 
         say("simulating the exoskeleton with these gains")
-        sim = simulate_gains(gs)
+        sim = simulate_gains(gs, model=model)
     if args.certificate:
         _write_certificate(args.certificate, report, say)
-    _print(args, gs, report, status, sim)
+    _print(args, gs, deltas, report, status, sim)
     return status

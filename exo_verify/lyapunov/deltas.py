@@ -26,6 +26,7 @@ class Deltas:
 
     values: np.ndarray
     basis: str
+    estimated_on: Optional[dict] = None   # ``auto``: the robot and scenario (simulate.delta.estimated_on)
 
 
 def _from_text(text: str, where: str, n: int):
@@ -43,7 +44,8 @@ def resolve_deltas(spec, n: int, file_value=None, source: str = "", model=None,
     """Delta for ``n`` joints from ``spec`` (text of ``--delta``, or None to use ``file_value``).
 
     ``file_value`` is a gains file's parsed ``delta`` (array or "auto", or None); ``source`` names
-    that file.  ``auto`` estimates Delta on ``model`` (default: the shipped robot).
+    that file.  ``auto`` estimates Delta on ``model`` (default: the shipped robot) along the
+    tracking scenario, after checking that ``model`` has ``n`` joints (before any work).
     """
     if spec is not None:
         raw, basis, where = _from_text(str(spec), "--delta", n), "--delta", "--delta"
@@ -52,15 +54,17 @@ def resolve_deltas(spec, n: int, file_value=None, source: str = "", model=None,
     else:
         raise InputError(f"{source}: no delta: give --delta or put 'delta' in the gains file")
     if isinstance(raw, str):
-        from ..simulate.delta import estimate_delta
+        from ..simulate.delta import estimate_delta, estimated_on
+        from ..symbolic_model import build_model
 
+        model = build_model() if model is None else model
+        if model.n != n:
+            raise InputError(f"{source or where}: {n} joints in the gains file, but {model.robot.label} has "
+                             f"{model.n} (needed by {where} auto)")
         if say:
-            say("estimating Delta along the tracking scenario over sampled plants")
-        values, how = estimate_delta(model)
-        values = np.asarray(values, float)
-        if values.shape[0] != n:
-            raise InputError(f"--delta auto: the model has {values.shape[0]} joints, the gains file {n}")
-        return Deltas(values, f"estimated: {how}")
+            say(f"estimating Delta on {model.robot.label} along the tracking scenario over sampled plants")
+        values, how = estimate_delta(model, "tracking")
+        return Deltas(np.asarray(values, float), f"estimated: {how}", estimated_on(model, "tracking"))
     values = np.asarray(raw, float)
     for d in values:
         check_delta(float(d), where)

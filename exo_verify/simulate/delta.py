@@ -111,9 +111,17 @@ def estimate_delta(model=None, scenario="tracking", n_plants: int = 100, duratio
         worst = np.maximum(worst, res.max(axis=1))
         if progress is not None:
             progress(min(i + chunk, len(plants)), len(plants))
-    basis = (f"max |d phi/dt| on the desired trajectory of '{sc.name}' (e = 0, phi = -u_eq of eq. 9), "
+    basis = (f"max |d phi/dt| on the desired trajectory of '{sc.name}' on {model.robot.label} "
+             f"(e = 0, phi = -u_eq of eq. 9), "
              f"{duration:g} s at {1 / h:g} Hz, over the nominal plant and {n_plants} plants sampled from the "
              f"uncertainty set (seed {seed}); torque {'M_nom u + C_nom dq + G_nom' if compensation else 'M_nom u'}, "
              f"disturbance eq. 31 {'on' if disturbance else 'off'}; excludes the transient and the torque hold; "
              f"an estimate from samples, not a proven bound ({time.perf_counter() - t0:.1f} s)")
     return worst, basis
+
+
+def estimated_on(model, scenario: str = "tracking") -> dict:
+    """The robot and scenario an estimate of Delta rests on, for a JSON report."""
+    robot = model.robot
+    return {"robot": robot.name, "robot_file": None if robot.is_shipped else robot.source,
+            "shipped": robot.is_shipped, "scenario": scenario}

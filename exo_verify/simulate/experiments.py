@@ -126,8 +126,8 @@ def true_plant(model, plant: str = "sampled", seed: int = 0) -> tuple:
 def check_joint_count(gainset, model) -> None:
     """InputError when the gains file's joint count differs from the robot's."""
     if gainset.n_joints not in (1, model.n):
-        raise InputError(f"{gainset.source}: {gainset.n_joints} joints in the gains file, but the robot "
-                         f"'{model.robot.name}' has {model.n}")
+        raise InputError(f"{gainset.source}: {gainset.n_joints} joints in the gains file, but "
+                         f"{model.robot.label} has {model.n}")
 
 
 def simulate_gains(gainset, scenario: str = "tracking", model=None, duration: float = DEFAULT_DURATION,

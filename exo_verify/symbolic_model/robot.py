@@ -119,6 +119,16 @@ class RobotDescription:
         return len(self.links)
 
     @property
+    def is_shipped(self) -> bool:
+        """Read from the shipped default robot file (the paper's 5-DOF exoskeleton)."""
+        return self.source != "<memory>" and Path(self.source).resolve() == default_robot_path().resolve()
+
+    @property
+    def label(self) -> str:
+        """What a report calls this robot: "the shipped exoskeleton", or its name and file."""
+        return "the shipped exoskeleton" if self.is_shipped else f"robot '{self.name}' ({self.source})"
+
+    @property
     def joint_names(self) -> list:
         return [link.name for link in self.links]
 
