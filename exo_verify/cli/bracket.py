@@ -29,6 +29,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="machine-readable brackets on stdout")
     parser.add_argument("--certificate", metavar="OUT.json",
                         help="write the proof of every proven end and every divergence witness")
+    options.add_robot(parser)
 
 
 def parse_joints(text, n: int) -> list:
@@ -47,12 +48,13 @@ def parse_joints(text, n: int) -> list:
     return joints
 
 
-def _deltas(args, gs):
+def _deltas(args, gs, model):
+    """The Delta asked (:class:`~exo_verify.lyapunov.Deltas`), or None when none is given."""
     if args.delta is None and gs.delta is None:
         return None
     from ..lyapunov import resolve_deltas
 
-    return resolve_deltas(args.delta, gs.n_joints, gs.delta, gs.source).values
+    return resolve_deltas(args.delta, gs.n_joints, gs.delta, gs.source, model=model)
 
 
 def _row(j, g, b, delta) -> str:
@@ -64,8 +66,10 @@ def _row(j, g, b, delta) -> str:
             f"{r:>9} {b.refuted_by or '-':<20} {ratio:>6}  {place}")
 
 
-def _print_table(gs, joints, brackets, deltas) -> None:
+def _print_table(gs, joints, brackets, deltas, asked) -> None:
     print(f"exo-verify bracket: {gs.controller} gains from {gs.source}")
+    if asked is not None and asked.estimated_on is not None:
+        print(f"Delta asked from {asked.basis}")
     head = (f"{'joint':>5}  {'k1':>7} {'k2':>7} {'k3':>7}  {'proven':>9} {'family':<6} {'refuted':>9} "
             f"{'refuted by':<20} {'ratio':>6}  Delta asked")
     print(head)
@@ -97,7 +101,8 @@ def run(args) -> int:
     if gs.controller not in options.controllers(lyapunov=True):
         raise InputError(f"{gs.source}: no Lyapunov analysis for {gs.controller} (brackets exist for dic and 3sta)")
     joints = parse_joints(args.joints, gs.n_joints)
-    deltas = _deltas(args, gs)
+    asked = _deltas(args, gs, options.robot_model(args, gs))
+    deltas = None if asked is None else asked.values
     from ..lyapunov.bracket import bracket_gains
 
     say = stage_printer("exo-verify bracket", timed=True)
@@ -118,7 +123,9 @@ def run(args) -> int:
                            "delta_asked": None if deltas is None else float(deltas[j - 1]),
                            "place": None if deltas is None else b.place(float(deltas[j - 1]))}
                           for j, b in zip(joints, brackets)]}
+        if asked is not None and asked.estimated_on is not None:
+            out["delta_source"], out["delta_estimated_on"] = asked.basis, asked.estimated_on
         print(json.dumps(out, indent=2))
     else:
-        _print_table(gs, joints, brackets, deltas)
+        _print_table(gs, joints, brackets, deltas, asked)
     return status
