@@ -27,13 +27,14 @@ def run(args) -> int:
     from ..progress import bar_factory, stage_printer
     from ..symbolic_model import build_model
     from ..synthesis.gain_search import SynthesisFailed
-    from ..synthesis.report import build_report, write_markdown
+    from ..synthesis.report import build_report, check_report, write_markdown
     from ..validation import check_output_dir
 
     options.check_synthesis_options(args)
     out = Path(args.out)
     check_output_dir(out, "--out")
     model = build_model(args.robot)
+    check_report(args.controller, model)   # before any work: what build_report would refuse late
     say = stage_printer("exo-verify report", args.no_progress)
     deltas = resolve_deltas(args.delta, model.n, model=model, say=say)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -52,5 +53,6 @@ def run(args) -> int:
             if target.is_dir():
                 shutil.rmtree(target)
             shutil.move(str(item), str(target))
+    print(f"Delta from {deltas.basis}")
     print(f"wrote {out / 'report.md'}")
     return 0

@@ -3,7 +3,9 @@
 :func:`build_report` runs the pipeline (estimate Delta -> synthesise certified gains ->
 verify the paper's Table 1 gains at the same Delta -> simulate both in the tracking
 scenario -> figures) and :func:`write_markdown` writes one Markdown file a researcher
-can attach to a paper, with every verdict's basis stated.
+can attach to a paper, with every verdict's basis stated.  The paper's Table 1 gains are
+compared only on the shipped exoskeleton (:func:`compares_with_paper`); on any other robot,
+of any number of joints, the report holds the synthesised gains alone.
 """
 
 from __future__ import annotations
@@ -26,19 +28,34 @@ class Report:
     deltas: np.ndarray
     delta_basis: str
     synthesis: object          # SynthesisResult
-    paper_gains: object        # GainSet
-    paper_reports: list        # JointReport per joint
+    paper_gains: object        # GainSet (None: no Table 1 comparison, not the shipped exoskeleton)
+    paper_reports: list        # JointReport per joint (None without the comparison)
     sim_synth: object          # SimulationResult
-    sim_paper: object          # SimulationResult
+    sim_paper: object          # SimulationResult (None without the comparison)
     figures: dict = field(default_factory=dict)
     seconds: float = 0.0
     robot_notes: tuple = ()    # statements of the robot description (e.g. a default uncertainty set)
+    robot: str = "the shipped exoskeleton"   # RobotDescription.label
+
+
+def compares_with_paper(model) -> bool:
+    """Whether the report compares with the paper's Table 1: only on the shipped exoskeleton."""
+    return model is None or model.robot.is_shipped
+
+
+def check_report(controller: str, model) -> None:
+    """Every check :func:`build_report` needs, done before any work (InputError, one line)."""
+    from ..paper import paper_gainset
+
+    n = 5 if model is None else model.n
+    if compares_with_paper(model) and paper_gainset(controller).n_joints != n:
+        raise InputError(f"the robot has {n} joints, the paper's Table 1 has {paper_gainset(controller).n_joints}")
 
 
 def build_report(controller: str, deltas, delta_basis: str, out_dir, objective: str = "torque",
                  family: str = "auto", require: str = "proof", model=None, duration: float = 10.0,
                  say: Optional[Callable[[str], None]] = None, progress_factory=None) -> Report:
-    """Run the whole pipeline; figures go to ``out_dir``."""
+    """Run the whole pipeline; figures go to ``out_dir``.  ``model`` None: the shipped exoskeleton."""
     from ..gains import GainSet
     from ..lyapunov import verify_gains
     from ..paper import paper_gainset
@@ -46,6 +63,7 @@ def build_report(controller: str, deltas, delta_basis: str, out_dir, objective: 
     from ..simulate.plots import write_plots
     from .gain_search import synthesise, write_outputs
 
+    check_report(controller, model)
     t0 = time.perf_counter()
     say = say or (lambda m: None)
     out = Path(out_dir)
@@ -54,22 +72,25 @@ def build_report(controller: str, deltas, delta_basis: str, out_dir, objective: 
                      progress_factory=progress_factory)
     out.mkdir(parents=True, exist_ok=True)
     files = write_outputs(syn, out / "synthesised_gains.yaml")
-    paper = paper_gainset(controller)
-    if paper.n_joints != len(deltas):
-        raise InputError(f"the robot has {len(deltas)} joints, the paper's Table 1 has {paper.n_joints}")
-    say("verifying the paper's Table 1 gains at the same Delta")
-    paper_reports = verify_gains(paper, deltas, family=family, use_proof=(require == "proof"), bisect=True,
-                                 progress=say).joints
-    say("simulating both gain sets in the tracking scenario")
+    paper = paper_reports = sim_p = None
+    if compares_with_paper(model):
+        paper = paper_gainset(controller)
+        say("verifying the paper's Table 1 gains at the same Delta")
+        paper_reports = verify_gains(paper, deltas, family=family, use_proof=(require == "proof"), bisect=True,
+                                     progress=say).joints
+    say("simulating " + ("both gain sets" if paper else "the synthesised gains") + " in the tracking scenario")
     sim_s = simulate_gains(GainSet(controller, syn.gains, deltas, "synthesised"), "tracking", model=model,
                            duration=duration)
-    sim_p = simulate_gains(paper, "tracking", model=model, duration=duration)
+    if paper is not None:
+        sim_p = simulate_gains(paper, "tracking", model=model, duration=duration)
     figs = {}
     for name, res in (("synthesised", sim_s), ("paper", sim_p)):
-        figs[name] = [Path(p) for p in write_plots([res], out / f"figures_{name}")]
+        if res is not None:
+            figs[name] = [Path(p) for p in write_plots([res], out / f"figures_{name}")]
     figs["files"] = files
     return Report(controller, deltas, delta_basis, syn, paper, paper_reports, sim_s, sim_p, figs,
-                  time.perf_counter() - t0, tuple(model.robot.notes) if model is not None else ())
+                  time.perf_counter() - t0, tuple(model.robot.notes) if model is not None else (),
+                  "the shipped exoskeleton" if model is None else model.robot.label)
 
 
 def _fmt(x, spec=".4g"):
@@ -78,13 +99,27 @@ def _fmt(x, spec=".4g"):
     return format(x, spec)
 
 
+def _metrics_table(rep: Report, n: int) -> list:
+    """The tracking metrics per joint: synthesised, and the paper's gains beside them if compared."""
+    sets = [("synth", rep.sim_synth)] + ([("paper", rep.sim_paper)] if rep.sim_paper is not None else [])
+    heads = [f"RMSE {s} (rad)" for s, _ in sets] + [f"settling {s} (s)" for s, _ in sets]
+    heads += [f"max abs tau {s} (N m)" for s, _ in sets]
+    L = ["| joint | " + " | ".join(heads) + " |", "|---|" + "---|" * len(heads)]
+    for j in range(n):
+        m = [sim.metrics[j] for _, sim in sets]
+        cells = ([f"{x['rmse']:.4f}" for x in m] + [_fmt(x["settling_time"], ".3f") for x in m]
+                 + [f"{x['max_tau']:.4g}" for x in m])
+        L.append(f"| {j + 1} | " + " | ".join(cells) + " |")
+    return L
+
+
 def write_markdown(rep: Report, out_dir) -> Path:
     """Write ``report.md`` into ``out_dir`` (atomically) and return its path."""
     out = Path(out_dir)
     name = {"dic": "DIC", "3sta": "3-STA"}[rep.controller]
-    syn, n = rep.synthesis, len(rep.deltas)
+    syn, n, paper = rep.synthesis, len(rep.deltas), rep.paper_reports is not None
     L = [f"# {name} gains for the Delta this robot produces", "",
-         f"Generated by `exo-verify report` in {rep.seconds:.0f} s.", "",
+         f"Generated by `exo-verify report` in {rep.seconds:.0f} s on {rep.robot}.", "",
          "## Delta per joint", "", f"Basis: {rep.delta_basis}", "",
          "| joint | " + " | ".join(str(j + 1) for j in range(n)) + " |",
          "|---|" + "---|" * n,
@@ -100,9 +135,13 @@ def write_markdown(rep: Report, out_dir) -> Path:
         g = {k: syn.gains[k][j] for k in ("k1", "k2", "k3")}
         L.append(f"| {j + 1} | synthesised | {g['k1']:.4g} | {g['k2']:.4g} | {g['k3']:.4g} | "
                  f"{r.verdict} ({r.family}) | - | {r.rests_on} |")
-        p = rep.paper_reports[j]
-        L.append(f"| {j + 1} | paper Table 1 | {p.gains['k1']:.4g} | {p.gains['k2']:.4g} | {p.gains['k3']:.4g} | "
-                 f"{p.verdict} ({p.family or '-'}) | {_fmt(p.largest_delta)} | {p.rests_on} |")
+        if paper:
+            p = rep.paper_reports[j]
+            L.append(f"| {j + 1} | paper Table 1 | {p.gains['k1']:.4g} | {p.gains['k2']:.4g} | "
+                     f"{p.gains['k3']:.4g} | {p.verdict} ({p.family or '-'}) | {_fmt(p.largest_delta)} | "
+                     f"{p.rests_on} |")
+    if not paper:
+        L += ["", "The paper's Table 1 gains are compared only on the shipped exoskeleton."]
     L += ["", "Verdict levels: **proven** (interval branch-and-bound proof of V > 0 and worst-case V-dot < 0 "
           "on a homogeneous section (every dilation orbit) for the exact coefficients in the certificate), "
           "**numerically verified** (LP + exchange + dense re-check; sampled evidence, not a proof), **not certified** "
@@ -114,16 +153,10 @@ def write_markdown(rep: Report, out_dir) -> Path:
           f"Plant: {rep.sim_synth.plant}; {rep.sim_synth.initial['text']}; "
           f"loop: {rep.sim_synth.options.describe(rep.sim_synth.controller)}; "
           f"settling band {rep.sim_synth.band:g} rad.",
-          "",
-          "| joint | RMSE synth (rad) | RMSE paper (rad) | settling synth (s) | settling paper (s) | "
-          "max abs tau synth (N m) | max abs tau paper (N m) |",
-          "|---|---|---|---|---|---|---|"]
-    for j in range(n):
-        a, b = rep.sim_synth.metrics[j], rep.sim_paper.metrics[j]
-        L.append(f"| {j + 1} | {a['rmse']:.4f} | {b['rmse']:.4f} | {_fmt(a['settling_time'], '.3f')} | "
-                 f"{_fmt(b['settling_time'], '.3f')} | {a['max_tau']:.4g} | {b['max_tau']:.4g} |")
+          ""]
+    L += _metrics_table(rep, n)
     L += ["", "## Figures", ""]
-    for label in ("synthesised", "paper"):
+    for label in ("synthesised", "paper")[:2 if paper else 1]:
         for p in rep.figures[label]:
             L.append(f"![{label} {p.stem}]({p.relative_to(out).as_posix()})")
     L += ["", "Our robot model differs from the paper's (which publishes no inertial parameters); see the "
