@@ -97,12 +97,15 @@ def run(args) -> int:
     ok = all_certified(result, args.require)
     paths = write_outputs(result, args.out) if (args.out and ok) else {}
     if args.json:
-        print(json.dumps({"controller": result.controller, "objective": result.objective, "delta_basis": basis,
-                          "joints": result.joints, "deltas": result.deltas.tolist(),
-                          "gains": {k: v.tolist() for k, v in result.gains.items()},
-                          "normalised": result.normalised, "objective_values": result.objective_values,
-                          "reports": [r.to_json() for r in result.reports], "notes": result.notes,
-                          "files": {k: str(v) for k, v in paths.items()}, "seconds": result.seconds}, indent=2))
+        summary = {"controller": result.controller, "objective": result.objective, "delta_basis": basis,
+                   "joints": result.joints, "deltas": result.deltas.tolist(),
+                   "gains": {k: v.tolist() for k, v in result.gains.items()},
+                   "normalised": result.normalised, "objective_values": result.objective_values,
+                   "reports": [r.to_json() for r in result.reports], "notes": result.notes,
+                   "files": {k: str(v) for k, v in paths.items()}, "seconds": result.seconds}
+        if deltas.estimated_on is not None:
+            summary["delta_estimated_on"] = deltas.estimated_on
+        print(json.dumps(summary, indent=2))
     else:
         print(f"Delta from {basis}")
         print(describe(result, args.require))

@@ -196,11 +196,11 @@ def _simulate(args, opts, gainsets, model, pool) -> int:
     if args.delta:
         import numpy as np
 
-        from ..simulate.delta import estimate_delta
+        from ..simulate.delta import estimate_delta, estimated_on
 
         deltas, basis = estimate_delta(model, args.scenario, duration=duration, seed=args.seed,
                                        compensation=args.compensation, disturbance=not args.no_disturbance)
-        extra["delta"] = {"values": deltas.tolist(), "basis": basis}
+        extra["delta"] = {"values": deltas.tolist(), "basis": basis, "estimated_on": estimated_on(model, args.scenario)}
         # a gain given as one number applies to every joint: broadcast it to the joints of the model
         k3 = {gs.controller: np.broadcast_to(np.asarray(gs.gains["k3"], float), deltas.shape)
               for gs in gainsets if "k3" in gs.gains}
