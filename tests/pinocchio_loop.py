@@ -6,7 +6,6 @@ a robot certificate states.  Only the desired trajectory (the question's input) 
 from dataclasses import replace
 
 import numpy as np
-
 from pinocchio_reference import PinocchioReference
 
 #: eq. 31's time-dependent part per joint: (amplitude, sin or cos, frequency)
