@@ -273,3 +273,38 @@ def test_auto_tries_gf7_and_gf8_after_the_smaller_families(two_joint, monkeypatc
     rep = verify_robot(build_model(str(robot)), load_gains(gains), "tracking", 0.0, witness=False)
     assert tried[:5] == ["gf6", "gf5", "gf4", "gf7", "gf8"]
     assert rep.verdict == "not certified" and "last: family gf8" in rep.reason
+
+
+@pytest.mark.slow
+def test_independent_loop_settles_within_the_proven_time_from_the_region_boundary(two_joint):
+    """Plants drawn from the +-1 % block, started on the boundary of the proven region of attraction (one
+    coordinate at its bound, L(0) by the certificate's rule on the drawn plant), run by a loop that shares
+    no code with the verifier (tests/pinocchio_loop.py: Pinocchio, eq. 31, the DIC law held at 100 kHz, whose
+    chatter band lies far inside the region): each enters the band within the proven T and stays in the
+    invariant box."""
+    from pinocchio_loop import Loop
+
+    from exo_verify.gains import load_gains
+    from exo_verify.lyapunov.robot.verdict import verify_robot
+    from exo_verify.simulate.scenarios import get_scenario
+    from exo_verify.symbolic_model import build_model, load_robot
+
+    robot, gains, _ = two_joint
+    gs, sc = load_gains(gains), get_scenario("tracking", 2)
+    rep = verify_robot(build_model(str(robot)), gs, sc, 0.1, witness=False)
+    assert rep.proven, rep.reason
+    T, box, inv = rep.settling_time_bound, rep.initial_box, rep.region
+    desc, rate = load_robot(str(robot)), 100_000
+    t, e = Loop(desc, gs.gains, sc, np.zeros(6), 0.0, rate).run(np.zeros(2), np.zeros(2), np.zeros(2), 0.02)
+    band = 10 * np.abs(e[t >= 0.01]).max(axis=0)
+    assert np.all(band < 0.1 * np.array(box["e1_max"]))           # the band lies inside the region
+    rng = np.random.default_rng(7)
+    keys = ("e1_max", "e2_max", "e3_max")
+    for _ in range(6):
+        start = [rng.uniform(-1, 1, 2) * np.array(box[k]) for k in keys]
+        c, j = rng.integers(3), rng.integers(2)
+        start[c][j] = np.sign(start[c][j]) * box[keys[c]][j]
+        t, e = Loop(desc, gs.gains, sc, rng.uniform(-1, 1, 6), 0.1, rate).run(*start, 1.1 * T)
+        outside = np.nonzero((np.abs(e) > band).any(axis=1))[0]
+        assert outside.size == 0 or t[outside[-1]] <= T, (t[outside[-1]], T)
+        assert np.all(np.abs(e) <= np.array(inv["e1_max"]))

@@ -30,6 +30,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--certificate", metavar="OUT.json",
                         help="write the proof of every proven end and every divergence witness")
     options.add_robot(parser)
+    options.add_accept_other_robot(parser)
 
 
 def parse_joints(text, n: int) -> list:
@@ -101,6 +102,7 @@ def run(args) -> int:
     if gs.controller not in options.controllers(lyapunov=True):
         raise InputError(f"{gs.source}: no Lyapunov analysis for {gs.controller} (brackets exist for dic and 3sta)")
     joints = parse_joints(args.joints, gs.n_joints)
+    options.check_robot_record(args, gs.robot, gs.source)
     asked = _deltas(args, gs, options.robot_model(args, gs))
     deltas = None if asked is None else asked.values
     from ..lyapunov.bracket import bracket_gains
@@ -114,7 +116,7 @@ def run(args) -> int:
         from ..lyapunov.bracket_certificate import write_bracket_certificate
 
         write_bracket_certificate(args.certificate, gs.controller,
-                                  [(j, gs.joint(j - 1), b) for j, b in zip(joints, brackets)])
+                                  [(j, gs.joint(j - 1), b) for j, b in zip(joints, brackets)], args.robot)
         say(f"brackets of joint(s) {', '.join(map(str, joints))} written to {args.certificate}")
     if args.json:
         out = {"format": "exo-verify-bracket/1", "controller": gs.controller, "gains_file": gs.source,

@@ -40,6 +40,7 @@ def add_arguments(parser) -> None:
                         "leave it out (no bracket is the default) and use --bracket to ask for one")
     options.add_proof_budget(parser)
     options.add_robot(parser)
+    options.add_accept_other_robot(parser)
 
 
 def _check_options(args):
@@ -53,14 +54,15 @@ def _check_options(args):
     return budget
 
 
-def _write_certificate(path, report, say) -> None:
+def _write_certificate(path, report, say, robot_file=None) -> None:
     from ..lyapunov.bracket_certificate import bracket_json
     from ..lyapunov.certificate import write_certificate
+    from ..lyapunov.robot_record import robot_record
 
     entries = report.certificate_entries()
     brackets = [bracket_json(r.joint, r.controller, r.gains, r.bracket) for r in report.joints if r.bracket]
     if entries or brackets:
-        write_certificate(path, entries, brackets)
+        write_certificate(path, entries, brackets, robot=robot_record(robot_file))
         which = ", ".join(str(e["joint"]) for e in entries) or "none"
         say(f"certificate of joint(s) {which} of {len(report.joints)}"
             + (f" and {len(brackets)} Delta bracket(s)" if brackets else "") + f" written to {path}")
@@ -100,6 +102,7 @@ def run(args) -> int:
                          f"use 'exo-verify simulate' for these gains")
     from ..lyapunov import check_range, resolve_deltas, verify_gains
 
+    options.check_robot_record(args, gs.robot, gs.source)
     model = options.robot_model(args, gs, simulates=args.simulate)
     deltas = resolve_deltas(args.delta, gs.n_joints, gs.delta, gs.source, model=model)
     for j in range(gs.n_joints):
@@ -118,6 +121,6 @@ def run(args) -> int:
         say("simulating the exoskeleton with these gains")
         sim = simulate_gains(gs, model=model)
     if args.certificate:
-        _write_certificate(args.certificate, report, say)
+        _write_certificate(args.certificate, report, say, args.robot)
     _print(args, gs, deltas, report, status, sim)
     return status

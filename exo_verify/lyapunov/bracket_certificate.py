@@ -35,9 +35,13 @@ def bracket_json(joint: int, controller: str, gains: dict, bracket) -> dict:
             "witness": None if bracket.witness is None else bracket.witness.to_dict()}
 
 
-def write_bracket_certificate(path, controller: str, items) -> None:
-    """A certificate holding only brackets: ``items`` are (joint (1-based), gains, Bracket)."""
-    write_certificate(path, [], [bracket_json(j, controller, g, b) for j, g, b in items])
+def write_bracket_certificate(path, controller: str, items, robot_file=None) -> None:
+    """A certificate holding only brackets: ``items`` are (joint (1-based), gains, Bracket); it records the
+    robot of ``robot_file`` (None: the shipped robot)."""
+    from .robot_record import robot_record
+
+    write_certificate(path, [], [bracket_json(j, controller, g, b) for j, g, b in items],
+                      robot=robot_record(robot_file))
 
 
 def _positive_or_null(v, where):
