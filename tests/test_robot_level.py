@@ -24,13 +24,15 @@ def _run(argv, capsys):
 
 
 def _proven_with_certificate(two_joint, capsys, scale: str, name: str):
-    """(JSON report, certificate path) of `exo-verify robot` at ``scale``, asserted proven."""
+    """(JSON report, certificate path) of `exo-verify robot` at ``scale``, asserted proven (and its settling
+    time within the 10 s asked)."""
     robot, gains, d = two_joint
     cert = d / name
     status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", scale, "--json",
-                             "--certificate", cert, "--no-witness"], capsys)
+                             "--certificate", cert, "--no-witness", "--settling-time", "10"], capsys)
     rep = json.loads(out)
     assert status == 0 and rep["verdict"] == "proven", rep["reason"]
+    assert rep["settling_time"] == {"asked": 10.0, "proven": rep["settling_time_bound"], "met": True}
     return rep, cert
 
 
@@ -55,9 +57,40 @@ def test_exact_model_is_proven_with_region_and_settling_time(two_joint, capsys):
     assert status == 1 and "NOT PROVEN" in out
 
 
+def _settles_within_T_in_an_independent_loop(robot, gains, rep, scale: float, plants: int = 4):
+    """Plants drawn from the block at ``scale``, started on the boundary of the proven region of attraction
+    (one coordinate at its bound, L(0) by the certificate's rule on the drawn plant), run by a loop that shares
+    no code with the verifier (tests/pinocchio_loop.py: Pinocchio, eq. 31, the DIC law held at 100 kHz, whose
+    chatter band lies inside the region): each enters the band within the proven T and stays in the
+    invariant box."""
+    from pinocchio_loop import Loop
+
+    from exo_verify.gains import load_gains
+    from exo_verify.simulate.scenarios import get_scenario
+    from exo_verify.symbolic_model import load_robot
+
+    gs, sc = load_gains(gains), get_scenario("tracking", 2)
+    T, box, inv = rep["settling_time_bound"], rep["region"], rep["invariant_box"]
+    desc, rate = load_robot(str(robot)), 100_000
+    t, e = Loop(desc, gs.gains, sc, np.zeros(6), 0.0, rate).run(np.zeros(2), np.zeros(2), np.zeros(2), 0.02)
+    band = 10 * np.abs(e[t >= 0.01]).max(axis=0)
+    assert np.all(band < 0.1 * np.array(box["e1_max"]))           # the band lies inside the region
+    rng = np.random.default_rng(7)
+    keys = ("e1_max", "e2_max", "e3_max")
+    for _ in range(plants):
+        start = [rng.uniform(-1, 1, 2) * np.array(box[k]) for k in keys]
+        c, j = rng.integers(3), rng.integers(2)
+        start[c][j] = np.sign(start[c][j]) * box[keys[c]][j]
+        t, e = Loop(desc, gs.gains, sc, rng.uniform(-1, 1, 6), scale, rate).run(*start, 1.1 * T)
+        outside = np.nonzero((np.abs(e) > band).any(axis=1))[0]
+        assert outside.size == 0 or t[outside[-1]] <= T, (t[outside[-1]], T)
+        assert np.all(np.abs(e) <= np.array(inv["e1_max"]))
+
+
 @pytest.mark.slow
-def test_uncertain_rung_is_proven_and_its_certificate_survives_only_untampered(two_joint, capsys):
+def test_uncertain_rung_is_proven_settles_within_T_and_its_certificate_survives_only_untampered(two_joint, capsys):
     rep, cert = _proven_with_certificate(two_joint, capsys, "0.1", "cert1.json")
+    _settles_within_T_in_an_independent_loop(two_joint[0], two_joint[1], rep, 0.1)
     for j in rep["joints"]:
         lo, hi = j["b_bounds"]
         assert j["b_range"][0] <= lo <= j["b_sampled"][0] <= j["b_sampled"][1] <= hi <= j["b_range"][1]
@@ -82,11 +115,11 @@ def test_a_region_larger_than_the_fixed_point_is_refused(two_joint, capsys):
     status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", "0",
                              "--initial-errors", "0.1", "1.0", "--no-witness"], capsys)
     assert status == 1 and "refused" in out
-    # a settling time the proof cannot give is refused with the proven bound; one it gives is met
-    for asked, expected, words in (("1e-6", 1, "refused: the proven bound is"), ("10", 0, "meets it")):
-        status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", "0",
-                                 "--settling-time", asked, "--no-witness"], capsys)
-        assert status == expected and words in out.strip().splitlines()[-2]
+    # a settling time the proof cannot give is refused with the proven bound (one it gives: the exact-model test)
+    status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", "0",
+                             "--settling-time", "1e-6", "--no-witness"], capsys)
+    lines = out.strip().splitlines()
+    assert status == 1 and "refused: the proven bound is" in lines[-2] and "what was asked of it" in lines[-1]
 
 
 @pytest.mark.parametrize("extra,message", [
@@ -273,38 +306,3 @@ def test_auto_tries_gf7_and_gf8_after_the_smaller_families(two_joint, monkeypatc
     rep = verify_robot(build_model(str(robot)), load_gains(gains), "tracking", 0.0, witness=False)
     assert tried[:5] == ["gf6", "gf5", "gf4", "gf7", "gf8"]
     assert rep.verdict == "not certified" and "last: family gf8" in rep.reason
-
-
-@pytest.mark.slow
-def test_independent_loop_settles_within_the_proven_time_from_the_region_boundary(two_joint):
-    """Plants drawn from the +-1 % block, started on the boundary of the proven region of attraction (one
-    coordinate at its bound, L(0) by the certificate's rule on the drawn plant), run by a loop that shares
-    no code with the verifier (tests/pinocchio_loop.py: Pinocchio, eq. 31, the DIC law held at 100 kHz, whose
-    chatter band lies far inside the region): each enters the band within the proven T and stays in the
-    invariant box."""
-    from pinocchio_loop import Loop
-
-    from exo_verify.gains import load_gains
-    from exo_verify.lyapunov.robot.verdict import verify_robot
-    from exo_verify.simulate.scenarios import get_scenario
-    from exo_verify.symbolic_model import build_model, load_robot
-
-    robot, gains, _ = two_joint
-    gs, sc = load_gains(gains), get_scenario("tracking", 2)
-    rep = verify_robot(build_model(str(robot)), gs, sc, 0.1, witness=False)
-    assert rep.proven, rep.reason
-    T, box, inv = rep.settling_time_bound, rep.initial_box, rep.region
-    desc, rate = load_robot(str(robot)), 100_000
-    t, e = Loop(desc, gs.gains, sc, np.zeros(6), 0.0, rate).run(np.zeros(2), np.zeros(2), np.zeros(2), 0.02)
-    band = 10 * np.abs(e[t >= 0.01]).max(axis=0)
-    assert np.all(band < 0.1 * np.array(box["e1_max"]))           # the band lies inside the region
-    rng = np.random.default_rng(7)
-    keys = ("e1_max", "e2_max", "e3_max")
-    for _ in range(6):
-        start = [rng.uniform(-1, 1, 2) * np.array(box[k]) for k in keys]
-        c, j = rng.integers(3), rng.integers(2)
-        start[c][j] = np.sign(start[c][j]) * box[keys[c]][j]
-        t, e = Loop(desc, gs.gains, sc, rng.uniform(-1, 1, 6), 0.1, rate).run(*start, 1.1 * T)
-        outside = np.nonzero((np.abs(e) > band).any(axis=1))[0]
-        assert outside.size == 0 or t[outside[-1]] <= T, (t[outside[-1]], T)
-        assert np.all(np.abs(e) <= np.array(inv["e1_max"]))

@@ -191,15 +191,17 @@ class JointEvaluator:
         return vlo, wup
 
     def point_values(self, x, signs):
-        """Rigorous (upper bound of V, lower bound of Phi) at points x in u (N x 3), off the planes."""
+        """Rigorous (upper bound of V, lower bound of Phi + kappa* V^((m-1)/m)) at points x in u (N x 3),
+        off the planes (with a rate target a point where that is >= 0 refutes the target, not the V)."""
         vhi = np.empty(x.shape[0])
         wlo = np.empty(x.shape[0])
+        vlo = np.empty(x.shape[0])
         code = ((signs > 0).astype(np.int64) * np.array([1, 2, 4])).sum(1)
         for c in np.unique(code):
             idx = np.nonzero(code == c)[0]
             s = tuple(int(v) for v in signs[idx[0]])
             a = x[idx]
-            vhi[idx] = self.poly("V", s, s, 1).natural(a, a)[1]
+            vlo[idx], vhi[idx] = self.poly("V", s, s, 1).natural(a, a)
             sg = s[self.d.sw]
             extra = self._coupling_lower(s, a, a)
             best = np.full(idx.size, -np.inf)
@@ -208,6 +210,9 @@ class JointEvaluator:
                     low = self.poly("P", s, s, sg, vertex, pm).natural(a, a)[0]
                     best = np.maximum(best, low if extra is None else iv.down(low + extra))
             wlo[idx] = best
+        if self.rate_target > 0:
+            with np.errstate(under="ignore"):
+                wlo = iv.down(wlo + iv.down(self.rate_target * pow_lower(np.maximum(vlo, 0.0), self.m - 1, self.m)))
         return vhi, wlo
 
     def bounds_v(self, lo, hi, signs):
