@@ -90,7 +90,7 @@ def _settles_within_T_in_an_independent_loop(robot, gains, rep, scale: float, pl
 @pytest.mark.slow
 def test_uncertain_rung_is_proven_settles_within_T_and_its_certificate_survives_only_untampered(two_joint, capsys):
     rep, cert = _proven_with_certificate(two_joint, capsys, "0.1", "cert1.json")
-    _settles_within_T_in_an_independent_loop(two_joint[0], two_joint[1], rep, 0.1)
+    _settles_within_T_in_an_independent_loop(two_joint[0], two_joint[1], rep, 0.1, plants=3)
     for j in rep["joints"]:
         lo, hi = j["b_bounds"]
         assert j["b_range"][0] <= lo <= j["b_sampled"][0] <= j["b_sampled"][1] <= hi <= j["b_range"][1]
@@ -112,14 +112,12 @@ def test_uncertain_rung_is_proven_settles_within_T_and_its_certificate_survives_
 @pytest.mark.slow
 def test_a_region_larger_than_the_fixed_point_is_refused(two_joint, capsys):
     robot, gains, d = two_joint
+    # and a settling time the proof cannot give, with the proven bound (one it gives: the exact-model test)
     status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", "0",
-                             "--initial-errors", "0.1", "1.0", "--no-witness"], capsys)
-    assert status == 1 and "refused" in out
-    # a settling time the proof cannot give is refused with the proven bound (one it gives: the exact-model test)
-    status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", "0",
-                             "--settling-time", "1e-6", "--no-witness"], capsys)
+                             "--initial-errors", "0.1", "1.0", "--settling-time", "1e-6", "--no-witness"], capsys)
     lines = out.strip().splitlines()
-    assert status == 1 and "refused: the proven bound is" in lines[-2] and "what was asked of it" in lines[-1]
+    assert status == 1 and lines[-3].startswith("initial errors") and "refused" in lines[-3]
+    assert "refused: the proven bound is" in lines[-2] and "what was asked of it" in lines[-1]
 
 
 @pytest.mark.parametrize("extra,message", [

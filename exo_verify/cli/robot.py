@@ -122,20 +122,20 @@ def run(args) -> int:
             break
     final = reports[-1]
     status = 0 if (final.proven and final.uncertainty_scale == rungs[-1]) else 1
-    inside = None
-    if args.initial_errors is not None and status == 0:
+    inside, proven = None, status == 0     # each request of a proven rung is decided and reported
+    if args.initial_errors is not None and proven:
         from ..lyapunov.robot.verdict import initial_errors_inside
 
         inside = initial_errors_inside(final, gs, *args.initial_errors)
-        status = 0 if inside["inside"] else 1
+        status = status if inside["inside"] else 1
         if not args.json:
             print(f"initial errors |e1| <= {args.initial_errors[0]:g} rad, |e2| <= {args.initial_errors[1]:g} rad/s: "
                   f"{inside['reason']}")
     settling = None
-    if args.settling_time is not None and status == 0:
+    if args.settling_time is not None and proven:
         bound = final.settling_time_bound
         settling = {"asked": args.settling_time, "proven": bound, "met": bool(bound <= args.settling_time)}
-        status = 0 if settling["met"] else 1
+        status = status if settling["met"] else 1
         if not args.json:
             print(f"settling time T <= {args.settling_time:g} s: " + (
                 f"the proven bound {bound:.4g} s meets it" if settling["met"] else
