@@ -216,13 +216,14 @@ def test_simulate_reads_old_gains_with_a_note_and_an_error_stays_one_line(tmp_pa
     assert len(err.splitlines()) == 1 and err.startswith("exo-verify: error:"), err
 
 
-def test_verify_and_bracket_refuse_gains_of_another_robot_and_record_the_robot_used(tmp_path, capsys, monkeypatch):
-    """The main job and bracket compare the gains file's record with --robot (the shipped robot without
-    it), and the certificate the main job writes records the robot it was given."""
+def test_verify_bracket_and_robot_refuse_gains_of_another_robot_and_record_it(tmp_path, capsys, monkeypatch):
+    """The main job, bracket and robot compare the gains file's record with --robot (the shipped robot
+    without it), and the certificate the main job writes records the robot it was given."""
     from exo_verify import lyapunov
 
     other = _gains(tmp_path, robot_record(str(OTHER)))
-    for argv in (["--gains", other, "--delta", "1"], ["bracket", "--gains", other, "--delta", "1"]):
+    for argv in (["--gains", other, "--delta", "1"], ["bracket", "--gains", other, "--delta", "1"],
+                 ["robot", "--gains", other]):
         assert main(argv) == 2
         _refused(capsys)
     entries = [e for e in read_certificate(CERT) if e["joint"] == 3]

@@ -25,6 +25,7 @@ def add_arguments(parser) -> None:
     options.add_controller(parser, lyapunov=True)
     parser.add_argument("--gains", required=True, help="gains file (YAML)")
     options.add_robot(parser)
+    options.add_accept_other_robot(parser)
     options.add_scenario(parser, checked_at_parse=False)   # get_scenario's message names the unknown one
     options.add_compensation(parser)
     options.add_no_disturbance(parser)
@@ -89,6 +90,7 @@ def run(args) -> int:
 
     budget = options.proof_budget(args)
     gs = load_gains(args.gains, args.controller)
+    options.check_robot_record(args, gs.robot, gs.source)
     model = build_model(args.robot)
     scenario = get_scenario(args.scenario, model.n)
     rungs = _validate(args, model)
