@@ -126,6 +126,7 @@ def test_a_region_larger_than_the_fixed_point_is_refused(two_joint, capsys):
     (["--uncertainty-scale", "3"], "must be in [0, 1]"),
     (["--family", "paper"], "degree >= 3"),
     (["--settling-time", "-1"], "positive number of seconds"),
+    (["--velocity-terms", "e2", "--region-bracket", "3"], "ask for the bracket with the default formulation"),
 ])
 def test_bad_input_is_one_line_and_exit_2(two_joint, capsys, extra, message):
     robot, gains, d = two_joint

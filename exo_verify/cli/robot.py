@@ -65,6 +65,9 @@ def _validate(args, model):
                          f"needs degree >= 3 generalized forms)")
     if args.region_bracket < 0:
         raise InputError(f"--region-bracket {args.region_bracket}: the number of runs must be 0 (off) or positive")
+    if args.region_bracket and args.velocity_terms != "delta":
+        raise InputError("--region-bracket with --velocity-terms e2: the Monte Carlo starts its integral state from "
+                         "the e3 of --velocity-terms delta; ask for the bracket with the default formulation")
     if args.settling_time is not None and not (math.isfinite(args.settling_time) and args.settling_time > 0):
         raise InputError(f"--settling-time {args.settling_time}: expected a positive number of seconds")
     if args.initial_errors is not None and not all(v > 0 and math.isfinite(v) for v in args.initial_errors):
