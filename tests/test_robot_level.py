@@ -24,15 +24,17 @@ def _run(argv, capsys):
 
 
 def _proven_with_certificate(two_joint, capsys, scale: str, name: str):
-    """(JSON report, certificate path) of `exo-verify robot` at ``scale``, asserted proven (and its settling
-    time within the 10 s asked)."""
+    """(JSON report, certificate path) of `exo-verify robot` at ``scale``, asserted proven (its settling time
+    within the 10 s asked, and a box of initial errors far inside the region found inside)."""
     robot, gains, d = two_joint
     cert = d / name
     status, out, err = _run(["robot", "--gains", gains, "--robot", robot, "--uncertainty-scale", scale, "--json",
-                             "--certificate", cert, "--no-witness", "--settling-time", "10"], capsys)
+                             "--certificate", cert, "--no-witness", "--settling-time", "10",
+                             "--initial-errors", "1e-12", "1e-8"], capsys)
     rep = json.loads(out)
     assert status == 0 and rep["verdict"] == "proven", rep["reason"]
     assert rep["settling_time"] == {"asked": 10.0, "proven": rep["settling_time_bound"], "met": True}
+    assert rep["initial_errors"]["inside"] and rep["initial_errors"]["ratio"] < 1e-3   # a box well inside
     return rep, cert
 
 

@@ -244,19 +244,23 @@ def _finish(rep, gainset, model, sc, witness, t0, say):
 def initial_errors_inside(rep: RobotReport, gainset, e1: float, e2: float) -> dict:
     """Does every initial error |e1_j| <= e1, |e2_j| <= e2 (e3_j = 0) lie in the proven region W <= c?
 
-    Per joint the box lies in the section norm rho <= max((e1/D)^(1/3), (x2/D)^(1/2)) with x2 = e2
-    (DIC) or e2 + k2 e1^(2/3) (3-STA), where V_j <= v_max_j rho^m; the box is inside when
-    sum_j lambda_j s_j v_max_j rho_j^m <= c (upper bounds throughout).
+    Per joint the box is |x1| <= e1^(1/3), |x2| <= x2m^(1/2), x3 = 0 in the signed roots of V_j, with
+    x2m = e2 (DIC) or e2 + k2 e1^(2/3) (3-STA, |psi| <= |e2| + k2 |e1|^(2/3)), radii rounded up; the
+    interval bound of V_j on it (:func:`.joint_proof.v_upper_on_box`, the bound the region of attraction
+    uses) gives sum_j lambda_j s_j V_j <= c in exact arithmetic when the box is inside.
     """
+    from .joint_proof import v_upper_on_box
+
     if not rep.proven:
         return {"inside": False, "reason": "the rung is not proven"}
-    m, total = rep.degree, Fraction(0)
+    total = Fraction(0)
     for j, jr in enumerate(rep.joints):
-        d = Fraction(jr.proof.delta)
+        g = gainset.joint(j)
         x2 = Fraction(e2) if rep.controller == "dic" else \
-            Fraction(e2) + Fraction(gainset.joint(j)["k2"]) * Fraction(root_upper(Fraction(e1) ** 2, 3))
-        rho = max(Fraction(root_upper(Fraction(e1) / d, 3)), Fraction(root_upper(x2 / d, 2)))
-        total += Fraction(rep.weights[j]) * Fraction(jr.proof.v_max) * rho ** m
+            Fraction(e2) + Fraction(g["k2"]) * Fraction(root_upper(Fraction(e1) ** 2, 3))
+        radii = (root_upper(Fraction(e1), 3), root_upper(x2, 2), 0.0)
+        v = v_upper_on_box(rep.controller, g, jr.terms, jr.coefficients, radii)
+        total += Fraction(rep.lam[j]) * Fraction(jr.scale) * Fraction(v)
     ratio = float(total / Fraction(rep.level))
     inside = total <= Fraction(rep.level)
     return {"inside": bool(inside), "ratio": ratio,
