@@ -288,6 +288,7 @@ def test_the_summary_names_the_rung_where_the_ladder_stopped(two_joint, capsys, 
                     "not certified; scale 1 not tried) (exit 1)")
 
 
+@pytest.mark.slow
 def test_auto_tries_gf7_and_gf8_after_the_smaller_families(two_joint, monkeypatch):
     """--family auto goes on to gf7 and gf8 when gf6, gf5 and gf4 prove nothing (gains proven per joint
     with gf8 would otherwise be 'not certified' without a hint), and says which family failed last."""

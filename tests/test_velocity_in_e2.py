@@ -48,6 +48,7 @@ def _functions(model, scenario, compensation: bool):
             (("e3", e3), ("rate", rate), ("rest", rest), ("coeff", coeff), ("ddq", ddq))}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("compensation", [False, True])
 def test_delta_and_velocity_term_against_an_independent_derivation(model, compensation):
     sc = get_scenario("tracking")
@@ -82,6 +83,7 @@ def test_e3_rate_against_finite_differences_along_a_rollout(model):
     assert np.max(np.abs(fd - rate)) <= 1e-5 * (1 + np.max(np.abs(rate)))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scale", [0.1])
 def test_bounds_contain_the_samples_and_do_not_grow_with_the_feedback(model, scale):
     r = model_bounds(model, "tracking", REGION, uncertainty_scale=scale, budget=64, n_samples=400,
