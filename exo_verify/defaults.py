@@ -2,9 +2,20 @@
 
 Every default a user can meet (a command-line option, a keyword argument) is defined here and
 imported where it is used, so a default is changed once.  Units: rad, s, rad/s^3.
+
+Strategies (the algorithm behind one step, chosen by a keyword the way cvxpy chooses a solver; the
+registry of names is in the module that owns them) take their default from :data:`LP_BACKEND` and
+:data:`INTERVAL_KERNEL`.  An environment variable only overrides such a default, and is read in one
+place, :func:`strategy_default`:
+
+* ``EXO_VERIFY_CVXPY_LP=1``: the LP backend is "cvxpy" (``lyapunov/search/lp.py: LP_BACKENDS``);
+* ``EXO_VERIFY_NUMPY_INTERVALS=1`` (or true, yes): the interval kernel is "numpy"
+  (``lyapunov/proof/natural_c.py: INTERVAL_KERNELS``).
 """
 
 from __future__ import annotations
+
+import os
 
 # --- verification ----------------------------------------------------------------------------
 #: Candidate families tried by ``--family auto``, smallest first (the first that proves is kept).
@@ -44,6 +55,31 @@ BRACKET_MAX_PROOFS = 6
 BRACKET_PROOF_MAX_BOXES = 400_000
 #: ... and the lowest Delta, relative to k3, at which a divergence witness is searched.
 BRACKET_WITNESS_RANGE = 0.01
+
+# --- strategies ------------------------------------------------------------------------------
+#: The backend of the certificate search's LP (``lyapunov/search/lp.py: LP_BACKENDS``): "direct" (the
+#: package's own rows handed to Clarabel in the standard form cvxpy builds) or "cvxpy" (the same LP
+#: written in cvxpy, the reference; solutions bit-identical, tested).  ``EXO_VERIFY_CVXPY_LP=1`` overrides.
+LP_BACKEND = "direct"
+#: The prover's natural interval extension (``lyapunov/proof/natural_c.py: INTERVAL_KERNELS``):
+#: "compiled" (the C kernel; numpy when gcc is missing or the build fails) or "numpy" (the reference;
+#: ends bit-identical, tested).  ``EXO_VERIFY_NUMPY_INTERVALS=1`` overrides.
+INTERVAL_KERNEL = "compiled"
+
+
+def strategy_default(strategy: str) -> str:
+    """The default name of ``strategy`` ("lp_backend" or "interval_kernel"): its constant above,
+    unless its environment variable is set to one of the values that select the reference strategy
+    (any other value leaves the default).  The one place those variables are read."""
+    table = {   # strategy -> (its default, the variable that overrides it, the values that do, the choice)
+        "lp_backend": (LP_BACKEND, "EXO_VERIFY_CVXPY_LP", ("1",), "cvxpy"),
+        "interval_kernel": (INTERVAL_KERNEL, "EXO_VERIFY_NUMPY_INTERVALS", ("1", "true", "yes"), "numpy"),
+    }
+    if strategy not in table:
+        raise ValueError(f"unknown strategy {strategy!r}; choose from {', '.join(table)}")
+    default, variable, values, chosen = table[strategy]
+    return chosen if os.environ.get(variable, "") in values else default
+
 
 # --- simulation ------------------------------------------------------------------------------
 #: Sample period of the controller (s): the paper's 1 ms.

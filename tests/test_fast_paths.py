@@ -19,7 +19,8 @@ from exo_verify.lyapunov.search import lp
 from exo_verify.lyapunov.search.family import evaluate_rates, prepare_family
 from exo_verify.lyapunov.search.sampling import cube_grid
 
-needs_kernel = pytest.mark.skipif(natural_c.kernel() is None, reason="compiled interval kernel unavailable (no gcc)")
+KERNEL_BUILT = natural_c.kernel("compiled") is not None
+needs_kernel = pytest.mark.skipif(not KERNEL_BUILT, reason="compiled interval kernel unavailable (no gcc)")
 
 
 def _same(a, b):
@@ -47,7 +48,10 @@ def test_compiled_natural_extension_is_bit_identical():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")          # overflow to inf is part of what is compared
             fast, ref = poly.natural(lo, hi), poly.natural_numpy(lo, hi)
+            chosen = poly.natural(lo, hi, interval_kernel="compiled"), poly.natural(lo, hi, interval_kernel="numpy")
         assert _same(fast[0], ref[0]) and _same(fast[1], ref[1])
+        for a, b in chosen:
+            assert _same(a, fast[0]) and _same(b, fast[1])
 
 
 @needs_kernel
@@ -56,7 +60,7 @@ def test_compiled_enclosure_is_bit_identical():
     numpy operations it replaces, on random polynomials and boxes (zero widths, huge and tiny ends)."""
     rng = np.random.default_rng(11)
     import warnings
-    for _ in range(400):
+    for k in range(400):
         poly, lo, hi = _random_case(rng)
         if rng.random() < 0.3:
             j = int(rng.integers(0, 3))
@@ -67,6 +71,8 @@ def test_compiled_enclosure_is_bit_identical():
             warnings.simplefilter("ignore")
             fast, ref = poly.enclose(lo, hi), poly.enclose_numpy(lo, hi)
             fast_s, ref_s = poly.enclose(lo, hi, sm_fast), poly.enclose_numpy(lo, hi, sm_ref)
+            by_name = poly.enclose(lo, hi, interval_kernel="numpy") if k % 10 == 0 else fast   # 40 cases
+        assert _same(by_name[0], fast[0]) and _same(by_name[1], fast[1])
         assert _same(fast[0], ref[0]) and _same(fast[1], ref[1])
         assert _same(fast_s[0], fast[0]) and _same(fast_s[1], fast[1]) and _same(ref_s[0], ref[0])   # ends unchanged
         assert _same(sm_fast, sm_ref)                                      # the split measure, bit for bit
@@ -82,21 +88,13 @@ def test_proof_identical_with_either_interval_path():
     gains = {"k1": 28.5, "k2": 20.2, "k3": 25.3}
     cs = search_certificate("dic", "gf5", gains, 1.0)
     assert cs.found
-    fast = prove("dic", gains, 1.0, cs.terms, cs.coefficients)
-    try:
-        natural_c.use_numpy(True)
-        ref = prove("dic", gains, 1.0, cs.terms, cs.coefficients)
-    finally:
-        natural_c.use_numpy(False)
+    fast = prove("dic", gains, 1.0, cs.terms, cs.coefficients, interval_kernel="compiled")
+    ref = prove("dic", gains, 1.0, cs.terms, cs.coefficients, interval_kernel="numpy")
     assert fast.proven and ref.proven
     assert (fast.n_boxes, fast.v_min, fast.vdot_max, fast.tree) == (ref.n_boxes, ref.v_min, ref.vdot_max, ref.tree)
     assert candidates.family_terms("dic", "gf5") == list(cs.terms)
     fast = prove("dic", gains, 1.0, cs.terms, cs.coefficients, split="smear")
-    try:
-        natural_c.use_numpy(True)
-        ref = prove("dic", gains, 1.0, cs.terms, cs.coefficients, split="smear")
-    finally:
-        natural_c.use_numpy(False)
+    ref = prove("dic", gains, 1.0, cs.terms, cs.coefficients, split="smear", interval_kernel="numpy")
     assert fast.proven and (fast.n_boxes, fast.tree) == (ref.n_boxes, ref.tree)
 
 
@@ -143,6 +141,58 @@ def test_direct_lp_solution_equals_cvxpy(controller, family, gains):
     t, w, y = lp.solve_lp(fam, rows, 1.0)
     t0, w0, y0 = lp.solve_lp_cvxpy(fam, rows, 1.0)
     assert t == t0 and np.array_equal(w, w0) and np.array_equal(y, y0)
+    assert lp.solve_lp(fam, rows, 1.0, backend="direct")[0] == t
+    assert lp.solve_lp(fam, rows, 1.0, backend="cvxpy")[0] == t0
+
+
+def test_lp_backend_by_keyword_and_environment(monkeypatch):
+    """The keyword selects the backend (both reach the same margin on one small LP, to 1e-9 relative:
+    they are bit-identical today, tested above, the tolerance only states what is required); an
+    unknown name is refused naming the choices; EXO_VERIFY_CVXPY_LP=1 only changes the default."""
+    pytest.importorskip("cvxpy")
+    from exo_verify import defaults
+    from exo_verify.errors import InputError
+
+    fam, rows = _rows("dic", "gf6", {"k1": 3.0, "k2": 3.0, "k3": 1.5}, n=4)
+    t_direct = lp.solve_lp(fam, rows, 1.0, backend="direct")[0]
+    t_cvxpy = lp.solve_lp(fam, rows, 1.0, backend="cvxpy")[0]
+    assert np.isfinite(t_direct) and abs(t_direct - t_cvxpy) <= 1e-9 * max(1.0, abs(t_direct))
+    with pytest.raises(InputError, match="unknown LP backend 'highs'; choose from direct, cvxpy"):
+        lp.solve_lp(fam, rows, 1.0, backend="highs")
+    monkeypatch.delenv("EXO_VERIFY_CVXPY_LP", raising=False)
+    assert defaults.strategy_default("lp_backend") == defaults.LP_BACKEND == "direct"
+    assert lp.lp_backend() is lp.solve_lp_direct
+    monkeypatch.setenv("EXO_VERIFY_CVXPY_LP", "1")
+    assert defaults.strategy_default("lp_backend") == "cvxpy" and lp.lp_backend() is lp.solve_lp_cvxpy
+    assert lp.lp_backend("direct") is lp.solve_lp_direct          # the keyword wins over the variable
+    monkeypatch.setenv("EXO_VERIFY_CVXPY_LP", "0")
+    assert lp.lp_backend() is lp.solve_lp_direct
+
+
+def test_interval_kernel_by_keyword_and_environment(monkeypatch):
+    """An unknown interval kernel is refused naming the choices (by the poly, the evaluator and the
+    proof); EXO_VERIFY_NUMPY_INTERVALS=1 only changes the default; "numpy" never runs the C kernel."""
+    from exo_verify import defaults
+    from exo_verify.errors import InputError
+
+    poly = IntervalPoly({(1, 2, 0): Fraction(3, 7), (0, 0, 4): Fraction(-2)})
+    lo, hi = np.full((2, 3), 0.25), np.full((2, 3), 0.5)
+    with pytest.raises(InputError, match="unknown interval kernel 'c'; choose from compiled, numpy"):
+        poly.natural(lo, hi, interval_kernel="c")
+    with pytest.raises(InputError, match="choose from compiled, numpy"):
+        prove("dic", {"k1": 3.0, "k2": 3.0, "k3": 1.5}, 1.0, [], [], interval_kernel="fast")
+    assert natural_c.kernel("numpy") is None
+    monkeypatch.delenv("EXO_VERIFY_NUMPY_INTERVALS", raising=False)
+    assert defaults.strategy_default("interval_kernel") == defaults.INTERVAL_KERNEL == "compiled"
+    assert natural_c.kernel() is natural_c.kernel("compiled")
+    for value in ("1", "true", "yes"):
+        monkeypatch.setenv("EXO_VERIFY_NUMPY_INTERVALS", value)
+        assert defaults.strategy_default("interval_kernel") == "numpy" and natural_c.kernel() is None
+    assert (natural_c.kernel("compiled") is not None) == KERNEL_BUILT     # the keyword wins over the variable
+    a, b = poly.natural(lo, hi), poly.natural(lo, hi, interval_kernel="compiled")
+    assert _same(a[0], b[0]) and _same(a[1], b[1])
+    with pytest.raises(ValueError, match="choose from lp_backend, interval_kernel"):
+        defaults.strategy_default("split")
 
 
 def test_chunked_rates_equal_a_plain_call():
@@ -175,15 +225,15 @@ def test_compiled_bounds_of_a_batch_are_bit_identical():
     lo[np.arange(n), face] = hi[np.arange(n), face] = 1.0
     signs = rng.choice([-1, 1], (n, 3))
     outs = []
+    ev_numpy = Evaluator(ev.d, interval_kernel="numpy")
     for how in ("compiled", "groups", "numpy"):
         sm = np.zeros((n, 3))
-        if how == "numpy":
-            natural_c.use_numpy(True)
-        try:
-            got = ev.compiled_bounds(lo, hi, signs, sm) if how == "compiled" else ev.group_bounds(lo, hi, signs, sm)
-        finally:
-            natural_c.use_numpy(False)
+        if how == "compiled":
+            got = ev.compiled_bounds(lo, hi, signs, sm)
+        else:
+            got = (ev if how == "groups" else ev_numpy).group_bounds(lo, hi, signs, sm)
         outs.append((got, sm))
+    assert ev_numpy.compiled_bounds(lo, hi, signs) is None      # the numpy kernel never calls the C one
     (c, cs_), (g, gs), (u, us) = outs
     for a, b in ((c, g), (c, u)):
         assert _same(a[0], b[0]) and _same(a[1], b[1])

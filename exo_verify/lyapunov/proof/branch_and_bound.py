@@ -32,6 +32,7 @@ from ...defaults import PROOF_BATCH, PROOF_MAX_BOXES, PROOF_MIN_WIDTH, PROOF_SPL
 from ...errors import InputError
 from ..closed_loop import CONTROLLERS
 from ..terms import WEIGHTS, Term
+from . import natural_c
 from .enclosure import Evaluator
 from .field import NotProvable, derive
 from .tree import SplitTree
@@ -317,16 +318,20 @@ def search_section(ev, d, even: bool, sec, budget: ProofBudget, on_proven=None,
 
 
 def prove(controller: str, gains: Mapping, delta: float, terms: Sequence[Term], coeffs: Sequence,
-          budget: ProofBudget = ProofBudget(), split: str = PROOF_SPLIT, record: bool = True) -> ProofResult:
+          budget: ProofBudget = ProofBudget(), split: str = PROOF_SPLIT, record: bool = True,
+          interval_kernel: str | None = None) -> ProofResult:
     """Prove V > 0 and worst-case V-dot < 0 on the Delta-scaled homogeneous section (:func:`section`).
 
     controller: "dic" | "3sta"; gains: {"k1","k2","k3"} floats (exact binary values); delta: bound on
     |df/dt| (rad/s^3); terms/coeffs: V = sum coeffs[i] * terms[i], coeffs exact (Fraction or int; floats
     are taken as their exact binary value); budget: :class:`ProofBudget`; split: the rule that picks the
     side a box is halved along (:data:`SPLIT_RULES`, see :class:`BoxSearch`); record: False leaves
-    a proven result without its tree (for callers that write no certificate).  Bad input raises InputError.
+    a proven result without its tree (for callers that write no certificate); interval_kernel: a name of
+    :data:`.natural_c.INTERVAL_KERNELS` (None: ``defaults.INTERVAL_KERNEL``; every kernel gives the same
+    ends bit for bit, so the same result).  Bad input raises InputError.
     """
     t0 = time.perf_counter()
+    natural_c.check_kernel(interval_kernel)
     coeffs = validate(controller, gains, delta, terms, coeffs)
     check_split(split)
 
@@ -339,7 +344,7 @@ def prove(controller: str, gains: Mapping, delta: float, terms: Sequence[Term], 
         d = derive(controller, gains, delta, list(terms), coeffs)
     except NotProvable as exc:
         return result(False, math.nan, math.nan, 0, f"not provable: {exc}")
-    ev = Evaluator(d)
+    ev = Evaluator(d, interval_kernel)
     even, sec = is_even(terms, coeffs), section(delta)
     out = search_section(ev, d, even, sec, budget, record=record, split=split)
     if not out.proven:

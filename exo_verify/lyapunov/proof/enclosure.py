@@ -77,10 +77,11 @@ class IntervalPoly:
             self._deriv[j] = IntervalPoly(d)
         return self._deriv[j]
 
-    def natural(self, lo, hi):
+    def natural(self, lo, hi, interval_kernel=None):
         """Natural interval extension on boxes lo, hi (N x 3, 0 <= lo <= hi): compiled
-        (:mod:`.natural_c`, bit-identical) when available, else :meth:`natural_numpy`."""
-        fn = natural_c.kernel() if self.A else None
+        (:mod:`.natural_c`, bit-identical) when available, else :meth:`natural_numpy`;
+        ``interval_kernel``: a name of :data:`.natural_c.INTERVAL_KERNELS` (None: the default)."""
+        fn = natural_c.kernel(interval_kernel) if self.A else None
         if fn is not None and self.packed().fits:
             return natural_c.natural(fn, self._packed, lo, hi)
         return self.natural_numpy(lo, hi)
@@ -108,7 +109,7 @@ class IntervalPoly:
             acc = iv.add(acc, iv.scale_nonneg(c, m))
         return acc
 
-    def enclose(self, lo, hi, smear=None):
+    def enclose(self, lo, hi, smear=None, interval_kernel=None):
         """Natural extension intersected with the mean-value form about the box centre: compiled
         in one call (:func:`.natural_c.enclose`, the same operations in the same order, tested bit
         for bit) when the kernel is available, else :meth:`enclose_numpy`.
@@ -116,13 +117,13 @@ class IntervalPoly:
         ``smear``: None, or a C-contiguous float64 (N, 3) array; where the derivative in u_j has
         terms and a box has width w_j > 0, ``smear[i, j]`` becomes the larger of itself and
         max |enclosure of dP/du_j| * w_j, the measure of the smear split rule
-        (:func:`.branch_and_bound.search_section`)."""
-        if self.A and natural_c.kernel() is not None:
+        (:func:`.branch_and_bound.search_section`).  ``interval_kernel``: as in :meth:`natural`."""
+        if self.A and natural_c.kernel(interval_kernel) is not None:
             self.packed_enclosure()
             if self._enclosure.fits:
                 use = self._has_deriv & ((hi - lo) > 0).any(axis=0)
                 return natural_c.enclose(self._enclosure, lo, hi, use, smear)
-        return self.enclose_numpy(lo, hi, smear)
+        return self.enclose_numpy(lo, hi, smear, interval_kernel)
 
     def packed_enclosure(self) -> "natural_c.PackedEnclosure":
         """This polynomial and its three derivatives packed for the compiled kernel (built once);
@@ -133,21 +134,22 @@ class IntervalPoly:
             self._has_deriv = np.array([bool(d.A) for d in ds])
         return self._enclosure
 
-    def enclose_numpy(self, lo, hi, smear=None):
-        """:meth:`enclose` by numpy operations (each natural extension still compiled when it can be)."""
-        nat = self.natural(lo, hi)
+    def enclose_numpy(self, lo, hi, smear=None, interval_kernel=None):
+        """:meth:`enclose` by numpy operations (each natural extension still compiled when it can be
+        and ``interval_kernel`` allows, as in :meth:`natural`)."""
+        nat = self.natural(lo, hi, interval_kernel)
         if not self.A:
             return nat
         width = hi - lo
         mid = np.clip(lo + 0.5 * width, lo, hi)
-        mv = self.natural(mid, mid)
+        mv = self.natural(mid, mid, interval_kernel)
         for j in range(3):
             if not np.any(width[:, j] > 0):
                 continue
             dj = self.derivative(j)
             if not dj.A:
                 continue
-            d = dj.natural(lo, hi)
+            d = dj.natural(lo, hi, interval_kernel)
             if smear is not None:
                 wide = width[:, j] > 0
                 m = np.maximum(np.abs(d[0]), np.abs(d[1])) * width[:, j]
@@ -158,9 +160,12 @@ class IntervalPoly:
 
 
 class Evaluator:
-    """Bounds of V and of the worst-case V-dot on batches of boxes with fixed side signs."""
+    """Bounds of V and of the worst-case V-dot on batches of boxes with fixed side signs;
+    ``interval_kernel``: a name of :data:`.natural_c.INTERVAL_KERNELS` (None: the default)."""
 
-    def __init__(self, d: Derived):
+    def __init__(self, d: Derived, interval_kernel: str | None = None):
+        natural_c.check_kernel(interval_kernel)
+        self.interval_kernel = interval_kernel
         self.d = d
         self.zero_sign = [any(par[j] and A[j] == 0 for A, par, _, _ in d.nominal + d.g) for j in range(3)]
         self.has_sigma = any(ps for _, _, ps, _ in d.nominal)
@@ -200,7 +205,7 @@ class Evaluator:
     def compiled_bounds(self, lo, hi, signs, smear=None):
         """:meth:`bounds` by one call of ``exo_bounds`` (:func:`.natural_c.bounds`), or None when the
         kernel is unavailable or a polynomial of the batch is empty or beyond its exponent limit."""
-        if natural_c.kernel() is None or lo.shape[0] == 0:
+        if natural_c.kernel(self.interval_kernel) is None or lo.shape[0] == 0:
             return None
         touch, code = group_codes(lo, signs)
         _, at, grp = np.unique(code, return_index=True, return_inverse=True)
@@ -240,11 +245,12 @@ class Evaluator:
         for idx, s, tch in sign_groups(lo, signs):
             glo, ghi = lo[idx], hi[idx]
             sm = None if smear is None else np.zeros((idx.size, 3))
-            vlo[idx] = self.poly("V", s, s, 1).enclose(glo, ghi, sm)[0]
+            vlo[idx] = self.poly("V", s, s, 1).enclose(glo, ghi, sm, self.interval_kernel)[0]
             best = np.full(idx.size, -np.inf)
             for t, sg in self.combos(s, tch):
                 for pm in (1, -1):
-                    best = np.maximum(best, self.poly("W", s, t, sg, pm).enclose(glo, ghi, sm)[1])
+                    best = np.maximum(best, self.poly("W", s, t, sg, pm).enclose(glo, ghi, sm,
+                                                                                  self.interval_kernel)[1])
             wup[idx] = best
             if smear is not None:
                 smear[idx] = sm
@@ -262,7 +268,7 @@ class Evaluator:
             s = tuple(int(v) for v in signs[idx[0]])
 
             def bound(poly, a=lo[idx], b=hi[idx]):   # this group's boxes, fixed at definition
-                return getattr(poly, form)(a, b)
+                return getattr(poly, form)(a, b, interval_kernel=self.interval_kernel)
 
             vhi[idx] = bound(self.poly("V", s, s, 1))[1]
             sg = s[self.d.sw]

@@ -8,18 +8,24 @@ which path ran.  ``exo_enclose`` (:func:`enclose`) does a whole :meth:`IntervalP
 one call: the natural extension, the mean-value form about the box centre with the natural
 extensions of the three derivatives, their intersection, again in the numpy path's order (tested
 bit for bit against :meth:`IntervalPoly.enclose_numpy`).  It is built once per machine with
-``gcc -O2 -ffp-contract=off`` into the compile cache (:mod:`exo_verify.compile_cache`); when gcc
-is missing or the build fails, or ``EXO_VERIFY_NUMPY_INTERVALS=1`` is set, :func:`kernel` returns
-None and the numpy path runs.
+``gcc -O2 -ffp-contract=off`` into the compile cache (:mod:`exo_verify.compile_cache`).
+
+Which path runs is a strategy of :data:`INTERVAL_KERNELS`, named by the ``interval_kernel`` keyword
+of :func:`.branch_and_bound.prove`, :class:`.enclosure.Evaluator` and the :class:`.enclosure.IntervalPoly`
+methods (default ``defaults.INTERVAL_KERNEL``, "compiled"; ``EXO_VERIFY_NUMPY_INTERVALS=1`` makes
+"numpy" the default): :func:`kernel` returns the compiled function, or None for "numpy" and when gcc
+is missing or the build fails, and the numpy path then runs.
 """
 
 from __future__ import annotations
 
 import ctypes
-import os
 from pathlib import Path
 
 import numpy as np
+
+from ...defaults import strategy_default
+from ...errors import InputError
 
 SOURCE = Path(__file__).with_name("natural_kernel.c")
 FLAGS = ("-O2", "-ffp-contract=off", "-fno-fast-math", "-std=c99")
@@ -47,24 +53,40 @@ def _build():
     return fn
 
 
-def kernel():
-    """The compiled ``exo_natural`` (a ctypes function), or None when the numpy path must run."""
+def _compiled():
+    """The compiled ``exo_natural``, built once per process, or None when the build fails."""
     if "fn" not in _STATE:
-        fn = None
-        if os.environ.get("EXO_VERIFY_NUMPY_INTERVALS", "") not in ("1", "true", "yes"):
-            try:
-                fn = _build()
-            except (OSError, RuntimeError):
-                fn = None
-        _STATE["fn"] = fn
+        try:
+            _STATE["fn"] = _build()
+        except (OSError, RuntimeError):
+            _STATE["fn"] = None
     return _STATE["fn"]
 
 
-def use_numpy(flag: bool) -> None:
-    """Force (True) or release (False) the numpy path in this process (for tests and benchmarks)."""
-    _STATE.clear()
-    if flag:
-        _STATE["fn"] = None
+def _numpy():
+    return None
+
+
+#: The interval kernels by name: a function returning the compiled ``exo_natural``, or None for the
+#: numpy path (the default: ``defaults.INTERVAL_KERNEL``).
+INTERVAL_KERNELS = {"compiled": _compiled, "numpy": _numpy}
+
+
+def check_kernel(name: str | None) -> None:
+    """Refuse (InputError naming the choices) an ``interval_kernel`` that is not None or a name of
+    :data:`INTERVAL_KERNELS`."""
+    if name is not None and (not isinstance(name, str) or name not in INTERVAL_KERNELS):
+        raise InputError(f"unknown interval kernel {name!r}; choose from {', '.join(INTERVAL_KERNELS)}")
+
+
+def kernel(name: str | None = None):
+    """The compiled ``exo_natural`` (a ctypes function) for the interval kernel ``name`` (None: the
+    default, ``defaults.strategy_default``), or None when the numpy path must run."""
+    if name is None:
+        name = strategy_default("interval_kernel")
+    else:
+        check_kernel(name)
+    return INTERVAL_KERNELS[name]()
 
 
 class PackedPoly:

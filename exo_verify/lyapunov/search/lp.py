@@ -13,11 +13,12 @@ The worst case over |df/dt| <= Delta is nominal V-dot + Delta*|dV/de3| (exact, a
 
 from __future__ import annotations
 
-import os
 import warnings
 
 import numpy as np
 
+from ...defaults import strategy_default
+from ...errors import InputError
 from .family import Family
 
 #: families whose LP scales every free coefficient so that its term column has max |V| = 1 on the
@@ -120,7 +121,7 @@ def _no_solution(fam):
     return -np.inf, np.zeros(len(fam.terms)), np.zeros(fam.basis.shape[1])
 
 
-def solve_lp(fam: Family, rows, delta: float, normalise: bool | None = None):
+def solve_lp(fam: Family, rows, delta: float, normalise: bool | None = None, backend: str | None = None):
     """Solve the LP on precomputed rows (T, Tdot, G at the working set).
 
     Returns (t, w, y): the margin and coefficients (w = basis @ y).  Only Clarabel's "Solved" /
@@ -129,12 +130,26 @@ def solve_lp(fam: Family, rows, delta: float, normalise: bool | None = None):
     :func:`column_scales`, the box |.| <= 1 bounds the scaled ones, and the returned t is the
     margin the returned coefficients really reach on the rows (V >= t, worst-case V-dot <= -t
     there), never more than the solver's value.  Without it the LP and its result are exactly
-    those of the families up to gf6 before.  The LP goes to Clarabel in the form cvxpy would
-    build (:func:`conic_data`; :func:`solve_lp_cvxpy` is the same LP written in cvxpy, used instead
-    when ``EXO_VERIFY_CVXPY_LP=1``, as the benchmarks' reference).
+    those of the families up to gf6 before.  ``backend``: a name of :data:`LP_BACKENDS`, default
+    ``defaults.LP_BACKEND`` ("direct": the LP goes to Clarabel in the form cvxpy would build,
+    :func:`conic_data`; "cvxpy": :func:`solve_lp_cvxpy`, the same LP written in cvxpy, the
+    benchmarks' reference; ``EXO_VERIFY_CVXPY_LP=1`` makes it the default).
     """
-    if os.environ.get("EXO_VERIFY_CVXPY_LP", "") == "1":
-        return solve_lp_cvxpy(fam, rows, delta, normalise)
+    return lp_backend(backend)(fam, rows, delta, normalise)
+
+
+def lp_backend(name: str | None = None):
+    """The solver function of the LP backend ``name`` (None: the default, ``defaults.strategy_default``);
+    an unknown name raises InputError naming the choices."""
+    name = strategy_default("lp_backend") if name is None else name
+    try:
+        return LP_BACKENDS[name]
+    except (KeyError, TypeError):
+        raise InputError(f"unknown LP backend {name!r}; choose from {', '.join(LP_BACKENDS)}") from None
+
+
+def solve_lp_direct(fam: Family, rows, delta: float, normalise: bool | None = None):
+    """The LP of :func:`solve_lp` handed to Clarabel directly (:func:`conic_data`)."""
     nf = fam.basis.shape[1]
     if nf == 0:
         return _no_solution(fam)
@@ -178,3 +193,7 @@ def solve_lp_cvxpy(fam: Family, rows, delta: float, normalise: bool | None = Non
     if t.value is None or v.value is None or prob.status not in ("optimal", "optimal_inaccurate"):
         return _no_solution(fam)
     return _result(fam, scaled, delta, np.asarray(v.value, float), float(t.value))
+
+
+#: The LP backends of :func:`solve_lp` by name (the default: ``defaults.LP_BACKEND``).
+LP_BACKENDS = {"direct": solve_lp_direct, "cvxpy": solve_lp_cvxpy}
