@@ -140,7 +140,7 @@ def test_a_rate_target_raises_the_proven_rate_and_no_point_refutes_it():
     e = _entries("dic_cert.json")[0]
     plain = prove_joint(e["controller"], e["gains"], e["terms"], e["coefficients"], (1, 1), e["delta"])
     aimed = prove_joint(e["controller"], e["gains"], e["terms"], e["coefficients"], (1, 1), e["delta"],
-                        rate_target="auto")
+                        rate_target="auto", velocity_ratios=True)
     assert plain.proven and aimed.proven and plain.rate_target == 0
     assert aimed.rate_target > 0 and aimed.kappa >= aimed.rate_target and aimed.kappa > 10 * plain.kappa
     assert len(aimed.velocity_ratios) == 3 and all(0 < r < np.inf for r in aimed.velocity_ratios)

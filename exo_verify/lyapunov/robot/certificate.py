@@ -220,7 +220,8 @@ def check_robot(joints, robot, budget=None) -> dict:
     proofs = []
     for ent in joints:
         p = prove_joint(ent["controller"], ent["gains"], ent["terms"], ent["coefficients"], ent["b_range"],
-                        ent["delta"], ent["alpha"], ent["eta"], budget, ent["section"], ent["rate_target"])
+                        ent["delta"], ent["alpha"], ent["eta"], budget, ent["section"], ent["rate_target"],
+                        prem["velocity_terms"] == "e2")
         proofs.append(p)
         out.append({"joint": ent["joint"], "proven": p.proven, "reason": p.reason, "n_boxes": p.n_boxes})
         if not p.proven:

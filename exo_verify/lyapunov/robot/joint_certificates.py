@@ -67,12 +67,13 @@ def _search_one(controller, g, delta_cap, b_range, family, coupled):
     return js, capacity_pair(controller, g, delta_cap, b_range, js.terms, js.coefficients, js.section)
 
 
-def _prove_one(controller, g, js, delta_cap, b_range, pair, needed: float, budget):
+def _prove_one(controller, g, js, delta_cap, b_range, pair, needed: float, budget, velocity_ratios: bool):
     """(JointProof, proven pair): the proof at the sampled pair backed off towards the share of the
-    capacity the small-gain condition needs (``needed``, a fraction of the sampled Gamma)."""
+    capacity the small-gain condition needs (``needed``, a fraction of the sampled Gamma); with
+    ``velocity_ratios`` (``--velocity-terms e2``) the proof records its box-wise velocity ratios."""
     if pair is None:
         res = prove_joint(controller, g, js.terms, js.coefficients, b_range, delta_cap, 0, 0, budget, js.section,
-                          RATE_TARGET)
+                          RATE_TARGET, velocity_ratios)
         return res, (Fraction(0), Fraction(0))
     m = int(js.terms[0].degree)
     res = None
@@ -80,7 +81,7 @@ def _prove_one(controller, g, js, delta_cap, b_range, pair, needed: float, budge
         share = max(target, needed * 1.01) ** (1.0 / (m - 1))       # alpha and eta backed off alike
         alpha, eta = Fraction(pair[0] * share), Fraction(pair[1] * share)
         res = prove_joint(controller, g, js.terms, js.coefficients, b_range, delta_cap, alpha, eta, budget,
-                          js.section, RATE_TARGET)
+                          js.section, RATE_TARGET, velocity_ratios)
         if res.proven:
             return res, (alpha, eta)
     return res, None
@@ -172,7 +173,8 @@ def _family_certificates(rep, gainset, caps, fam, coupled, budget):
             return f"family {fam}: {rep.reason}"
         needed = est.ratios
     proofs, pairs = [], []
-    jobs = [(controller, gainset.joint(j), js, float(delta_cap[j]), rep.joints[j].b_range, pair, needed[j], budget)
+    jobs = [(controller, gainset.joint(j), js, float(delta_cap[j]), rep.joints[j].b_range, pair, needed[j], budget,
+             rep.velocity_in_e2)
             for j, (js, pair) in enumerate(searches)]
     for j, ((js, _pair), (res, proven_pair)) in enumerate(zip(searches, run_jobs(_prove_one, jobs))):
         jr = rep.joints[j]

@@ -179,14 +179,14 @@ class JointEvaluator:
 
     def bounds(self, lo, hi, signs):
         """(lower bound of V, upper bound of Phi) for boxes in u with side signs (N x 3)."""
-        vlo = np.empty(lo.shape[0])
+        vlo, vhi = np.empty(lo.shape[0]), np.empty(lo.shape[0])
         wup = np.empty(lo.shape[0])
         for idx, s, tch in sign_groups(lo, signs):
-            vlo[idx] = self.poly("V", s, s, 1).enclose(lo[idx], hi[idx])[0]
+            vlo[idx], vhi[idx] = self.poly("V", s, s, 1).enclose(lo[idx], hi[idx])
             wup[idx] = self._phi_upper(s, tch, lo[idx], hi[idx])
         if self.rate_target > 0:
             with np.errstate(over="ignore", invalid="ignore"):
-                shift = iv.up(self.rate_target * pow_upper(self.v_upper(lo, hi, signs), self.m - 1, self.m))
+                shift = iv.up(self.rate_target * pow_upper(vhi, self.m - 1, self.m))
                 wup = np.where(np.isfinite(shift), iv.up(wup + shift), np.inf)
         return vlo, wup
 

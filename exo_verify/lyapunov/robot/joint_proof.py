@@ -59,9 +59,7 @@ class JointProof:
     reason: str
     failing_box: Optional[list] = None
     section: tuple = field(default_factory=tuple)
-    #: upper bound of |dV/dx2| on the section (for the velocity terms of the e2 equation, section 9)
-    dvdx2_max: float = float("nan")
-    #: box-wise ratios (psi, psi_D, psi_Y) of :class:`_VelocityRatios` (section 9)
+    #: box-wise ratios (psi, psi_D, psi_Y) of :class:`_VelocityRatios` (section 9; () unless asked for)
     velocity_ratios: tuple = ()
     #: the rate target kappa* the proof was made at (Phi <= -kappa* V^((m-1)/m) on every box; 0: none)
     rate_target: float = 0.0
@@ -115,14 +113,6 @@ def v_range_on_section(ev: JointEvaluator, even: bool, sec, grid: int = V_MAX_GR
     return float(np.min(lower)), float(np.max(ev.v_upper(lo, hi, sg)))
 
 
-def dvdx2_on_section(ev: JointEvaluator, even: bool, sec, grid: int = V_MAX_GRID) -> float:
-    """Upper bound of |dV/dx2| on the section (the face boxes of :func:`face_grid`); by homogeneity
-    |dV/dx2| <= this x rho^(m-2) at section norm rho.  V even makes |dV/dx2| even: the half section
-    covers it."""
-    lo, hi, sg = face_grid(even, sec, grid)
-    return float(np.max(ev.dvdx2_upper(lo, hi, sg)))
-
-
 class _KappaRatio:
     """Accumulates min over proven boxes of |w| / v^((m-1)/m) (rigorous: lower bounds throughout)."""
 
@@ -162,8 +152,8 @@ class _VelocityRatios:
         self.values = np.maximum(self.values, [float(np.max(r)) for r in ratios])
 
 
-class _Both:
-    """One ``on_proven`` callback feeding two accumulators."""
+class _All:
+    """One ``on_proven`` callback feeding every accumulator given."""
 
     def __init__(self, *parts):
         self.parts = parts
@@ -194,14 +184,16 @@ def rate_targets(rate_target, ev: JointEvaluator, even: bool, sec) -> tuple:
 
 
 def prove_joint(controller: str, gains, terms: Sequence[Term], coeffs, b_range, delta, alpha=0, eta=0,
-                budget: ProofBudget = ProofBudget(), section_box=None, rate_target=0.0) -> JointProof:
+                budget: ProofBudget = ProofBudget(), section_box=None, rate_target=0.0,
+                velocity_ratios: bool = False) -> JointProof:
     """Prove the robot-level condition of one joint (see the module docstring).
 
     b_range: (b-, b+) exact or float (their exact binary values); delta: the bound D of |delta_j|
     (rad/s^3); alpha, eta: the coupling constants (>= 0); section_box: the x half-widths of the
     section (any positive numbers are valid; default the per-joint proof's, D^(1/3), D^(1/2), D);
     rate_target: kappa* >= 0, the proof shows Phi <= -kappa* V^((m-1)/m) box by box (0: Phi < 0), or
-    ``"auto"`` (:func:`rate_targets`, the first target proven within the budget is kept).
+    ``"auto"`` (:func:`rate_targets`, the first target proven within the budget is kept);
+    velocity_ratios: also record the box-wise ratios of :class:`_VelocityRatios` (``--velocity-terms e2``).
     """
     t0 = time.perf_counter()
     coeffs = validate(controller, gains, float(delta), terms, coeffs)
@@ -217,23 +209,24 @@ def prove_joint(controller: str, gains, terms: Sequence[Term], coeffs, b_range, 
     sec = section(float(delta)) if section_box is None else tuple(float(v) for v in section_box)
     res = None
     for target in rate_targets(rate_target, JointEvaluator(jp, nums["delta"], nums["alpha"], nums["eta"]), even, sec):
-        res = _prove_at(controller, gains, jp, nums, b_vals, even, sec, budget, target, t0)
+        res = _prove_at(controller, gains, jp, nums, b_vals, even, sec, budget, target, t0, velocity_ratios)
         if res.proven:
             break
     return res
 
 
-def _prove_at(controller, gains, jp, nums, b_vals, even, sec, budget, target, t0) -> JointProof:
+def _prove_at(controller, gains, jp, nums, b_vals, even, sec, budget, target, t0, velocity_ratios) -> JointProof:
     """One branch and bound of :func:`prove_joint` at the rate target ``target``."""
     m, nan = int(jp.degree), float("nan")
     ev = JointEvaluator(jp, nums["delta"], nums["alpha"], nums["eta"], target)
-    ratio, vel = _KappaRatio(ev, m), _VelocityRatios(ev, m, velocity_weights(controller, gains, sec))
-    out = search_section(ev, jp, even, sec, budget, _Both(ratio, vel))
+    ratio = _KappaRatio(ev, m)
+    vel = _VelocityRatios(ev, m, velocity_weights(controller, gains, sec)) if velocity_ratios else None
+    out = search_section(ev, jp, even, sec, budget, ratio if vel is None else _All(ratio, vel))
 
-    def result(proven, v_min, v_max, reason, box=None, kappa=0.0, dvdx2=nan, vel_ratios=()):
+    def result(proven, v_min, v_max, reason, box=None, kappa=0.0, vel_ratios=()):
         return JointProof(bool(proven), b_vals, nums["delta"], nums["alpha"], nums["eta"], Fraction(jp.degree),
                           float(v_min), float(v_max), float(out.w_max), kappa, int(out.n_boxes),
-                          time.perf_counter() - t0, reason, box, tuple(sec), float(dvdx2), tuple(vel_ratios), target)
+                          time.perf_counter() - t0, reason, box, tuple(sec), tuple(vel_ratios), target)
 
     if not out.proven:
         return result(False, out.v_min, nan, out.reason + (f" (rate target {target:.6g})" if target else ""),
@@ -249,7 +242,7 @@ def _prove_at(controller, gains, jp, nums, b_vals, even, sec, budget, target, t0
                 f"[{float(min(b_vals)):g}, {float(max(b_vals)):g}], |delta| <= {float(nums['delta']):g}, alpha = "
                 f"{float(nums['alpha']):.6g}, eta = {float(nums['eta']):.6g}; both sign values on the switching "
                 f"surface")
-    return result(True, v_min, v_max, reason, None, kappa, dvdx2_on_section(ev, even, sec), vel.values)
+    return result(True, v_min, v_max, reason, None, kappa, () if vel is None else vel.values)
 
 
 def v_upper_on_box(controller: str, gains, terms, coeffs, radii, grid: int = 8) -> float:
