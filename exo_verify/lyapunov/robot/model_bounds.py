@@ -72,6 +72,7 @@ import numpy as np
 from ...errors import InputError
 from ...simulate.scenarios import Scenario, get_scenario
 from ...symbolic_model.interval_eval import IntervalFunction
+from . import mass_ratio as mr
 from . import model_leaves as ml
 from . import model_plan as mp
 from . import taylor_forms as tf
@@ -175,7 +176,8 @@ _CONTEXTS: list = []
 
 def model_bounds(model, scenario, region: ModelRegion, uncertainty_scale: float = 1.0, compensation: bool = False,
                  disturbance: bool = True, budget: int = DEFAULT_BUDGET, n_samples: int = DEFAULT_SAMPLES,
-                 seed: int = 0, velocity_in_e2: bool = False) -> ModelBounds:
+                 seed: int = 0, velocity_in_e2: bool = False,
+                 parameter_budget: int = mr.DEFAULT_BUDGET) -> ModelBounds:
     """Bounds of B_jj, |B_ji| and |delta_rest_j| over ``region`` (see the module docstring).
 
     model: :class:`~exo_verify.symbolic_model.Model`; scenario: a name (``tracking``,
@@ -199,7 +201,12 @@ def model_bounds(model, scenario, region: ModelRegion, uncertainty_scale: float 
     plan = mp.plan(ctx, scale, budget)
     planned = time.perf_counter()
     seconds = {"build": built - start, "plan": planned - built, "leaves": 0.0, "algebra": 0.0}
-    y, delta, _, g = mp.evaluate(ctx, plan, region_arrays, scale, plan, seconds)
+    parameter_budget = int(_check_scalar(parameter_budget, "parameter_budget", 0, 1e6))
+    y_cap = None
+    if scale > 0 and parameter_budget > 0 and np.all(region_arrays[0] <= mr.E1):
+        y_cap = mr.mass_ratio_bound(ctx, plan, scale, parameter_budget)
+    seconds["parameters"] = time.perf_counter() - planned
+    y, delta, _, g = mp.evaluate(ctx, plan, region_arrays, scale, plan, seconds, y_cap)
     sampled_at = time.perf_counter()
     samples = _samples(ctx, region_arrays, scale, n_samples, seed)
     done = time.perf_counter()

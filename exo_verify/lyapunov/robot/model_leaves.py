@@ -104,7 +104,8 @@ def leaf_functions(model, compensation: bool, disturbance: bool, shared: bool, v
     dX/de2] ((r c) x (1 + 2n)); ``hessian``: their Hessians ((r c) x P); ``uncertain`` (+ u): the
     u-Jacobians [dM'/du_k], dh/du, dh'/du, [d(dh/ddq)/du_k]; ``uncertain_rate``: their D; ``mass``
     (+ u): [dM/du_k] (n x K n) and its D; ``mass_second``: D^2 [dM/du_k]; ``mass_hessian``:
-    [d^2 M/du_k du_l] (n x K K n).  With ``velocity_in_e2`` g, g_s, dh/du and dh'/du are those of
+    [d^2 M/du_k du_l] (n x K K n); ``mass_shift`` (+ u): M(p(u)) - M_nom and its D;
+    ``mass_shift_second``: its D^2 (:mod:`.mass_ratio`).  With ``velocity_in_e2`` g, g_s, dh/du and dh'/du are those of
     :func:`_velocity_inner` (at the desired velocity; g_s then holds the whole derivative of g^),
     while g_v and d(dh/ddq)/du stay at the true velocity (they bound the e2 equation's coefficient)."""
     n, c = model.n, float(compensation)
@@ -130,6 +131,7 @@ def leaf_functions(model, compensation: bool, disturbance: bool, shared: bool, v
         nom[2:4] = vel_nom(*args, dqd, ddqd)
         unc[1:3] = vel_unc(*args, dqd, ddqd, u)
     jm = ca.Function("mass_inner", [q, u], [_u_blocks(M, u)])(args[0], u)
+    shift = ca.Function("shift_inner", [q, u], [M - Mn])(args[0], u)
     ins, opts, e = [qd, dqd, ddqd, jd, t_d, e1, e2], {"cse": True}, ca.vertcat(e1, e2)
 
     def fn(name, extra, outs):
@@ -142,7 +144,9 @@ def leaf_functions(model, compensation: bool, disturbance: bool, shared: bool, v
             "uncertain_rate": fn("uncertain_rate", [u], [rate(x) for x in unc]),
             "mass": fn("mass_u_jacobian", [u], [jm, rate(jm)]),
             "mass_second": fn("mass_u_second", [u], [rate(rate(jm))]),
-            "mass_hessian": fn("mass_u_hessian", [u], [_u_blocks_wide(jm, u)])}
+            "mass_hessian": fn("mass_u_hessian", [u], [_u_blocks_wide(jm, u)]),
+            "mass_shift": fn("mass_shift", [u], [shift, rate(shift)]),
+            "mass_shift_second": fn("mass_shift_second", [u], [rate(rate(shift))])}
 
 
 def sample_function(model, scenario: Scenario, compensation: bool, disturbance: bool, shared: bool,

@@ -72,9 +72,11 @@ class Plan:
 
 
 
-def evaluate(ctx, boxes, region, s: float, refs, seconds=None) -> tuple:
+def evaluate(ctx, boxes, region, s: float, refs, seconds=None, y_cap=None) -> tuple:
     """Per box: |B - I| <= y (N, n, n), |delta_rest| <= delta (N, n), the refs (made when refs is None)
     and, when the context keeps the velocity terms in e2, G (N, n, n) >= |M^-1 dg/d(dq)| (else None).
+    ``y_cap`` (N, n, n): another bound of |B - I| on the same boxes and region (:mod:`.mass_ratio`);
+    the elementwise minimum of both is used.
 
     Nominal leaves as second-order forms in (tau, e1, e2) (Taylor with the integral remainder,
     module docstring): c = X(t_c, 0), g = (D X, dX/de)(t_c, 0) (region-independent, kept in the
@@ -83,24 +85,12 @@ def evaluate(ctx, boxes, region, s: float, refs, seconds=None) -> tuple:
     dddq_d and the u-Jacobians (mean value in u): their intervals on the box.
     """
     e1, e2, e3, u0 = region
-    n, t_lo, t_hi, lv, lay = ctx.model.n, boxes.t_lo, boxes.t_hi, ctx.leaves, ctx.layout
+    n, lv, lay = ctx.model.n, ctx.leaves, ctx.layout
     tick = time.perf_counter()
-    t_c = 0.5 * (t_lo + t_hi)
-    rad = np.column_stack([np.maximum(iv.up_cheap(t_c - t_lo), iv.up_cheap(t_hi - t_c)),
-                           np.broadcast_to(np.concatenate([e1, e2]), (len(t_c), 2 * n))])
-    w = lay.weights(rad)
-    wide_td = (np.full_like(t_c, -1e-15), np.full_like(t_c, 2 * math.pi))
-    traj_c = [(x[0][..., 0], x[1][..., 0]) for x in ctx.trajectory((t_c, t_c))]
-    traj = [(x[0][..., 0], x[1][..., 0]) for x in ctx.trajectory((t_lo, t_hi))]
-    centre_args = (*traj_c, (t_c, t_c) if ctx.shared_time else wide_td)
-    box = (*traj, (t_lo, t_hi) if ctx.shared_time else wide_td, (-e1, e1), (-e2, e2))
+    t_c, w, traj_c, traj, centre_args, box = arguments(ctx, boxes, e1, e2)
     u_zero = (np.zeros(3 * n), np.zeros(3 * n))
     cache = _centre_leaves(ctx, centre_args) if refs is None else refs.cache
-    halve = np.where(np.isin(lay.full[lay.V:], lay.diag), 0.5, 1.0)[None, :, None, None]
-    nom = {}
-    for k, c, g, h in zip(NOMINAL, cache["c"], cache["g"], lv["hessian"](*box)):
-        h = tuple(x * halve for x in _gradient(h, c[0].shape))
-        nom[k] = tf.Form(c, lay.full, tuple(np.concatenate([a, b], axis=1) for a, b in zip(g, h)))
+    nom = nominal_forms(ctx, cache, box)
     nom["ddq_d"] = tf.Form((traj_c[2][0][..., None], traj_c[2][1][..., None]), np.array([0]),
                            (traj[3][0][:, None, :, None], traj[3][1][:, None, :, None]))
     nom["dddq_d"] = tf.constant((traj[3][0][..., None], traj[3][1][..., None]))
@@ -132,8 +122,10 @@ def evaluate(ctx, boxes, region, s: float, refs, seconds=None) -> tuple:
     else:
         mid, v = np.zeros((len(t_c), 3 * n, n, n)), np.ones((len(t_c), n))
     if refs is None:
-        refs = Plan(t_lo, t_hi, r, v_d, mid, v, mids.stored, len(t_lo), cache)
+        refs = Plan(boxes.t_lo, boxes.t_hi, r, v_d, mid, v, mids.stored, len(t_c), cache)
     y = me.b_bound(e_first, e_wide, s, refs.mid, refs.v) if s > 0 else np.zeros((len(t_c), n, n))
+    if y_cap is not None:
+        y = np.minimum(y, y_cap)
     split = ctx.velocity_in_e2
     delta = me.delta_bound(nom, unc, p, y, s, e3, u0, lay, w, mids, split)
     g = me.velocity_bound(nom, unc, p, y, s, lay, w, mids) if split else None
@@ -141,6 +133,34 @@ def evaluate(ctx, boxes, region, s: float, refs, seconds=None) -> tuple:
         seconds["leaves"] += mid_tick - tick
         seconds["algebra"] += time.perf_counter() - mid_tick
     return y, delta, refs, g
+
+
+def arguments(ctx, boxes, e1, e2) -> tuple:
+    """(t_c, weights w, trajectory at the centres, on the slices, the leaves' centre arguments and box
+    arguments) of the time slices of ``boxes`` and the half-widths e1, e2 (n,)."""
+    n, t_lo, t_hi = ctx.model.n, boxes.t_lo, boxes.t_hi
+    t_c = 0.5 * (t_lo + t_hi)
+    rad = np.column_stack([np.maximum(iv.up_cheap(t_c - t_lo), iv.up_cheap(t_hi - t_c)),
+                           np.broadcast_to(np.concatenate([e1, e2]), (len(t_c), 2 * n))])
+    w = ctx.layout.weights(rad)
+    wide_td = (np.full_like(t_c, -1e-15), np.full_like(t_c, 2 * math.pi))
+    traj_c = [(x[0][..., 0], x[1][..., 0]) for x in ctx.trajectory((t_c, t_c))]
+    traj = [(x[0][..., 0], x[1][..., 0]) for x in ctx.trajectory((t_lo, t_hi))]
+    centre_args = (*traj_c, (t_c, t_c) if ctx.shared_time else wide_td)
+    box = (*traj, (t_lo, t_hi) if ctx.shared_time else wide_td, (-e1, e1), (-e2, e2))
+    return t_c, w, traj_c, traj, centre_args, box
+
+
+def nominal_forms(ctx, cache, box) -> dict:
+    """The second-order forms of the nominal leaves (``NOMINAL``) on the boxes: centre values and
+    gradients from ``cache``, the Hessian over ``box`` (diagonal halved)."""
+    lay = ctx.layout
+    halve = np.where(np.isin(lay.full[lay.V:], lay.diag), 0.5, 1.0)[None, :, None, None]
+    nom = {}
+    for k, c, g, h in zip(NOMINAL, cache["c"], cache["g"], ctx.leaves["hessian"](*box)):
+        h = tuple(x * halve for x in _gradient(h, c[0].shape))
+        nom[k] = tf.Form(c, lay.full, tuple(np.concatenate([a, b], axis=1) for a, b in zip(g, h)))
+    return nom
 
 
 def _centre_leaves(ctx, centre_args) -> dict:
