@@ -8,6 +8,7 @@ import yaml
 from conftest import EXAMPLES
 
 from exo_verify.cli.main import main
+from exo_verify.symbolic_model.robot import load_robot
 
 G3 = str(EXAMPLES / "gains" / "table1_3sta.yaml")
 GD = str(EXAMPLES / "gains" / "table1_dic.yaml")
@@ -101,8 +102,9 @@ def test_delta_table_for_every_gains_form(gains, tmp_path, capsys):
     code, out, err = _run(capsys, "--controller", "dic", "--gains", str(f), "--delta", "--duration", "0.2",
                           "--no-progress")
     assert code == 0, err
-    rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit() and len(line.split()) == 3]
+    rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit() and len(line.split()) == 4]
     k3 = gains["k3"] if isinstance(gains["k3"], list) and len(gains["k3"]) == 5 else [float(
         gains["k3"][0] if isinstance(gains["k3"], list) else gains["k3"])] * 5
     assert [int(r[0]) for r in rows] == [1, 2, 3, 4, 5]
+    assert [r[3] for r in rows] == load_robot(None).joint_names
     assert [float(r[2]) for r in rows] == pytest.approx(k3, rel=1e-3)

@@ -72,11 +72,21 @@ def _certificate(path):
     return actual_json(cert)
 
 
+def _unnamed(report):
+    """The report prepared like its fixture: the joint names, which the fixtures predate, split off
+    and required to be the shipped robot's."""
+    from exo_verify.symbolic_model.robot import load_robot
+
+    names = [entry.pop("name") for entry in report["joints"]]
+    assert names == load_robot(None).joint_names
+    return report
+
+
 def _verify(controller, tmp_path, capsys, *extra):
     cert = tmp_path / "cert.json"
     status, out = _run(["--controller", controller, "--gains", GAINS[controller], "--json",
                         "--certificate", cert, *extra], capsys)
-    return status, actual_json(json.loads(out)), _certificate(cert)
+    return status, actual_json(_unnamed(json.loads(out))), _certificate(cert)
 
 
 @pytest.mark.parametrize("controller", ["dic", "3sta"])
@@ -102,8 +112,12 @@ def test_bracket_unchanged(tmp_path, capsys):
 @pytest.mark.slow
 @pytest.mark.parametrize("controller", ["dic", "3sta"])
 def test_verify_text_unchanged(controller, capsys):
+    from exo_verify.symbolic_model.robot import load_robot
+
     status, out = _run(["--controller", controller, "--gains", GAINS[controller]], capsys)
-    assert_matches(normalise_text(out), load_text(f"{NAMES[controller]}_nold.txt"))
+    lines = out.splitlines(keepends=True)
+    assert lines.pop(1) == load_robot(None).joints_line() + "\n"   # the joint names: newer than the fixture
+    assert_matches(normalise_text("".join(lines)), load_text(f"{NAMES[controller]}_nold.txt"))
 
 
 @pytest.mark.parametrize("controller", ["dic", "3sta"])

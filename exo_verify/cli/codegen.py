@@ -85,6 +85,7 @@ def run(args) -> int:
         print(f"wrote {path}")
     print("functions: M(q), C(q,dq), G(q), inverse_dynamics(q,dq,ddq), forward_dynamics(q,dq,tau)"
           f" for {model.robot.name} ({model.n} joints, nominal parameters)")
+    print(model.robot.joints_line())
     if gainset is not None:
         print(f"controller: {step.name}(q, dq, q_d, dq_d, ddq_d, L, tau, L_next), the {gainset.controller} "
               f"step of the simulator with the gains of {gainset.source}, h = {step.h:g} s")

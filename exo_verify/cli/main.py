@@ -26,7 +26,7 @@ SUBCOMMANDS = {
     "verify": ("verify", "verify a gains file (the default action)"),
     "model": ("model", "print the symbolic model summary or its LaTeX"),
     "codegen": ("codegen", "write C code of the model functions (with --gains: the controller step too)"),
-    "simulate": ("simulate", "closed-loop simulation of the exoskeleton"),
+    "simulate": ("simulate", "closed-loop simulation of the robot (--robot; default: the shipped exoskeleton)"),
     "check": ("check", "check a certificate file: replay its recorded proof with the independent checker"),
     "bracket": ("bracket", "only the Delta bracket of every joint: largest proven and smallest refuted Delta"),
     "search": ("search", "synthesise gains certified for a Delta"),

@@ -157,6 +157,40 @@ def robot_model(args, gainset, simulates: bool = False):
     return model
 
 
+def named_robot(args, n: int, model=None):
+    """The robot whose joint names label a per-joint output: ``model``'s, else ``--robot``'s (the
+    shipped robot without it), when it has ``n`` joints; None otherwise (a gains file of another
+    joint count is listed by joint number only).
+
+    Parameters
+    ----------
+    args : argparse.Namespace with ``robot``
+    n : int, the number of joints listed
+    model : Model, optional (already built: its robot is used)
+
+    Returns
+    -------
+    RobotDescription or None
+    """
+    from ..symbolic_model.robot import load_robot
+
+    robot = model.robot if model is not None else load_robot(getattr(args, "robot", None))
+    return robot if robot.n == n else None
+
+
+def with_name(entry: dict, robot) -> dict:
+    """``entry`` (a JSON dict with a 1-based ``joint``) with the joint's ``name`` in ``robot`` right after
+    it; unchanged when ``robot`` is None."""
+    if robot is None:
+        return entry
+    out = {}
+    for key, value in entry.items():
+        out[key] = value
+        if key == "joint":
+            out["name"] = robot.joint_names[value - 1]
+    return out
+
+
 def add_progress(parser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress display on stderr")
 

@@ -217,9 +217,9 @@ def _simulate(args, opts, gainsets, model, pool) -> int:
         k3 = {gs.controller: np.broadcast_to(np.asarray(gs.gains["k3"], float), deltas.shape)
               for gs in gainsets if "k3" in gs.gains}
         lines = ["", f"Estimated Delta (rad/s^3): {basis}",
-                 f"{'joint':>5} {'Delta':>10}" + "".join(f" {'k3 ' + c:>10}" for c in k3)]
-        for j, d in enumerate(deltas):
-            lines.append(f"{j + 1:>5} {d:>10.3f}" + "".join(f" {v[j]:>10.3f}" for v in k3.values()))
+                 f"{'joint':>5} {'Delta':>10}" + "".join(f" {'k3 ' + c:>10}" for c in k3) + "  name"]
+        for j, (d, name) in enumerate(zip(deltas, model.robot.joint_names)):
+            lines.append(f"{j + 1:>5} {d:>10.3f}" + "".join(f" {v[j]:>10.3f}" for v in k3.values()) + f"  {name}")
         if k3:
             lines.append("(the paper's design rule is k3 > Delta; a verdict needs `exo-verify ... --delta auto`)")
         text.append("\n".join(lines))

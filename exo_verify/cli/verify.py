@@ -31,7 +31,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="machine-readable report on stdout")
     parser.add_argument("--certificate", metavar="OUT.json", help="write the coefficients and evidence of "
                                                                    "every certified joint")
-    parser.add_argument("--simulate", action="store_true", help="also simulate the exoskeleton with these gains")
+    parser.add_argument("--simulate", action="store_true",
+                        help="also simulate the robot (--robot; default: the shipped exoskeleton) with these gains")
     parser.add_argument("--bracket", action="store_true",
                         help="also bracket every joint's Delta: the largest Delta with an interval proof and the "
                              "smallest refuted Delta (a column of the table, 'bracket' in the JSON and the "
@@ -70,13 +71,15 @@ def _write_certificate(path, report, say, robot_file=None) -> None:
         say(f"no joint certified: no certificate written to {path}")
 
 
-def _print(args, gs, deltas, report, status, sim) -> None:
+def _print(args, gs, deltas, report, status, sim, robot) -> None:
+    """The report on stdout; ``robot`` (or None) names the joints (:func:`options.named_robot`)."""
     from ..lyapunov import format_table
 
     if args.json:
         out = {"format": "exo-verify-report/1", "controller": gs.controller, "gains_file": gs.source,
                "delta_source": report.delta_basis, "family": args.family, "require": args.require,
-               "proof": PROOF_NOTE, "exit_status": status, "joints": [r.to_json() for r in report.joints]}
+               "proof": PROOF_NOTE, "exit_status": status,
+               "joints": [options.with_name(r.to_json(), robot) for r in report.joints]}
         if deltas.estimated_on is not None:
             out["delta_estimated_on"] = deltas.estimated_on
         if sim is not None:
@@ -84,6 +87,8 @@ def _print(args, gs, deltas, report, status, sim) -> None:
         print(json.dumps(out, indent=2, default=str))
         return
     print(f"exo-verify: {gs.controller} gains from {gs.source}; Delta from {report.delta_basis}; {PROOF_NOTE}")
+    if robot is not None:
+        print(robot.joints_line())
     print("verdicts: proven = interval proof; numerically verified = LP + exchange + dense re-check "
           "(NOT a proof); not certified = family too small (says nothing about stability); "
           "refuted = necessary condition (exact) or a divergence witness (simulation evidence)")
@@ -118,9 +123,9 @@ def run(args) -> int:
     if args.simulate:
         from ..simulate.experiments import simulate_gains
 
-        say("simulating the exoskeleton with these gains")
+        say(f"simulating {model.robot.label} with these gains")
         sim = simulate_gains(gs, model=model)
     if args.certificate:
         _write_certificate(args.certificate, report, say, args.robot)
-    _print(args, gs, deltas, report, status, sim)
+    _print(args, gs, deltas, report, status, sim, options.named_robot(args, gs.n_joints, model))
     return status

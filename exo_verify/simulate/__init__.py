@@ -1,4 +1,4 @@
-"""Closed-loop simulation of the exoskeleton (the paper's section 4).
+"""Closed-loop simulation of a robot: the paper's section 4 on the shipped exoskeleton, or any robot file.
 
     from exo_verify.simulate import simulate_gains, estimate_delta, monte_carlo
     res = simulate_gains(load_gains("examples/gains/table1_3sta.yaml"), scenario="tracking")

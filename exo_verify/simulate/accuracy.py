@@ -149,6 +149,7 @@ class AccuracyResult:
     integration : dict or None   the integration check (module docstring)
     order : int                  r of the sliding mode: the theory predicts h^r for e1, h^(r-1) for e2
     seconds : float              wall time of all runs (s)
+    robot : RobotDescription     the simulated robot (its joint names label the tables and the JSON)
     """
 
     controller: str
@@ -165,6 +166,7 @@ class AccuracyResult:
     integration: Optional[dict]
     order: int
     seconds: float
+    robot: object = None
 
     def ratios(self, which: str) -> np.ndarray:
         """|e(h_i)| / |e(h_i+1)| between successive periods, shape (m - 1, n); ``which`` = e1 or e2."""
@@ -198,6 +200,7 @@ class AccuracyResult:
         w0 = self.settle_after - self.period
         out = [f"{CONTROLLER_LABEL[self.controller]} ({self.gains_source}): sampled-data accuracy in scenario "
                f"'{self.scenario}', plant: {self.plant}",
+               *([f"  {self.robot.joints_line()}"] if self.robot is not None else []),
                f"  loop (shown for h = {_ms(self.periods[0])}; the runs differ only in h): {self.loop}",
                f"  steady = max at the sample instants over t in [{self.settle_after:.4g}, {self.duration:.4g}] s "
                f"(the scenario's period is {self.period:.4g} s); settled = finite and within a factor "
@@ -233,6 +236,9 @@ class AccuracyResult:
             lines.append(f"  {j + 1:>5}{vals} | {rs} | {fit} | {self.note(j) if which == 'e1' else ''}".rstrip())
         return lines
 
+    def _name(self, j: int) -> dict:
+        return {} if self.robot is None else {"name": self.robot.joint_names[j]}
+
     def format_table(self) -> str:
         """The measurement as text: header (loop, plant, definitions, theory, check), then e1 and e2 tables."""
         return "\n".join(self._header() + self._block("e1", "rad") + self._block("e2", "rad/s")
@@ -244,7 +250,8 @@ class AccuracyResult:
         m = self.measurement
         per_joint = []
         for j in range(m.e1.shape[1]):
-            per_joint.append({"joint": j + 1, "e1": [_num(x) for x in m.e1[:, j]], "e2": [_num(x) for x in m.e2[:, j]],
+            per_joint.append({"joint": j + 1, **self._name(j), "e1": [_num(x) for x in m.e1[:, j]],
+                              "e2": [_num(x) for x in m.e2[:, j]],
                               "settled": [bool(x) for x in m.settled[:, j]],
                               "ratios_e1": [_num(x) for x in self.ratios("e1")[:, j]],
                               "ratios_e2": [_num(x) for x in self.ratios("e2")[:, j]],
@@ -365,7 +372,7 @@ def sampled_accuracy(gainset, scenario: str = "tracking", model=None, periods=DE
     options = options or LoopOptions(substeps=DEFAULT_SUBSTEPS)
     options.check()
     check_joint_count(gainset, model)
-    sc = get_scenario(scenario, model.n)
+    sc = get_scenario(scenario, model.n).on(model.robot)
     hs, duration, settle_after = _check_arguments(gainset.controller, periods, duration, settle_after, sc.period)
     check_opts, check_label = _check_options(options) if check_integration else (None, None)
     p, desc = true_plant(model, plant, seed)
@@ -381,4 +388,4 @@ def sampled_accuracy(gainset, scenario: str = "tracking", model=None, periods=DE
     loop = f"{replace(options, h=hs[0]).describe(gainset.controller)}; {sc.initial_text()}"
     return AccuracyResult(gainset.controller, gainset.source, sc.name, desc, np.array(hs), duration, settle_after,
                           sc.period, loop, meas, _fits(hs, meas), check,
-                          SLIDING_ORDER[gainset.controller], time.perf_counter() - t0)
+                          SLIDING_ORDER[gainset.controller], time.perf_counter() - t0, model.robot)

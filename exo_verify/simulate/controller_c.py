@@ -38,7 +38,14 @@ import numpy as np
 from ..compile_cache import c_source
 from ..defaults import SAMPLE_PERIOD
 from ..errors import InputError
-from ..symbolic_model.codegen import STRICT_FLAGS, install_files, model_build_command, model_c_files
+from ..symbolic_model.codegen import (
+    STRICT_FLAGS,
+    comment_text,
+    install_files,
+    model_build_command,
+    model_c_files,
+    robot_comment,
+)
 from .controller_step import controller_step_function, fixed_step_function
 from .loop import gain_vector
 from .scenarios import tracking
@@ -91,11 +98,6 @@ def _insert_before_tail(text: str, block: str) -> str:
     return text + block if i < 0 else text[:i] + block + text[i:]
 
 
-def comment_text(text) -> str:
-    """``text`` made safe inside a C block comment (a ``*/`` in a robot name or path would end it)."""
-    return str(text).replace("*/", "* /")
-
-
 def _header_block(model, gainset, options: ControllerCOptions, f: ca.Function) -> str:
     up, n = options.name.upper(), model.n
     gains = "\n".join(f" *   {k} = [{', '.join(repr(float(x)) for x in np.broadcast_to(v, (n,)))}]"
@@ -106,9 +108,10 @@ def _header_block(model, gainset, options: ControllerCOptions, f: ca.Function) -
     torque = torque_law(gainset.controller, options.compensation).text
     return f"""
 /* {options.name}: the {CONTROLLER_LABEL[gainset.controller]} controller step of exo-verify for
- * robot '{comment_text(model.robot.name)}' ({n} joints, nominal parameters), gains file {comment_text(gainset.source)}
+ * {comment_text(model.robot.label)} ({n} joints, nominal parameters), gains file {comment_text(gainset.source)}
  * (sha256 {digest}), gains fixed in the code:
 {gains}
+{robot_comment(model.robot)}
  * torque: {torque}; torque limit: {lim};
  * integral state: L_next = L + h dL/dt with h = {options.h!r} s.
  * {options.name}(q, dq, q_d, dq_d, ddq_d, L, tau, L_next): arrays of {up}_N_JOINTS doubles:
@@ -158,9 +161,10 @@ CASADI_SYMBOL_EXPORT int {name}(const casadi_real* q, const casadi_real* dq, con
 
 
 EXAMPLE_C = r"""/* Example: the generated {label} controller step ({name}.c) in a fixed-rate {rate:g} Hz loop.
- * Plant: the nominal model (forward_dynamics of {model}.c), one RK4 step per sample with the torque
- * held; desired trajectory: eq. 30 (scenario tracking), q_d_j = sin(t + (j-1) pi/5), from the
- * initial state of section 4.1.  Prints t (s) and the torques (N m) every 100 samples.
+ * Plant: the nominal model of {robot} (forward_dynamics of {model}.c), one RK4 step per sample
+ * with the torque held; desired trajectory: eq. 30 (scenario tracking), q_d_j = sin(t + (j-1) pi/5),
+ * from the initial state {initial}.  Prints t (s) and the torques (N m) every 100 samples.
+{joints}
  * Build:  gcc {flags} {example} {name}.c {model}.c -o controller_example -lm
  * Run:    ./controller_example [STEPS [realtime]]   (default {steps} samples; "realtime" paces the
  *         loop at {rate:g} Hz with clock_nanosleep).  On the robot, call {name}() from the
@@ -255,9 +259,11 @@ def controller_c_files(model, gainset, directory, options: ControllerCOptions = 
     c_file.write_text(_insert_before_tail(c_file.read_text(), _source_block(model, options, f, header)))
     h_file.write_text(_insert_before_tail(header, _header_block(model, gainset, options, f)))
     fd = model.forward_dynamics
-    scen = tracking(model.n)
+    scen = tracking(model.n).on(model.robot)
     example = EXAMPLE_C.format(
         label=CONTROLLER_LABEL[gainset.controller], name=options.name, model=model_name, rate=1.0 / options.h,
+        robot=comment_text(model.robot.label), joints=robot_comment(model.robot),
+        initial=f"of {scen.initial_source}",
         flags=" ".join(STRICT_FLAGS), example=EXAMPLE, steps=5000, n=model.n, h=options.h,
         phase=", ".join(repr(j * math.pi / 5) for j in range(model.n)),
         q0=", ".join(repr(float(v)) for v in scen.q0), iw=max(1, fd.sz_iw()), w=max(1, fd.sz_w()))

@@ -63,6 +63,7 @@ class SimulationResult:
     band : float                settling band (rad)
     gains_source : str
     initial : dict              the scenario's initial state and error (:meth:`.Scenario.initial_json`)
+    robot : RobotDescription    the simulated robot (its joint names label tables, JSON and figures)
     """
 
     controller: str
@@ -75,6 +76,7 @@ class SimulationResult:
     gains_source: str = ""
     extra: dict = field(default_factory=dict)
     initial: dict = field(default_factory=dict)
+    robot: object = None
 
     def metric(self, name: str) -> np.ndarray:
         """One metric for every joint, shape (n,)."""
@@ -85,6 +87,7 @@ class SimulationResult:
         lines = [f"{CONTROLLER_LABEL[self.controller]} in scenario '{self.scenario}' "
                  f"({self.rollout.t[-1]:g} s; plant: {self.plant})",
                  f"  {self.initial.get('text', 'initial state: not recorded')}",
+                 *([f"  {self.robot.joints_line()}"] if self.robot is not None else []),
                  f"  loop: {self.options.describe(self.controller)}",
                  f"  settling time: last time |e| > {self.band:g} rad; chattering: mean |second difference "
                  f"of tau|; energy: sum tau^2 h",
@@ -96,8 +99,10 @@ class SimulationResult:
         return "\n".join(lines)
 
     def to_json(self) -> dict:
+        joints = {} if self.robot is None else {"joints": self.robot.joints_json()}
         return {"controller": self.controller, "scenario": self.scenario, "duration": float(self.rollout.t[-1]),
-                "plant": self.plant, "initial_state": self.initial, "loop": self.options.describe(self.controller),
+                **joints, "plant": self.plant, "initial_state": self.initial,
+                "loop": self.options.describe(self.controller),
                 "settling_band": self.band,
                 "gains": self.gains_source,
                 "metrics": [{k: _json_number(v) for k, v in m.items()} for m in self.metrics],
@@ -141,7 +146,7 @@ def simulate_gains(gainset, scenario: str = "tracking", model=None, duration: fl
     if not (band > 0 and math.isfinite(band)):
         raise InputError(f"settling band must be positive, got {band}")
     check_joint_count(gainset, model)
-    sc = get_scenario(scenario, model.n)
+    sc = get_scenario(scenario, model.n).on(model.robot)
     p, desc = true_plant(model, plant, seed)
     r = simulate(model, sc, gainset.controller, gainset.gains, p, duration, options)
     m = mt.all_metrics(r.t, r.e, r.tau, options.h, band)
@@ -151,7 +156,7 @@ def simulate_gains(gainset, scenario: str = "tracking", model=None, duration: fl
         desc += "; THE RUN DIVERGED (non-finite states): its metrics are meaningless"
     return SimulationResult(gainset.controller, sc.name, per_joint, r, options, desc, band, gainset.source,
                             {"build_seconds": r.extra.get("build_seconds", 0.0), "diverged": not finite},
-                            sc.initial_json())
+                            sc.initial_json(), model.robot)
 
 
 def format_comparison(results: list) -> str:
@@ -173,6 +178,7 @@ def format_comparison(results: list) -> str:
     w = 19 if with_paper else 16
     out = [f"Scenario '{results[0].scenario}', {results[0].rollout.t[-1]:g} s, plant: {results[0].plant}",
            results[0].initial.get("text", "initial state: not recorded"),
+           *([results[0].robot.joints_line()] if results[0].robot is not None else []),
            f"loop: {results[0].options.describe([r.controller for r in results])}", note, "",
            f"Table 3 - settling time (s; last time |e| > {results[0].band:g} rad; n.s. = not settled)"
            + ("  ours (paper)" if with_paper else "")]
@@ -200,7 +206,8 @@ def format_comparison(results: list) -> str:
 
 @dataclass
 class MonteCarloResult:
-    """Distribution over sampled plants: rmse, max_tau, settling_time arrays (n_plants, n_joints)."""
+    """Distribution over sampled plants: rmse, max_tau, settling_time arrays (n_plants, n_joints);
+    ``joints`` the robot's joints (:meth:`RobotDescription.joints_json`) for the JSON report."""
 
     controller: str
     scenario: str
@@ -210,6 +217,7 @@ class MonteCarloResult:
     seconds: float
     build_seconds: float
     description: str
+    joints: list = field(default_factory=list)
 
     def format_table(self) -> str:
         lines = [self.description,
@@ -236,7 +244,8 @@ class MonteCarloResult:
             return {k: [_json_number(float(x)) for x in v] for k, v in vals.items()}
         return {"controller": self.controller, "scenario": self.scenario, "n_plants": int(len(self.rmse)),
                 "seconds": self.seconds, "rmse": stats(self.rmse), "max_tau": stats(self.max_tau),
-                "not_settled": np.sum(np.isnan(self.settling_time), 0).tolist(), "description": self.description}
+                "not_settled": np.sum(np.isnan(self.settling_time), 0).tolist(), "description": self.description,
+                "joints": self.joints}
 
 
 def monte_carlo(gainset, n_plants: int = 1000, scenario: str = "tracking", model=None,
@@ -266,7 +275,7 @@ def monte_carlo(gainset, n_plants: int = 1000, scenario: str = "tracking", model
         raise InputError("Monte Carlo runs use the compiled rk4 rollout; drop --integrator")
     check_joint_count(gainset, model)
     n, n_plants = model.n, int(n_plants)
-    sc = get_scenario(scenario, n)
+    sc = get_scenario(scenario, n).on(model.robot)
     N = n_steps_for(duration, options.h)
     plants = model.sample_parameters(np.random.default_rng(seed), n_plants)
     chunk = max(1, min(int(chunk), n_plants))
@@ -293,7 +302,7 @@ def monte_carlo(gainset, n_plants: int = 1000, scenario: str = "tracking", model
             f"drawn uniformly from the uncertainty set (seed {seed}), {where}; {sc.initial_text()}; "
             f"{options.describe(gainset.controller)}")
     return MonteCarloResult(gainset.controller, sc.name, res["rmse"], res["max_tau"], res["settling_time"],
-                            seconds, build, desc)
+                            seconds, build, desc, model.robot.joints_json())
 
 
 def results_json(results: list, extra: Optional[dict] = None) -> str:

@@ -9,7 +9,9 @@ Every file is named after the scenario it shows (``<scenario>`` = ``tracking``,
 * for the rehabilitation scenarios, ``<scenario>.png`` (Figs. 5-6): tracking, error and
   torque (rows) of the joints the exercise moves (columns).
 
-Every file is written to a temporary name and renamed into place.
+Each panel is titled with the joint's number and its name in the robot description
+(:meth:`~exo_verify.symbolic_model.robot.RobotDescription.joint_title`: the paper's wording on the
+shipped exoskeleton).  Every file is written to a temporary name and renamed into place.
 """
 
 from __future__ import annotations
@@ -26,12 +28,11 @@ from ..files import replacing  # noqa: E402
 from .experiments import CONTROLLER_LABEL  # noqa: E402
 from .scenarios import get_scenario  # noqa: E402
 
-JOINT_LABELS = ("shoulder flex./ext.", "shoulder abd./add.", "shoulder int./ext. rot.", "elbow flex./ext.",
-                "wrist flex./ext.")
 
-
-def _label(j: int) -> str:
-    return f"joint {j + 1}" + (f" ({JOINT_LABELS[j]})" if j < len(JOINT_LABELS) else "")
+def _label(results, j: int) -> str:
+    """The title of joint ``j``: its name in the robot description (:meth:`RobotDescription.joint_title`)."""
+    robot = results[0].robot
+    return f"joint {j + 1}" if robot is None else robot.joint_title(j)
 
 
 def _save(fig, path: Path) -> None:
@@ -56,7 +57,7 @@ def _per_joint(results, what: str, path: Path, ylabel: str) -> None:
         if what == "tracking":
             ax.plot(results[0].rollout.t, results[0].rollout.q_d[:, j], "k--", lw=1, label="desired")
         ax.set_ylabel(ylabel)
-        ax.set_title(_label(j), fontsize=9)
+        ax.set_title(_label(results, j), fontsize=9)
         ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=8, loc="upper right")
     axes[-1, 0].set_xlabel("t (s)")
@@ -76,7 +77,7 @@ def _exercise(results, path: Path) -> None:
             axes[0, c].plot(ro.t, np.degrees(ro.q[:, j]), ":", lw=2, label=lab, zorder=2)
             axes[1, c].plot(ro.t, np.degrees(ro.e[:, j]), lw=1, label=lab)
             axes[2, c].plot(ro.t[:-1], ro.tau[:, j], lw=1, label=lab)
-        axes[0, c].set_title(_label(j), fontsize=9)
+        axes[0, c].set_title(_label(results, j), fontsize=9)
         for row, yl in enumerate(("q (deg)", "e (deg)", "tau (N m)")):
             axes[row, c].set_ylabel(yl)
             axes[row, c].grid(alpha=0.3)

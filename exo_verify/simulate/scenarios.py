@@ -36,7 +36,7 @@ amplitudes, periods or initial states; the values here are this tool's choice.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -103,6 +103,14 @@ class Scenario:
     @property
     def n(self) -> int:
         return len(self.q0)
+
+    def on(self, robot) -> "Scenario":
+        """This scenario as reported on ``robot`` (a RobotDescription): the paper's source of the
+        initial state (e.g. "section 4.1") is named on the shipped exoskeleton only; on any other
+        robot the initial state is "of scenario 'tracking'"."""
+        if robot is None or robot.is_shipped or not self.initial_source:
+            return self
+        return replace(self, initial_source=f"scenario '{self.name}'")
 
     def initial_error(self) -> tuple:
         """(q(0) - q_d(0) rad, dq(0) - dq_d(0) rad/s), each shape (n,)."""

@@ -2,9 +2,10 @@
 
 :func:`write_model_c` writes the model functions ``M``, ``C``, ``G``,
 ``inverse_dynamics``, ``forward_dynamics`` (nominal parameters) as one C source and header
-(CasADi CodeGenerator conventions) plus an example ``main.c``.  The code is C99 and compiles
-warning-free with ``gcc -std=c99 -Wall -Wextra -Werror -O2``.  Compiling generated code for
-use from Python (with its disk cache) is :mod:`exo_verify.compile_cache`.
+(CasADi CodeGenerator conventions) plus an example ``main.c``; the header and ``main.c`` open with
+a comment naming the robot and its joints in the order of the arrays (:func:`robot_comment`).  The
+code is C99 and compiles warning-free with ``gcc -std=c99 -Wall -Wextra -Werror -O2``.  Compiling
+generated code for use from Python (with its disk cache) is :mod:`exo_verify.compile_cache`.
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ from ..errors import InputError
 
 STRICT_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-O2"]
 
-MAIN_C = r"""/* Example: evaluate the exoskeleton's forward dynamics from generated code.
+MAIN_C = r"""/* Example: evaluate the forward dynamics of {robot} from generated code.
+{joints}
  * Build:  gcc -std=c99 -O2 main.c {name}.c -o example -lm                    */
 #include <stdio.h>
 #include "{name}.h"
@@ -41,13 +43,39 @@ int main(void) {{
 """
 
 
+def comment_text(text) -> str:
+    """``text`` made safe inside a C block comment (a ``*/`` in a robot name or path would end it)."""
+    return str(text).replace("*/", "* /")
+
+
+def robot_comment(robot) -> str:
+    """Lines of a C block comment naming ``robot`` and its joints in the order of q, dq, ddq and tau.
+
+    Parameters
+    ----------
+    robot : RobotDescription
+
+    Returns
+    -------
+    str
+        Lines starting with `` * `` (no opening or closing of the comment), e.g.
+        `` * joints of robot 'ur5' (ur5.urdf), index in q, dq, ddq, tau:`` then `` *   [0] shoulder_pan_joint``.
+    """
+    lines = [f" * joints of {comment_text(robot.label)}, index in q, dq, ddq, tau:"]
+    return "\n".join(lines + [f" *   [{j}] {comment_text(name)}" for j, name in enumerate(robot.joint_names)])
+
+
 def model_c_files(model, directory, name: str = "exo_model") -> list:
     """Generate ``{name}.c``, ``{name}.h`` and ``main.c`` of the nominal model into ``directory``."""
     directory = Path(directory)
     functions = model.functions()
     c_file, h_file = c_source(functions, name, directory)
+    joints = robot_comment(model.robot)
+    h_file.write_text(f"/* {name}: M, C, G, inverse and forward dynamics (nominal parameters) of "
+                      f"{comment_text(model.robot.label)}.\n{joints} */\n" + h_file.read_text())
     f = next(f for f in functions if f.name() == "forward_dynamics")
-    main = MAIN_C.format(name=name, n=model.n, iw=max(1, f.sz_iw()), w=max(1, f.sz_w()))
+    main = MAIN_C.format(name=name, n=model.n, iw=max(1, f.sz_iw()), w=max(1, f.sz_w()),
+                         robot=comment_text(model.robot.label), joints=joints)
     (directory / "main.c").write_text(main)
     return [c_file, h_file, directory / "main.c"]
 

@@ -72,6 +72,15 @@ FRICTION_KEYS = ("viscous", "coulomb")
 FRAME_KEYS = ("xyz", "rpy")
 DH_KEYS = ("a", "alpha", "d", "offset")
 UNCERTAINTY_KEYS = ("mass", "com", "inertia")
+#: The paper's wording of the shipped exoskeleton's joints (figures), keyed by the joint names of
+#: its file (``data/exo5.yaml``); every other robot is labelled by the names in its file.
+SHIPPED_JOINT_LABELS = {
+    "shoulder_flexion_extension": "shoulder flex./ext.",
+    "shoulder_abduction_adduction": "shoulder abd./add.",
+    "shoulder_internal_external_rotation": "shoulder int./ext. rot.",
+    "elbow_flexion_extension": "elbow flex./ext.",
+    "wrist_flexion_extension": "wrist flex./ext.",
+}
 
 
 @dataclass(frozen=True)
@@ -130,7 +139,28 @@ class RobotDescription:
 
     @property
     def joint_names(self) -> list:
+        """The joint names of the file, in joint order: URDF joint names, YAML link names."""
         return [link.name for link in self.links]
+
+    @property
+    def joint_labels(self) -> list:
+        """What figures call the joints: the paper's wording on the shipped exoskeleton
+        (:data:`SHIPPED_JOINT_LABELS`), the joint names of the file on any other robot."""
+        wording = SHIPPED_JOINT_LABELS if self.is_shipped else {}
+        return [wording.get(name, name) for name in self.joint_names]
+
+    def joint_title(self, j: int) -> str:
+        """Title of 0-based joint ``j`` in a figure, e.g. "joint 4 (elbow flex./ext.)"."""
+        return f"joint {j + 1} ({self.joint_labels[j]})"
+
+    def joints_line(self) -> str:
+        """One line for reports: the robot and its numbered joint names ("1 j1, 2 j2")."""
+        names = ", ".join(f"{j + 1} {name}" for j, name in enumerate(self.joint_names))
+        return f"joints of {self.label}: {names}"
+
+    def joints_json(self) -> list:
+        """The joints for JSON reports: ``[{"joint": 1, "name": ...}, ...]`` (1-based, file order)."""
+        return [{"joint": j + 1, "name": name} for j, name in enumerate(self.joint_names)]
 
     @property
     def limits(self) -> np.ndarray:
