@@ -157,6 +157,7 @@ def test_report_on_a_two_joint_robot(robot2, tmp_path, capsys):
     printed = capsys.readouterr().out
     assert status == 0 and f"robot 'elbow-wrist' ({robot})" in printed
     md = (out / "report.md").read_text()
-    assert "| 2 | synthesised |" in md and "paper Table 1 |" not in md and "RMSE paper" not in md
+    assert "| 2 (wrist_flexion_extension) | synthesised |" in md and "paper Table 1 |" not in md
+    assert "RMSE paper" not in md and "section 4.1" not in md
     assert "compared only on the shipped exoskeleton" in md and f"on robot 'elbow-wrist' ({robot})" in md
     assert not (out / "figures_paper").exists() and (out / "figures_synthesised").is_dir()

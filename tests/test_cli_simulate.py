@@ -29,6 +29,7 @@ def test_single_controller_json_csv_plots(capsys, tmp_path):
     res = data["results"][0]
     assert res["controller"] == "3sta" and res["scenario"] == "tracking" and len(res["metrics"]) == 5
     assert set(res["metrics"][0]) == {"rmse", "max_tau", "settling_time", "chattering", "energy"}
+    assert res["joints"] == load_robot(None).joints_json()       # the shipped robot's joint names
     assert res["metrics"][0]["rmse"] > 0.1   # starts 0.785 rad away
     rows = list(csv.reader(open(csv_path)))
     assert rows[0][:2] == ["t", "q_d1"] and len(rows) == 1 + 501

@@ -16,6 +16,9 @@ def test_generated_code_compiles_strictly_and_matches(default_model, tmp_path):
     names = sorted(p.name for p in result["files"].values())
     assert names == ["exo_model.c", "exo_model.h", "main.c"]
     header = (tmp_path / "exo_model.h").read_text()
+    assert header.startswith("/* exo_model: M, C, G, inverse and forward dynamics (nominal parameters) of the "
+                             "shipped exoskeleton.\n * joints of the shipped exoskeleton")
+    assert " *   [0] shoulder_flexion_extension\n" in header and " *   [4] wrist_flexion_extension */" in header
     for fn in ("M", "C", "G", "inverse_dynamics", "forward_dynamics"):
         assert f"int {fn}(const casadi_real** arg" in header
     # the example program, strict flags

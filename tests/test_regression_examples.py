@@ -77,8 +77,9 @@ def _unnamed(report):
     and required to be the shipped robot's."""
     from exo_verify.symbolic_model.robot import load_robot
 
-    names = [entry.pop("name") for entry in report["joints"]]
-    assert names == load_robot(None).joint_names
+    names = load_robot(None).joint_names
+    for entry in report["joints"]:
+        assert entry.pop("name") == names[entry["joint"] - 1]
     return report
 
 
@@ -104,7 +105,7 @@ def test_bracket_unchanged(tmp_path, capsys):
     cert = tmp_path / "cert.json"
     status, out = _run(["bracket", "--controller", "dic", "--gains", GAINS["dic"], "--joints", "3,4", "--json",
                         "--certificate", cert], capsys)
-    assert_matches(actual_json(json.loads(out)), load_json("dic_bracket.json"))
+    assert_matches(actual_json(_unnamed(json.loads(out))), load_json("dic_bracket.json"))
     assert_matches(_certificate(cert), load_json("dic_bracket_cert.json"))
     assert status == 0
 

@@ -67,8 +67,10 @@ def _row(j, g, b, delta) -> str:
             f"{r:>9} {b.refuted_by or '-':<20} {ratio:>6}  {place}")
 
 
-def _print_table(gs, joints, brackets, deltas, asked) -> None:
+def _print_table(gs, joints, brackets, deltas, asked, robot) -> None:
     print(f"exo-verify bracket: {gs.controller} gains from {gs.source}")
+    if robot is not None:
+        print(robot.joints_line())
     if asked is not None and asked.estimated_on is not None:
         print(f"Delta asked from {asked.basis}")
     head = (f"{'joint':>5}  {'k1':>7} {'k2':>7} {'k3':>7}  {'proven':>9} {'family':<6} {'refuted':>9} "
@@ -103,7 +105,9 @@ def run(args) -> int:
         raise InputError(f"{gs.source}: no Lyapunov analysis for {gs.controller} (brackets exist for dic and 3sta)")
     joints = parse_joints(args.joints, gs.n_joints)
     options.check_robot_record(args, gs.robot, gs.source)
-    asked = _deltas(args, gs, options.robot_model(args, gs))
+    model = options.robot_model(args, gs)
+    asked = _deltas(args, gs, model)
+    robot = options.named_robot(args, gs.n_joints, model)
     deltas = None if asked is None else asked.values
     from ..lyapunov.bracket import bracket_gains
 
@@ -121,13 +125,14 @@ def run(args) -> int:
     if args.json:
         out = {"format": "exo-verify-bracket/1", "controller": gs.controller, "gains_file": gs.source,
                "family": args.family, "exit_status": status,
-               "joints": [{"joint": j, "gains": gs.joint(j - 1), "bracket": b.to_json(),
-                           "delta_asked": None if deltas is None else float(deltas[j - 1]),
-                           "place": None if deltas is None else b.place(float(deltas[j - 1]))}
+               "joints": [options.with_name({"joint": j, "gains": gs.joint(j - 1), "bracket": b.to_json(),
+                                             "delta_asked": None if deltas is None else float(deltas[j - 1]),
+                                             "place": None if deltas is None else b.place(float(deltas[j - 1]))},
+                                            robot)
                           for j, b in zip(joints, brackets)]}
         if asked is not None and asked.estimated_on is not None:
             out["delta_source"], out["delta_estimated_on"] = asked.basis, asked.estimated_on
         print(json.dumps(out, indent=2))
     else:
-        _print_table(gs, joints, brackets, deltas, asked)
+        _print_table(gs, joints, brackets, deltas, asked, robot)
     return status

@@ -109,6 +109,7 @@ def run(args) -> int:
     if not args.json:
         for note in model.robot.notes:
             print(f"note: {note}")
+        print(model.robot.joints_line())
     reports = []
     for scale in rungs:
         rep = verify_robot(model, gs, scenario, scale, args.compensation, args.family, budget, say,
@@ -152,8 +153,8 @@ def run(args) -> int:
         write_robot_certificate(args.certificate, final, gs, model, scenario)
         say(f"robot certificate written to {args.certificate}")
     if args.json:
-        out = final.to_json()
-        out["ladder"] = [r.to_json() for r in reports]
+        out = _named(final.to_json(), model.robot)
+        out["ladder"] = [_named(r.to_json(), model.robot) for r in reports]
         out["initial_errors"] = inside
         out["settling_time"] = settling
         out["exit_status"] = status
@@ -168,3 +169,8 @@ def run(args) -> int:
             f"scale {rungs[-1]:g} not tried)")
         print(f"robot-level verdict at uncertainty scale {rungs[-1]:g}: {top}{stopped} (exit {status})")
     return status
+
+
+def _named(report: dict, robot) -> dict:
+    """A rung's JSON with each joint's name beside its number (:func:`options.with_name`)."""
+    return {**report, "joints": [options.with_name(j, robot) for j in report["joints"]]}

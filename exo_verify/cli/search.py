@@ -101,13 +101,15 @@ def run(args) -> int:
                    "joints": result.joints, "deltas": result.deltas.tolist(),
                    "gains": {k: v.tolist() for k, v in result.gains.items()},
                    "normalised": result.normalised, "objective_values": result.objective_values,
-                   "reports": [r.to_json() for r in result.reports], "notes": result.notes,
+                   "reports": [options.with_name(r.to_json(), model.robot) for r in result.reports],
+                   "notes": result.notes,
                    "files": {k: str(v) for k, v in paths.items()}, "seconds": result.seconds}
         if deltas.estimated_on is not None:
             summary["delta_estimated_on"] = deltas.estimated_on
         print(json.dumps(summary, indent=2))
     else:
         print(f"Delta from {basis}")
+        print(model.robot.joints_line())
         print(describe(result, args.require))
         for k, v in paths.items():
             print(f"wrote {k}: {v}")

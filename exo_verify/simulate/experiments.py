@@ -161,11 +161,13 @@ def simulate_gains(gainset, scenario: str = "tracking", model=None, duration: fl
 
 def format_comparison(results: list) -> str:
     """Tables shaped like the paper's Tables 3 and 4 (one column per controller, paper values beside)."""
-    n = len(results[0].metrics)
-    with_paper = results[0].scenario == "tracking" and n == 5
+    n, robot = len(results[0].metrics), results[0].robot
+    shipped = robot is None or robot.is_shipped     # the paper's numbers are of the shipped exoskeleton
+    with_paper = results[0].scenario == "tracking" and n == 5 and shipped
     note = ("paper = the paper's Tables 3-4 (its model and data differ from ours: the paper publishes neither "
             "its inertial parameters nor its settling-time definition)" if with_paper else
-            "the paper reports no RMSE / torque table for this scenario")
+            "the paper reports no RMSE / torque table for this scenario" if shipped else
+            "not compared with the paper's Tables 3-4 (they are of the paper's robot)")
     labels = [CONTROLLER_LABEL[r.controller] for r in results]
 
     def cell(r, name, j, fmt):
@@ -178,14 +180,14 @@ def format_comparison(results: list) -> str:
     w = 19 if with_paper else 16
     out = [f"Scenario '{results[0].scenario}', {results[0].rollout.t[-1]:g} s, plant: {results[0].plant}",
            results[0].initial.get("text", "initial state: not recorded"),
-           *([results[0].robot.joints_line()] if results[0].robot is not None else []),
+           *([robot.joints_line()] if robot is not None else []),
            f"loop: {results[0].options.describe([r.controller for r in results])}", note, "",
            f"Table 3 - settling time (s; last time |e| > {results[0].band:g} rad; n.s. = not settled)"
            + ("  ours (paper)" if with_paper else "")]
     out.append(f"{'':8}" + "".join(f"{'Joint ' + str(j + 1):>{w}}" for j in range(n)))
     for r, lab in zip(results, labels):
         out.append(f"{lab:8}" + "".join(f"{cell(r, 'settling_time', j, '.3f'):>{w}}" for j in range(n)))
-    rehab = PAPER_REHAB.get(results[0].scenario)
+    rehab = PAPER_REHAB.get(results[0].scenario) if shipped else None
     if rehab:
         out.append("paper, section 4.3 (3-STA, its own exercise, initial state, model and settling definition): "
                    + ", ".join(f"joint {j + 1} {v:.3f} s" for j, v in rehab.items()))
