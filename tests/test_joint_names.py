@@ -10,7 +10,6 @@ import yaml
 
 from exo_verify import lyapunov
 from exo_verify.cli.main import main
-from exo_verify.simulate.plots import _label
 from exo_verify.simulate.scenarios import get_scenario
 from exo_verify.symbolic_model.robot import load_robot
 
@@ -59,8 +58,8 @@ def test_the_description_is_the_one_source_of_the_names(arm):
     assert other.joints_line() == f"joints of robot 'mini_arm' ({arm[0]}): 1 pan_joint, 2 lift_joint"
     assert shipped.joint_labels[3] == "elbow flex./ext." and shipped.joint_names[3] == "elbow_flexion_extension"
     assert shipped.joint_title(0) == "joint 1 (shoulder flex./ext.)"
-    assert [_label([SimpleNamespace(robot=r)], 1) for r in (shipped, other)] == [
-        "joint 2 (shoulder abd./add.)", "joint 2 (lift_joint)"]          # figure titles
+    assert [r.joint_title(1) for r in (shipped, other)] == ["joint 2 (shoulder abd./add.)",
+                                                            "joint 2 (lift_joint)"]     # figure titles
     tracking = get_scenario("tracking", 2)
     assert tracking.on(shipped) is tracking and tracking.on(other).initial_source == "scenario 'tracking'"
 
@@ -117,3 +116,19 @@ def test_verify_names_the_joints_of_the_file(arm, stub_verify, capsys):
     status, out, _ = _run(argv, capsys)
     assert out.splitlines()[1] == f"joints of robot 'mini_arm' ({robot}): 1 pan_joint, 2 lift_joint"
     _no_exoskeleton(out)
+
+
+def test_the_papers_tables_only_on_the_shipped_robot():
+    """A copy of the shipped robot file is another robot: its tables carry no paper numbers."""
+    from exo_verify.simulate.experiments import SimulationResult, format_comparison
+    from exo_verify.symbolic_model.robot import default_robot_path, robot_from_dict
+
+    copy = robot_from_dict(yaml.safe_load(default_robot_path().read_text()), "copy.yaml")
+    metrics = [dict(rmse=0.1, max_tau=1.0, settling_time=1.0, chattering=0.0, energy=1.0)] * 5
+    run = SimpleNamespace(t=[0.0, 1.0])
+    loop = SimpleNamespace(describe=lambda controllers: "loop")
+    tables = [format_comparison([SimulationResult("dic", "tracking", metrics, run, loop, "nominal", 0.01,
+                                                  robot=robot)]) for robot in (load_robot(None), copy)]
+    assert "(0.2634)" in tables[0] and "joints of the shipped exoskeleton: 1 shoulder_flexion_extension" in tables[0]
+    assert "(0.2634)" not in tables[1] and "not compared with the paper's Tables 3-4" in tables[1]
+    assert "joints of robot 'exo5-upper-limb' (copy.yaml): 1 shoulder_flexion_extension" in tables[1]
