@@ -8,6 +8,7 @@ import yaml
 from conftest import EXAMPLES
 
 from exo_verify.cli.main import main
+from exo_verify.symbolic_model.robot import load_robot
 
 G3 = str(EXAMPLES / "gains" / "table1_3sta.yaml")
 GD = str(EXAMPLES / "gains" / "table1_dic.yaml")
@@ -28,6 +29,7 @@ def test_single_controller_json_csv_plots(capsys, tmp_path):
     res = data["results"][0]
     assert res["controller"] == "3sta" and res["scenario"] == "tracking" and len(res["metrics"]) == 5
     assert set(res["metrics"][0]) == {"rmse", "max_tau", "settling_time", "chattering", "energy"}
+    assert res["joints"] == load_robot(None).joints_json()       # the shipped robot's joint names
     assert res["metrics"][0]["rmse"] > 0.1   # starts 0.785 rad away
     rows = list(csv.reader(open(csv_path)))
     assert rows[0][:2] == ["t", "q_d1"] and len(rows) == 1 + 501
@@ -101,8 +103,9 @@ def test_delta_table_for_every_gains_form(gains, tmp_path, capsys):
     code, out, err = _run(capsys, "--controller", "dic", "--gains", str(f), "--delta", "--duration", "0.2",
                           "--no-progress")
     assert code == 0, err
-    rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit() and len(line.split()) == 3]
+    rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit() and len(line.split()) == 4]
     k3 = gains["k3"] if isinstance(gains["k3"], list) and len(gains["k3"]) == 5 else [float(
         gains["k3"][0] if isinstance(gains["k3"], list) else gains["k3"])] * 5
     assert [int(r[0]) for r in rows] == [1, 2, 3, 4, 5]
+    assert [r[3] for r in rows] == load_robot(None).joint_names
     assert [float(r[2]) for r in rows] == pytest.approx(k3, rel=1e-3)
