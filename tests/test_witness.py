@@ -3,12 +3,16 @@
 import copy
 import math
 
+import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from exo_verify.lyapunov import refute, scaling
-from exo_verify.lyapunov.independent.witness_replay import replay_witness
+from exo_verify.lyapunov.independent.switched_ivp import integrate
+from exo_verify.lyapunov.independent.witness_replay import COARSE, FINE, replay_cycles, replay_witness
 from exo_verify.lyapunov.pipeline import verify_joint
-from exo_verify.lyapunov.witness_search import Witness, find_witness, smallest_refuted_delta
+from exo_verify.lyapunov.witness_cycle import find_cycle
+from exo_verify.lyapunov.witness_search import Witness, find_witness, policy_dict, smallest_refuted_delta
 
 #: the module fixtures are computed once: every test of this module runs on one xdist worker
 pytestmark = pytest.mark.xdist_group("witness")
@@ -25,22 +29,50 @@ def small_witness():
 
 def test_known_divergent_case_gives_a_witness_that_replays(small_witness):
     w = small_witness
-    assert w.growth >= 10 and w.controller == "dic" and w.delta == 1.0
+    assert w.lam > 1 and w.cycle["cycles"] >= 3 and w.controller == "dic" and w.delta == 1.0
     d = w.to_dict()
     assert Witness.from_dict(d) == w
     assert w.integrator["method"] == "DOP853" and w.integrator["time"] == "tau with dt = N(e) dtau"
-    ok, text = replay_witness(d)
-    assert ok, text
-    assert "RK45" in text and "N_end/N_0" in w.summary()
+    rep, prob = replay_cycles(d)
+    assert prob is None and rep.ok
+    # every replayed cycle grows by the recorded lambda (which is moved towards 1 by 1e-3 of lambda - 1)
+    assert all(abs(lam - w.lam) <= 2e-3 * (w.lam - 1) for lam in rep.fine.lambdas)
+    assert max(rep.return_gaps) <= 1e-3 and "lambda = " in w.summary()
+    assert replay_witness(d)[0]
 
 
-def test_fixed_policy_of_the_notes_diverges_too():
-    """d = Delta sign(e2) from e = (1, 0, 0): the notes' policy, as a witness dict, replays."""
-    d = {"controller": "dic", "gains": SMALL, "delta": 1.0,
-         "policy": {"kind": "homogeneous switching feedback", "a": [0.0, 1.0, 0.0]},
-         "initial_state": [1.0, 0.0, 0.0], "integrator": {"horizon_tau": 60.0}}
+def test_fixed_policy_of_the_notes_gives_a_cycle_that_replays():
+    """d = Delta sign(e2) from e = (1, 0, 0): the notes' policy settles on a cycle that check accepts."""
+    p = [0.0, 1.0, 0.0, 0.0, 0.0]
+    c = find_cycle("dic", SMALL, 1.0, p, [1.0, 0.0, 0.0])
+    assert c.found and c.lam > 1, c.reason
+    d = {"controller": "dic", "gains": SMALL, "delta": 1.0, "policy": policy_dict("dic", p), "cycle": c.record()}
     ok, text = replay_witness(d)
     assert ok, text
+
+
+def _dilated(x, lam):
+    return [x[0] * lam ** 3, x[1] * lam ** 2, x[2] * lam]
+
+
+def _off_cycle(x):
+    y = [x[0], x[1], x[2] + 0.05 * (1 if x[2] < 0 else -1)]
+    return _dilated(y, 1 / max(abs(y[0]) ** (1 / 3), abs(y[1]) ** 0.5, abs(y[2])))
+
+
+@pytest.mark.parametrize("edit,needle", [
+    (lambda c: c.update(start=_dilated(c["start"], 2.0)), "not on the unit section"),
+    (lambda c: c.update(start=_off_cycle(c["start"])), "not on a cycle"),
+    (lambda c: c.update({"lambda": 1 + 1.5 * (c["lambda"] - 1)}), "above the replayed"),
+    (lambda c: c.update({"lambda": 1.0}), "not above 1"),
+    (lambda c: c.update(cycles=2), ">= 3 needed"),
+    (lambda c: c.update(period_tau=c["period_tau"] * 0.9), "not on a cycle"),
+])
+def test_tampered_cycle_is_rejected(small_witness, edit, needle):
+    d = copy.deepcopy(small_witness.to_dict())
+    edit(d["cycle"])
+    ok, text = replay_witness(d)
+    assert not ok and needle in text, text
 
 
 def test_stiff_gains_give_no_witness():
@@ -61,26 +93,86 @@ def test_stable_case_gives_no_witness():
     assert find_witness("dic", {"k1": 28.5, "k2": 20.2, "k3": 25.3}, 1.0) is None
 
 
-@pytest.mark.parametrize("field,value", [("initial_state", [0.0, 0.0, 0.0]), ("delta", 0.0)])
-def test_tampered_witness_fails_replay(small_witness, field, value):
-    d = copy.deepcopy(small_witness.to_dict())
-    d[field] = value
-    ok, text = replay_witness(d)
-    assert not ok, text
-
-
 @pytest.mark.parametrize("edit,name", [
     (lambda d: d.pop("policy"), "policy"),
     (lambda d: d["gains"].update(k2=float("nan")), "gains.k2"),
     (lambda d: d["policy"].update(a=[1.0, 0.0]), "policy.a"),
     (lambda d: d.update(controller="pid"), "controller"),
-    (lambda d: d["integrator"].update(horizon_tau=-1.0), "integrator.horizon_tau"),
+    (lambda d: d["cycle"].update(period_tau=-1.0), "cycle.period_tau"),
+    (lambda d: d["cycle"].update(cycles=2.5), "cycle.cycles"),
+    (lambda d: d["cycle"].pop("lambda"), "cycle.lambda"),
+    (lambda d: d["cycle"].update(start=[1.0, 0.0]), "cycle.start"),
 ])
 def test_malformed_witness_is_refused(small_witness, edit, name):
     d = copy.deepcopy(small_witness.to_dict())
     edit(d)
     with pytest.raises(ValueError, match=name.replace(".", r"\.")):
         replay_witness(d)
+
+
+#: the issue's forgery: DIC joint 3 of Table 1 "refuted" at Delta = 25 by a constant d = -Delta
+#: from (0.8833, 1, -0.0746) over tau 0.082 -- a transient, whatever lambda it claims
+JOINT3 = {"k1": 28.5, "k2": 20.2, "k3": 25.3}
+
+
+def forged_transient(period=0.082, start=(0.8833, 1.0, -0.0746), lam=3.0):
+    return {"controller": "dic", "gains": dict(JOINT3), "delta": 25.0, "policy": {"kind": "constant", "sign": -1},
+            "cycle": {"start": list(start), "period_tau": period, "lambda": lam, "cycles": 3}}
+
+
+@pytest.mark.parametrize("kw,needle", [
+    ({}, "not a cycle"),                                      # the issue's transient
+    ({"period": 1e-5, "lam": 1.0 + 1e-7}, "not a cycle"),     # too short to be a cycle, returns within 1e-3
+    ({"period": 0.2, "start": (1.0, 0.0, 0.0)}, "rejected"),  # far from any cycle
+])
+def test_forged_transient_is_rejected(kw, needle):
+    ok, text = replay_witness(forged_transient(**kw))
+    assert not ok and needle in text, text
+
+
+def test_old_witness_format_is_refused_in_one_line(small_witness):
+    d = {k: v for k, v in small_witness.to_dict().items() if k != "cycle"}
+    d.update(initial_state=[1.0, 0.0, 0.0], growth=30.0)
+    d["integrator"]["horizon_tau"] = 60.0
+    with pytest.raises(ValueError, match="witness format is old") as err:
+        replay_witness(d)
+    assert "re-run `exo-verify bracket`" in str(err.value) and "\n" not in str(err.value)
+
+
+def _bang_bang(a):
+    """x1' = x2, x2' = -sign(x1) + a x2: (field, switching function, exact state at time t from (0, 1), s = +1)."""
+    def field(x, s):
+        return [x[1], -s[0] + a * x[1]]
+
+    def piece(x0, s, t):            # closed form of one smooth piece: x2 = s/a + (x2_0 - s/a) e^(a t)
+        c = x0[1] - s / a
+        return [x0[0] + s * t / a + c * (math.exp(a * t) - 1) / a, s / a + c * math.exp(a * t)]
+
+    def exact(t):
+        x, s, left = [0.0, 1.0], 1.0, t
+        while True:
+            t0 = 1e-12                    # next zero of x1 in this piece (x1 leaves 0 with x2 != 0)
+            ends = [u for u in np.linspace(t0, left, 400) if piece(x, s, u)[0] * s < 0]
+            if not ends:
+                return piece(x, s, left)
+            hi = ends[0]
+            root = brentq(lambda u, x=x, s=s: piece(x, s, u)[0], hi - left / 399, hi, xtol=1e-15)
+            x, s, left = [0.0, piece(x, s, root)[1]], -s, left - root
+
+    return field, (lambda x: x[0]), exact
+
+
+@pytest.mark.parametrize("coarse,fine", [(1e-6, 1e-9), (COARSE[0], FINE[0])])
+def test_two_tolerances_bound_the_error_on_a_closed_form_case(coarse, fine):
+    """The replay's error bound: with located switches, |x(fine) - exact| <= |x(coarse) - x(fine)|, on an
+    anti-damped bang-bang oscillator solved in closed form (three switches over the run)."""
+    field, switching, exact = _bang_bang(0.3)
+    T = 10.0
+    runs = [integrate(field, [switching], [0.0, 1.0], [1.0], T, r, r * 1e-2, 100, 10 ** 6) for r in (coarse, fine)]
+    assert runs[0][2] == runs[1][2] == [0, 0, 0]
+    bound = max(abs(u - v) for u, v in zip(runs[0][0], runs[1][0]))
+    err = max(abs(u - v) for u, v in zip(runs[1][0], exact(T)))
+    assert err <= bound / 4 and bound < 1e3 * coarse
 
 
 @pytest.mark.slow

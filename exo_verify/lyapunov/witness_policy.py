@@ -14,20 +14,15 @@ field in tau is of degree 0, so a fixed step in tau is the same relative resolut
 * :func:`batch_rates` -- many (policy, initial state) pairs at once: compiled CasADi RK4 in tau,
   the state dilated back to N = 1 after every chunk (exact by homogeneity) and log N accumulated,
   so the growth rate d(log N)/dtau is measured over long horizons without overflow.
-* :func:`confirm` -- one pair, scipy ``solve_ivp`` with error control in physical units; every
-  smooth piece has the controller sign and the policy sign fixed, the crossings of the
-  controller's switching function and of g are located as events and the crossing sign is flipped.
-  Switches accumulating (sliding / Zeno) make the confirmation inconclusive.
+* :func:`hom_norm`, :func:`dilate`, :func:`physical_policy`: the homogeneous norm, the dilation,
+  and a policy written in z mapped to e = L z; :mod:`.witness_cycle` integrates one pair with error
+  control in physical units.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Optional
-
 import casadi as ca
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ..controllers import get_law, spow
 from .closed_loop import physical_field
@@ -51,7 +46,7 @@ def dilate(E, lam) -> np.ndarray:
     return np.array([E[0] * lam ** 3, E[1] * lam ** 2, E[2] * lam])
 
 
-def _g_expr(controller, e, k, p):
+def g_expr(controller, e, k, p):
     law = get_law(controller)
     g = p[0] * spow(e[0], 1.0 / 3.0) + p[1] * spow(e[1], 0.5) + p[2] * e[2] + p[4]
     if controller == "3sta":
@@ -62,7 +57,7 @@ def _g_expr(controller, e, k, p):
 def _tau_field(controller, e, k, p, delta):
     law = get_law(controller)
     s = ca.sign(law.switching(e[0], e[1], k))
-    d = delta * ca.sign(_g_expr(controller, e, k, p))
+    d = delta * ca.sign(g_expr(controller, e, k, p))
     N = ca.fmax(ca.fmax(ca.fabs(e[0]) ** (1.0 / 3.0), ca.sqrt(ca.fabs(e[1]))), ca.fabs(e[2]))
     return N * ca.vertcat(*physical_field(controller, e, k, s, d))
 
@@ -152,88 +147,6 @@ def physical_policy(controller: str, p, L: float) -> np.ndarray:
     return np.concatenate([a / na if na > 0 else a, p[4:]])
 
 
-def _float_gs(controller, x, k, p):
+def float_gs(controller, x, k, p):
     """(controller switching function, policy function g) at a float state (the package's laws)."""
-    return float(get_law(controller).switching(x[0], x[1], k)), float(_g_expr(controller, x, k, p))
-
-
-@dataclass
-class Confirmation:
-    """Outcome of :func:`confirm`: diverging (criterion met), inconclusive reason, growth, switches."""
-
-    diverging: bool
-    growth: float
-    switches: int
-    horizon_tau: float
-    reason: str
-    n_at_two_thirds: Optional[float] = None
-
-
-def confirm(controller: str, gains: dict, delta: float, p, e0, horizon_tau: Optional[float] = None,
-            max_tau: float = 2000.0, stop_growth: float = 30.0, grow: float = 10.0, rtol: float = 1e-10,
-            atol: float = 1e-12, max_switches: int = 4000, zeno_count: int = 30,
-            zeno_window: float = 1e-5, max_evals: int = 400_000) -> Confirmation:
-    """Integrate the physical error system under policy ``p`` from ``e0`` (see the module docstring).
-
-    With ``horizon_tau`` None the run stops at N/N0 >= ``stop_growth`` (or at ``max_tau``) and that
-    tau becomes the horizon.  Diverging: N_end / N0 >= ``grow`` and N_end >= 1.5 N(2/3 horizon).
-    """
-    k = {n: float(gains[n]) for n in ("k1", "k2", "k3")}
-    p = [float(v) for v in p]
-    law = get_law(controller)
-    constant = not any(p[:4])
-    y = np.array(e0, float)
-    N0 = float(hom_norm(y))
-    g0 = np.array(_float_gs(controller, list(y), k, p))
-    sig = np.where(g0 >= 0, 1.0, -1.0)
-    tau, T = 0.0, (horizon_tau if horizon_tau is not None else max_tau)
-    ts, ns, events, nfev = [0.0], [N0], [], 0
-
-    def rhs(t, x):
-        n = max(abs(x[0]) ** (1 / 3), abs(x[1]) ** 0.5, abs(x[2]))
-        f = physical_field(controller, [float(v) for v in x], k, float(sig[0]), delta * float(sig[1]))
-        return [n * float(v) for v in f]
-
-    def ev_c(t, x):
-        return sig[0] * float(law.switching(x[0], x[1], k))
-
-    def ev_p(t, x):
-        return sig[1] * float(_g_expr(controller, x, k, p))
-
-    def ev_grow(t, x):
-        return stop_growth * N0 - max(abs(x[0]) ** (1 / 3), abs(x[1]) ** 0.5, abs(x[2]))
-
-    for ev in (ev_c, ev_p, ev_grow):
-        ev.terminal, ev.direction = True, -1
-    evs = [ev_c] + ([] if constant else [ev_p]) + ([ev_grow] if horizon_tau is None else [])
-    marks = [2 * T / 3, T] if horizon_tau is not None else [T]
-    while tau < T * (1 - 1e-15):
-        bound = next(m for m in marks if m > tau * (1 + 1e-15) or m == T)
-        sol = solve_ivp(rhs, (tau, bound), y, method=CONFIRM_METHOD, rtol=rtol, atol=atol, events=evs)
-        if sol.status < 0:
-            return Confirmation(False, ns[-1] / N0, len(events), tau, f"integrator failed: {sol.message}")
-        nfev += sol.nfev
-        if nfev > max_evals:
-            return Confirmation(False, ns[-1] / N0, len(events), tau, f"more than {max_evals} field evaluations")
-        ts.extend(sol.t[1:])
-        ns.extend(hom_norm(sol.y[:, 1:]))
-        tau, y = float(sol.t[-1]), sol.y[:, -1].copy()
-        if sol.status == 1:
-            hit = [i for i, te in enumerate(sol.t_events) if len(te)]
-            which = evs[hit[0]]
-            if which is ev_grow:
-                T = tau
-                break
-            sig[0 if which is ev_c else 1] *= -1.0
-            events.append(tau)
-            if len(events) > max_switches:
-                return Confirmation(False, ns[-1] / N0, len(events), tau, f"more than {max_switches} switches")
-            if len(events) >= zeno_count and events[-1] - events[-zeno_count] < zeno_window:
-                return Confirmation(False, ns[-1] / N0, len(events), tau,
-                                    f"switches accumulate ({zeno_count} within tau {zeno_window:g}): sliding/Zeno")
-    n_end = ns[-1]
-    n23 = float(np.interp(2 * T / 3, ts, ns))
-    ok = n_end >= grow * N0 and n_end >= 1.5 * n23
-    why = (f"N_end/N_0 = {n_end / N0:.4g} (>= {grow:g} needed), N_end/N(2/3 horizon) = {n_end / n23:.4g} "
-           f"(>= 1.5 needed), {len(events)} switches over tau {T:.4g}")
-    return Confirmation(bool(ok), n_end / N0, len(events), T, why, n23)
+    return float(get_law(controller).switching(x[0], x[1], k)), float(g_expr(controller, x, k, p))

@@ -11,23 +11,26 @@ moderate size whatever Delta is:
    each round continuing from the states the previous one ended in (on the attracting cycle);
 3. step check: the best rates again with half the step (a numerical instability, whose rate
    grows like 1/h, does not reproduce and is dropped: the stiff DIC (1e6, 1e3, 2) case);
-4. confirm: the best ones, in physical units, with :func:`.witness_policy.confirm` (error
-   control, event-located switches).  Only a confirmed run becomes a :class:`Witness`.
+4. confirm: the best ones, in physical units, with :func:`.witness_cycle.find_cycle` (error
+   control, event-located switches): the cycle the trajectory settles on, as a start on N = 1, a
+   period in tau and the growth factor lambda > 1 per period.  Only a cycle becomes a
+   :class:`Witness`, a divergence certificate that ``check`` replays
+   (:mod:`.independent.witness_replay`).
 
 Budgets count trajectories and steps, never seconds; every random choice has a fixed seed.
-A witness is simulation evidence of a divergent admissible disturbance, not a proof.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
 
 from . import scaling
-from .witness_policy import BATCH, CHUNK, CONFIRM_METHOD, NP, batch_rates, confirm, physical_policy
+from .witness_cycle import ATOL, RTOL, find_cycle
+from .witness_policy import BATCH, CHUNK, CONFIRM_METHOD, NP, batch_rates, physical_policy
 
 KIND_FEEDBACK, KIND_CONSTANT = "homogeneous switching feedback", "constant"
 TAU_TEXT = "tau with dt = N(e) dtau"
@@ -43,7 +46,6 @@ class Budget:
     refine_chunks: int = 40
     n_refined: int = 4              # candidates kept for refinement
     confirmations: int = 2          # candidates confirmed with solve_ivp at most
-    confirm_max_tau: float = 400.0
     confirm_max_evals: int = 400_000
     global_checks: int = 2          # global searches at the lower end of the bracket
     bisect_batch: int = 32          # trajectories per rate evaluation while bracketing Delta
@@ -53,43 +55,43 @@ class Budget:
 
 @dataclass
 class Witness:
-    """A confirmed divergent trajectory: policy, initial state (physical units at ``delta``), settings."""
+    """A divergence certificate: policy and the cycle it drives (physical units at ``delta``), and how
+    the cycle was computed (:mod:`.witness_cycle`)."""
 
     controller: str
     gains: dict
     delta: float
     policy: dict
-    initial_state: list
+    cycle: dict
     integrator: dict
-    growth: float
     switches: int
-    criterion: dict = field(default_factory=lambda: {"growth_min": 10.0, "still_growing": 1.5})
+
+    @property
+    def lam(self) -> float:
+        return float(self.cycle["lambda"])
 
     def summary(self) -> str:
-        pol = self.policy
+        pol, cyc = self.policy, self.cycle
         ptxt = (f"d = {pol['sign'] * self.delta:+g}" if pol["kind"] == KIND_CONSTANT else
                 f"d = {self.delta:g} sign({' + '.join(f'{a:.4g} h{i + 1}' for i, a in enumerate(pol['a']))})")
         return (f"witness: {self.controller} gains {self.gains} at Delta {self.delta:g}: {ptxt} from e = "
-                f"{[float(f'{v:.6g}') for v in self.initial_state]} diverges: N_end/N_0 = {self.growth:.3g} over tau "
-                f"{self.integrator['horizon_tau']:.4g} ({self.switches} switches, {self.integrator['method']} "
-                f"rtol {self.integrator['rtol']:g}); simulation evidence, not a proof")
+                f"{[float(f'{v:.6g}') for v in cyc['start']]} (N = 1) returns after tau {cyc['period_tau']:.6g} "
+                f"dilated by lambda = {self.lam:.6g} > 1 ({self.switches} switches per cycle, {cyc['cycles']} "
+                f"cycles, {self.integrator['method']} rtol {self.integrator['rtol']:g}): a divergent cycle")
 
     def to_dict(self) -> dict:
         return {"controller": self.controller, "gains": dict(self.gains), "delta": self.delta,
-                "policy": dict(self.policy), "initial_state": list(self.initial_state),
-                "integrator": dict(self.integrator), "growth": self.growth, "switches": self.switches,
-                "criterion": dict(self.criterion)}
+                "policy": dict(self.policy), "cycle": dict(self.cycle), "integrator": dict(self.integrator),
+                "switches": self.switches}
 
     @classmethod
     def from_dict(cls, d: dict) -> "Witness":
-        keys = ("controller", "gains", "delta", "policy", "initial_state", "integrator", "growth", "switches")
+        keys = ("controller", "gains", "delta", "policy", "cycle", "integrator", "switches")
         missing = [k for k in keys if k not in d]
         if missing:
             raise ValueError(f"witness dict lacks {', '.join(missing)}")
         return cls(d["controller"], {k: float(v) for k, v in d["gains"].items()}, float(d["delta"]),
-                   dict(d["policy"]), [float(v) for v in d["initial_state"]], dict(d["integrator"]),
-                   float(d["growth"]), int(d["switches"]),
-                   dict(d.get("criterion", {"growth_min": 10.0, "still_growing": 1.5})))
+                   dict(d["policy"]), dict(d["cycle"]), dict(d["integrator"]), int(d["switches"]))
 
 
 def policy_params(controller: str, policy: dict) -> np.ndarray:
@@ -190,15 +192,16 @@ def coarse_candidates(controller: str, gains: dict, delta: float, budget: Budget
 
 
 def _confirm_candidate(controller, gains, delta, rate, p, z, budget):
+    """(Witness or None, the :class:`.witness_cycle.Cycle` found from the candidate's final state)."""
     L = float(gains["k3"])
     pp = physical_policy(controller, p, L)
     e0 = [L * float(v) for v in z]
-    c = confirm(controller, gains, delta, pp, e0, max_tau=budget.confirm_max_tau, max_evals=budget.confirm_max_evals)
-    if not c.diverging:
+    c = find_cycle(controller, gains, delta, pp, e0, max_evals=budget.confirm_max_evals)
+    if not c.found:
         return None, c
-    integ = {"method": CONFIRM_METHOD, "rtol": 1e-10, "atol": 1e-12, "time": TAU_TEXT, "horizon_tau": c.horizon_tau}
+    integ = {"method": CONFIRM_METHOD, "rtol": RTOL, "atol": ATOL, "time": TAU_TEXT}
     w = Witness(controller, {n: float(gains[n]) for n in ("k1", "k2", "k3")}, float(delta), policy_dict(controller, pp),
-                e0, integ, float(c.growth), int(c.switches))
+                c.record(), integ, int(c.switches))
     return w, c
 
 
@@ -283,7 +286,7 @@ def smallest_refuted_delta(controller: str, gains: dict, lo: float, hi: float, r
     is an interval [D*, inf): the bracket is narrowed on the growth rate r(Delta) of the best policy
     (refined locally at each Delta; regula falsi on r - rate_min in log Delta, bisection fallback);
     the lower end is then searched globally (when a policy diverges there the bracket moves down),
-    and the upper end is confirmed with solve_ivp (moved up by rel_tol when it does not confirm).
+    and the upper end is confirmed by a divergence cycle (moved up by rel_tol when none is found).
     """
     w_hi, notes = _find(controller, gains, hi, budget)
     if w_hi is None:
@@ -291,7 +294,7 @@ def smallest_refuted_delta(controller: str, gains: dict, lo: float, hi: float, r
     p_hi = policy_params(controller, w_hi.policy)
     L = float(gains["k3"])
     # back to z-coordinates: the direction in z with the same sign of g, the state e / k3
-    cands = [(0.0, physical_policy(controller, p_hi, 1.0 / L), np.array(w_hi.initial_state) / L)]
+    cands = [(0.0, physical_policy(controller, p_hi, 1.0 / L), np.array(w_hi.cycle["start"]) / L)]
     cands = _rate_at(controller, gains, hi, cands, budget)
     a, ra = float(hi), cands[0][0] - budget.rate_min
     c_lo = _rate_at(controller, gains, lo, cands, budget)

@@ -1,4 +1,4 @@
-"""Independent replay of a divergence witness (exo_verify.lyapunov.witness_search.Witness.to_dict()).
+"""Independent replay of a divergence certificate (exo_verify.lyapunov.witness_search.Witness.to_dict()).
 
 The laws are typed again here, in physical coordinates (e1, e2, e3), ``[x]^r`` = sign(x)|x|^r:
 
@@ -6,24 +6,43 @@ The laws are typed again here, in physical coordinates (e1, e2, e3), ``[x]^r`` =
 * 3-STA: psi = e2 + k2 [e1]^(2/3),  e1' = e2,  e2' = -k1 [psi]^(1/2) + e3,  e3' = -k3 sign(psi) + d
 
 with the recorded policy d = Delta sign(a1 [e1]^(1/3) + a2 [e2]^(1/2) + a3 e3 (+ a4 [psi]^(1/2))) or
-d = +-Delta, in the homogeneous time tau (dt = N(e) dtau, N = max(|e1|^(1/3), |e2|^(1/2), |e3|)).
-The run uses scipy's RK45 at rtol 1e-11 (the search confirms with DOP853), one smooth piece per
-pair of signs, the crossings of the controller's switching function and of the policy's located
-as events.  The criterion is the search's, with fixed thresholds (a dict cannot lower them):
-N_end / N_0 >= 10 and N_end >= 1.5 N(2/3 horizon); accumulating switches (sliding / Zeno) fail.
+d = +-Delta, in the homogeneous time tau (dt = N(e) dtau, N = max(|e1|^(1/3), |e2|^(1/2), |e3|)),
+where the field is invariant under the dilation D_L e = (L^3 e1, L^2 e2, L e3).
+
+A certificate claims a cycle: from ``start`` on the unit section N = 1, after ``period_tau`` the
+state is D_lambda(start) with lambda > 1, so it is again after every period, times lambda.  The
+acceptance rule (docs/witness.md, every threshold fixed here; a dict cannot lower them):
+
+1. the start lies on N = 1 (to 1e-9); at least 3 cycles are claimed;
+2. the cycles are run one after the other (each from the end of the last, dilated back to N = 1)
+   with RK45 and located switches (:mod:`.switched_ivp`) twice: at the coarse step-size control
+   rtol 1e-8 and at the fine one rtol 1e-11;
+3. both runs cross the same surfaces in the same order, at least twice the controller's own
+   surface (e1 = 0 or psi = 0) in every cycle;
+4. error bound of cycle j: E_j = |lambda_j(coarse) - lambda_j(fine)|, the same for the returned
+   state; growth: lambda_j(fine) - 1 >= 10 max(E_j, 1e-9) in every cycle;
+5. return: the state after each cycle, dilated to N = 1, is within 1e-3 (max norm) of the start,
+   and its error bound is below 1e-3 too;
+6. the claimed lambda is not above the smallest replayed lambda_j(fine) + E_j.
+
 Nothing of the prover or of exo_verify.controllers is imported.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
+from typing import List, Optional
 
-import numpy as np
-from scipy.integrate import solve_ivp
+from .switched_ivp import METHOD, integrate
 
-METHOD, RTOL, ATOL = "RK45", 1e-11, 1e-13
-GROWTH_MIN, STILL_GROWING = 10.0, 1.5
-MAX_SWITCHES, ZENO_COUNT, ZENO_WINDOW, MAX_EVALS = 20_000, 30, 1e-5, 3_000_000
+SECTION_TOL, MIN_CYCLES, MAX_CYCLES, MIN_CONTROLLER_SWITCHES = 1e-9, 3, 50, 2
+ERROR_FACTOR, ERROR_FLOOR, RETURN_TOL = 10.0, 1e-9, 1e-3
+#: (rtol, atol) of the coarse and the fine run; the budget of one cycle
+COARSE, FINE = (1e-8, 1e-10), (1e-11, 1e-13)
+MAX_SWITCHES_PER_CYCLE, MAX_EVALS_PER_CYCLE = 200, 1_000_000
+OLD_FORMAT = ("the witness format is old (a trajectory over a horizon, not a divergence cycle): "
+              "re-run `exo-verify bracket` to write the certificate again")
 
 
 def _sp(x, r):
@@ -34,7 +53,13 @@ def _norm(x) -> float:
     return max(abs(x[0]) ** (1 / 3), abs(x[1]) ** 0.5, abs(x[2]))
 
 
+def _dilate(x, lam):
+    return [x[0] * lam ** 3, x[1] * lam ** 2, x[2] * lam]
+
+
 def _finite(name, v, positive=False, nonneg=False) -> float:
+    if isinstance(v, bool):
+        raise ValueError(f"witness field {name!r} is not a number: {v!r}")
     try:
         v = float(v)
     except (TypeError, ValueError):
@@ -44,10 +69,49 @@ def _finite(name, v, positive=False, nonneg=False) -> float:
     return v
 
 
+def _policy(c, pol) -> List[float]:
+    if not isinstance(pol, dict) or "kind" not in pol:
+        raise ValueError("witness field 'policy' must be a dict with a 'kind'")
+    p = [0.0] * 5
+    if pol["kind"] == "constant":
+        sgn = pol.get("sign")
+        if sgn not in (1, -1) or isinstance(sgn, bool):
+            raise ValueError(f"witness field 'policy.sign' must be +1 or -1, not {sgn!r}")
+        p[4] = float(sgn)
+    elif pol["kind"] == "homogeneous switching feedback":
+        a, n = pol.get("a"), 4 if c == "3sta" else 3
+        if not isinstance(a, (list, tuple)) or len(a) != n:
+            raise ValueError(f"witness field 'policy.a' must be a list of {n} numbers for {c}")
+        p[:n] = [_finite("policy.a", v) for v in a]
+        if not any(p[:4]):
+            raise ValueError("witness field 'policy.a' is the zero vector")
+    else:
+        raise ValueError(f"witness field 'policy.kind' unknown: {pol['kind']!r}")
+    return p
+
+
+def _cycle(cyc):
+    if not isinstance(cyc, dict):
+        raise ValueError("witness field 'cycle' must be a dict")
+    for key in ("start", "period_tau", "lambda", "cycles"):
+        if key not in cyc:
+            raise ValueError(f"witness field 'cycle.{key}' missing")
+    x0 = cyc["start"]
+    if not isinstance(x0, (list, tuple)) or len(x0) != 3:
+        raise ValueError("witness field 'cycle.start' must be a list of 3 numbers")
+    n = cyc["cycles"]
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_CYCLES:
+        raise ValueError(f"witness field 'cycle.cycles' must be a whole number from 1 to {MAX_CYCLES}")
+    return ([_finite("cycle.start", v) for v in x0], _finite("cycle.period_tau", cyc["period_tau"], positive=True),
+            _finite("cycle.lambda", cyc["lambda"], positive=True), n)
+
+
 def _parse(d):
     if not isinstance(d, dict):
         raise ValueError("witness: not a dict")
-    for key in ("controller", "gains", "delta", "policy", "initial_state", "integrator"):
+    if "cycle" not in d and "initial_state" in d:
+        raise ValueError(OLD_FORMAT)
+    for key in ("controller", "gains", "delta", "policy", "cycle"):
         if key not in d:
             raise ValueError(f"witness field {key!r} missing")
     c = d["controller"]
@@ -58,34 +122,7 @@ def _parse(d):
         raise ValueError("witness field 'gains' must hold k1, k2, k3")
     k = [_finite(f"gains.{n}", g[n], positive=True) for n in ("k1", "k2", "k3")]
     delta = _finite("delta", d["delta"], nonneg=True)
-    pol = d["policy"]
-    if not isinstance(pol, dict) or "kind" not in pol:
-        raise ValueError("witness field 'policy' must be a dict with a 'kind'")
-    p = [0.0] * 5
-    if pol["kind"] == "constant":
-        sgn = pol.get("sign")
-        if sgn not in (1, -1):
-            raise ValueError(f"witness field 'policy.sign' must be +1 or -1, not {sgn!r}")
-        p[4] = float(sgn)
-    elif pol["kind"] == "homogeneous switching feedback":
-        a = pol.get("a")
-        n = 4 if c == "3sta" else 3
-        if not isinstance(a, (list, tuple)) or len(a) != n:
-            raise ValueError(f"witness field 'policy.a' must be a list of {n} numbers for {c}")
-        p[:n] = [_finite("policy.a", v) for v in a]
-        if not any(p[:4]):
-            raise ValueError("witness field 'policy.a' is the zero vector")
-    else:
-        raise ValueError(f"witness field 'policy.kind' unknown: {pol['kind']!r}")
-    e0 = d["initial_state"]
-    if not isinstance(e0, (list, tuple)) or len(e0) != 3:
-        raise ValueError("witness field 'initial_state' must be a list of 3 numbers")
-    e0 = [_finite("initial_state", v) for v in e0]
-    integ = d["integrator"]
-    if not isinstance(integ, dict) or "horizon_tau" not in integ:
-        raise ValueError("witness field 'integrator.horizon_tau' missing")
-    T = _finite("integrator.horizon_tau", integ["horizon_tau"], positive=True)
-    return c, k, delta, p, e0, T
+    return (c, k, delta, _policy(c, d["policy"])) + _cycle(d["cycle"])
 
 
 def _functions(c, k, delta, p):
@@ -101,63 +138,144 @@ def _functions(c, k, delta, p):
         g = p[0] * _sp(x[0], 1 / 3) + p[1] * _sp(x[1], 0.5) + p[2] * x[2] + p[4]
         return g + p[3] * _sp(psi(x), 0.5) if c == "3sta" else g
 
-    def field(x, s, dsign):
+    def tau_field(x, signs):
         if c == "dic":
             e2dot = -k1 * _sp(x[0], 1 / 3) - k2 * _sp(x[1], 0.5) + x[2]
         else:
             e2dot = -k1 * _sp(psi(x), 0.5) + x[2]
         n = _norm(x)
-        return [n * x[1], n * e2dot, n * (-k3 * s + delta * dsign)]
+        return [n * x[1], n * e2dot, n * (-k3 * signs[0] + delta * signs[1])]
 
-    return switching, policy, field
+    return switching, policy, tau_field
+
+
+@dataclass
+class CycleRun:
+    """One run of the claimed cycles at one tolerance: per cycle lambda, returned state, surfaces crossed."""
+
+    tol: tuple
+    system: tuple
+    period: float
+    x: list
+    signs: list
+    lambdas: List[float] = field(default_factory=list)
+    returns: List[list] = field(default_factory=list)
+    crossings: List[list] = field(default_factory=list)
+
+    @property
+    def rtol(self) -> float:
+        return self.tol[0]
+
+    def advance(self) -> None:
+        """One more period from the last one's end dilated to N = 1 (OverflowError: see integrate)."""
+        tau_field, funcs = self.system
+        y, self.signs, order, _ = integrate(tau_field, funcs, self.x, self.signs, self.period, *self.tol,
+                                            MAX_SWITCHES_PER_CYCLE, MAX_EVALS_PER_CYCLE)
+        lam = _norm(y)
+        if not (math.isfinite(lam) and lam > 0):
+            raise OverflowError("the state left the finite numbers")
+        self.x = _dilate(y, 1.0 / lam)
+        self.lambdas.append(lam)
+        self.returns.append(self.x)
+        self.crossings.append(order)
+
+
+def start_run(c, k, delta, p, x0, T, tol) -> CycleRun:
+    """A :class:`CycleRun` at ``tol`` = (rtol, atol) from ``x0``, no period run yet."""
+    switching, policy, tau_field = _functions(c, k, delta, p)
+    funcs = [switching, None if not any(p[:4]) else policy]
+    signs = [1.0 if switching(x0) >= 0 else -1.0, 1.0 if policy(x0) >= 0 else -1.0]
+    return CycleRun(tol, (tau_field, funcs), T, list(x0), signs)
+
+
+@dataclass
+class CycleReplay:
+    """What the replay measured and the first rule that fails (None: the certificate is accepted)."""
+
+    coarse: CycleRun
+    fine: CycleRun
+    errors: List[float] = field(default_factory=list)
+    return_gaps: List[float] = field(default_factory=list)
+    return_errors: List[float] = field(default_factory=list)
+    problem: Optional[str] = None
+
+    @property
+    def ok(self) -> bool:
+        return self.problem is None
+
+    def measure(self, x0) -> None:
+        """The error bound and the return of the last cycle of both runs."""
+        co, fi = self.coarse, self.fine
+        self.errors.append(abs(co.lambdas[-1] - fi.lambdas[-1]))
+        self.return_gaps.append(_gap(fi.returns[-1], x0))
+        self.return_errors.append(_gap(co.returns[-1], fi.returns[-1]))
+
+
+def _gap(a, b) -> float:
+    return max(abs(u - v) for u, v in zip(a, b))
+
+
+def _cycle_problem(rep: CycleReplay) -> Optional[str]:
+    """Rules 3-5 on the last cycle run."""
+    co, fi, j = rep.coarse, rep.fine, len(rep.errors) - 1
+    if co.crossings[j] != fi.crossings[j]:
+        return f"cycle {j + 1}: the runs at rtol {co.rtol:g} and {fi.rtol:g} cross different surfaces"
+    if fi.crossings[j].count(0) < MIN_CONTROLLER_SWITCHES:
+        return (f"cycle {j + 1}: {fi.crossings[j].count(0)} crossings of the controller's surface "
+                f"(>= {MIN_CONTROLLER_SWITCHES} needed): not a cycle")
+    if fi.lambdas[j] - 1 < ERROR_FACTOR * max(rep.errors[j], ERROR_FLOOR):
+        return (f"cycle {j + 1}: lambda - 1 = {fi.lambdas[j] - 1:.4g} is not >= {ERROR_FACTOR:g} x the "
+                f"error bound {rep.errors[j]:.3g}")
+    if rep.return_gaps[j] > RETURN_TOL or rep.return_errors[j] > RETURN_TOL:
+        return (f"cycle {j + 1}: the state returns {rep.return_gaps[j]:.3g} from the start (error bound "
+                f"{rep.return_errors[j]:.3g}; <= {RETURN_TOL:g} needed): the start is not on a cycle")
+    return None
+
+
+def _claim_problem(x0, lam, cycles):
+    if abs(_norm(x0) - 1) > SECTION_TOL:
+        return f"the start is not on the unit section: N = {_norm(x0):.12g}, 1 needed"
+    if cycles < MIN_CYCLES:
+        return f"{cycles} cycle(s) claimed, >= {MIN_CYCLES} needed"
+    if lam <= 1:
+        return f"claimed lambda {lam:g} is not above 1"
+    return None
+
+
+def replay_cycles(d: dict):
+    """(CycleReplay or None, problem): the claimed cycle by the acceptance rule of the module docstring.
+
+    None when the claim fails before any integration (start off the section, too few cycles, lambda
+    <= 1) or the integration does (switches accumulating, overflow).  ValueError: malformed dict."""
+    c, k, delta, p, x0, T, lam, cycles = _parse(d)
+    prob = _claim_problem(x0, lam, cycles)
+    if prob:
+        return None, prob
+    rep = CycleReplay(*(start_run(c, k, delta, p, x0, T, tol) for tol in (COARSE, FINE)))
+    for _ in range(cycles):
+        try:
+            rep.coarse.advance()
+            rep.fine.advance()
+        except OverflowError as exc:
+            return None, f"the replay stops: {exc} (sliding / Zeno or overflow): inconclusive"
+        rep.measure(x0)
+        rep.problem = _cycle_problem(rep)
+        if rep.problem:
+            return rep, rep.problem
+    top = min(lam_j + e for lam_j, e in zip(rep.fine.lambdas, rep.errors))
+    if lam > top:
+        rep.problem = f"claimed lambda {lam:.8g} is above the replayed {top:.8g}"
+    return rep, rep.problem
 
 
 def replay_witness(d: dict):
-    """(ok, text): the recorded policy from the recorded state diverges by the fixed criterion."""
-    c, k, delta, p, e0, T = _parse(d)
-    N0 = _norm(e0)
-    if N0 == 0:
-        return False, "initial state is the origin: an equilibrium, nothing diverges"
-    switching, policy, field = _functions(c, k, delta, p)
-    constant = not any(p[:4])
-    sig = [1.0 if switching(e0) >= 0 else -1.0, 1.0 if policy(e0) >= 0 else -1.0]
-
-    def rhs(t, x):
-        return field(x, sig[0], sig[1])
-
-    def ev_s(t, x):
-        return sig[0] * switching(x)
-
-    def ev_p(t, x):
-        return sig[1] * policy(x)
-
-    for ev in (ev_s, ev_p):
-        ev.terminal, ev.direction = True, -1
-    evs = [ev_s] if constant else [ev_s, ev_p]
-    tau, y, n23, switches, times, nfev = 0.0, np.array(e0, float), None, 0, [], 0
-    for mark in (2 * T / 3, T):
-        while tau < mark:
-            sol = solve_ivp(rhs, (tau, mark), y, method=METHOD, rtol=RTOL, atol=ATOL, events=evs)
-            nfev += sol.nfev
-            if sol.status < 0 or nfev > MAX_EVALS:
-                return False, f"replay integration stopped at tau {tau:.4g}: {sol.message} ({nfev} evaluations)"
-            tau, y = float(sol.t[-1]), sol.y[:, -1].copy()
-            if sol.status == 1:
-                hit = 0 if len(sol.t_events[0]) else 1
-                sig[hit] *= -1.0
-                switches += 1
-                times.append(tau)
-                if switches > MAX_SWITCHES:
-                    return False, f"more than {MAX_SWITCHES} switches: inconclusive"
-                if len(times) >= ZENO_COUNT and times[-1] - times[-ZENO_COUNT] < ZENO_WINDOW:
-                    return False, f"switches accumulate at tau {tau:.6g} (sliding / Zeno): inconclusive"
-            else:
-                tau = mark
-        if n23 is None:
-            n23 = _norm(y)
-    n_end = _norm(y)
-    ok = n_end >= GROWTH_MIN * N0 and n_end >= STILL_GROWING * n23
-    text = (f"replay ({METHOD}, rtol {RTOL:g}, tau horizon {T:.6g}): N_end/N_0 = {n_end / N0:.4g} "
-            f"(>= {GROWTH_MIN:g} needed), N_end/N(2/3 horizon) = {n_end / n23:.4g} (>= {STILL_GROWING:g} needed), "
-            f"{switches} switches: {'diverges' if ok else 'does not diverge'}")
-    return bool(ok), text
+    """(ok, text): the recorded cycle is accepted by the rule of the module docstring (ValueError: malformed)."""
+    rep, prob = replay_cycles(d)
+    head = f"replay ({METHOD} with located switches at rtol {COARSE[0]:g} and {FINE[0]:g})"
+    if rep is None:
+        return False, f"{head}: {prob}"
+    fi = rep.fine
+    text = (f"{head}, {len(fi.lambdas)} cycle(s): lambda per cycle {min(fi.lambdas):.6g} to {max(fi.lambdas):.6g} "
+            f"(error bound {max(rep.errors):.2g}), return within {max(rep.return_gaps):.2g} of the start, "
+            f"{len(fi.crossings[0])} switches per cycle")
+    return rep.ok, f"{text}: {'diverges' if rep.ok else 'rejected: ' + str(prob)}"
