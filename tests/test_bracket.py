@@ -94,6 +94,26 @@ def test_a_refutation_below_a_proof_of_the_same_gains_is_rejected(where, tmp_pat
     assert "a refutation cannot lie below a proof" not in capsys.readouterr().out and status == 0
 
 
+def test_a_refuted_end_not_above_its_proven_end_is_rejected(tmp_path, capsys, monkeypatch):
+    """Within one bracket: a refuted end equal to the proven end is refused even when its witness replays."""
+    from fixture_compare import fixture_path
+
+    import exo_verify.lyapunov.independent.witness_replay as witness_replay
+
+    cert = json.loads(fixture_path("dic_nold_cert.json").read_text())
+    entry = next(e for e in cert["joints"] if e["joint"] == 3)          # DIC joint 3, proven at Delta = 1
+    monkeypatch.setattr(witness_replay, "replay_witness", lambda w: (True, "diverges (forged)"))
+    d = entry["delta"]
+    bracket = {"joint": 3, "controller": "dic", "gains": entry["gains"], "proven": d, "refuted": d, "ratio": 1.0,
+               "refuted_by": "witness", "proven_certificate": entry,
+               "witness": {"controller": "dic", "gains": entry["gains"], "delta": d}}
+    path = tmp_path / "forged.json"
+    path.write_text(json.dumps({"format": cert["format"], "joints": [], "brackets": [bracket]}))
+    assert main(["check", str(path)]) == 1
+    out = capsys.readouterr().out
+    assert f"proven end {d!r} is not below the refuted end {d!r}" in out and "NOT CONFIRMED" in out
+
+
 @pytest.mark.slow
 def test_refuted_by_necessary_condition_must_be_k3(sta_bracket, tmp_path, capsys):
     if sta_bracket.refuted_by != "necessary condition":

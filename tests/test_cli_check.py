@@ -88,3 +88,45 @@ def test_two_controller_certificate_exits_0(tmp_path, capsys, cert_obj):
     assert main(["check", _write(tmp_path, cert_obj)]) == 0
     out = capsys.readouterr().out
     assert "joint 2: 3sta" in out and "2 of 2 joint(s) proven" in out
+
+
+def _bracket_with_witness(cert_obj, witness, refuted=25.0, proof=False):
+    """``witness`` as the refuted end of DIC joint 3; with ``proof`` its proof (Delta = 1) as the proven end."""
+    entry = cert_obj["joints"][0]
+    proven = {"proven": entry["delta"], "ratio": refuted / entry["delta"], "proven_certificate": entry} if proof \
+        else {"proven": None, "ratio": None, "proven_certificate": None}
+    return {"format": cert_obj["format"], "joints": [], "brackets": [{
+        "joint": 3, "controller": "dic", "gains": entry["gains"], "refuted": refuted, "refuted_by": "witness",
+        "witness": witness, **proven}]}
+
+
+def _forged(cert_obj, **cycle):
+    """The issue's forgery: constant d = -Delta from (0.8833, 1, -0.0746) claimed as a cycle of tau 0.082."""
+    gains = cert_obj["joints"][0]["gains"]
+    cyc = {"start": [0.8833, 1.0, -0.0746], "period_tau": 0.082, "lambda": 3.0, "cycles": 3, **cycle}
+    return {"controller": "dic", "gains": gains, "delta": 25.0, "policy": {"kind": "constant", "sign": -1},
+            "cycle": cyc}
+
+
+@pytest.mark.parametrize("cycle,needle,proof", [
+    ({}, "not a cycle", True),                                        # the issue's forgery, with a real proof
+    ({"period_tau": 1e-5, "lambda": 1.0000001}, "not a cycle", False),  # too short a "cycle"
+    ({"cycles": 1}, ">= 3 needed", False),
+    ({"start": [0.8833 * 8, 4.0, -0.0746 * 2]}, "not on the unit section", False),
+])
+def test_forged_transient_refutation_exits_1(tmp_path, capsys, cert_obj, cycle, needle, proof):
+    obj = _bracket_with_witness(cert_obj, _forged(cert_obj, **cycle), proof=proof)
+    assert main(["check", _write(tmp_path, obj)]) == 1
+    out = capsys.readouterr().out
+    assert "bracket of joint 3" in out and "NOT CONFIRMED: witness rejected by the replay" in out and needle in out
+
+
+def test_old_witness_format_exits_2_with_one_line(tmp_path, capsys, cert_obj):
+    old = {"controller": "dic", "gains": cert_obj["joints"][0]["gains"], "delta": 25.0,
+           "policy": {"kind": "constant", "sign": -1}, "initial_state": [0.8833, 1.0, -0.0746],
+           "integrator": {"method": "DOP853", "horizon_tau": 0.082}, "growth": 10.5, "switches": 0}
+    path = _write(tmp_path, _bracket_with_witness(cert_obj, old))
+    assert main(["check", path]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert path in err and "bracket of joint 3: witness: the witness format is old" in err and "re-run" in err

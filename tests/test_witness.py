@@ -7,7 +7,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from exo_verify.cli.main import main
 from exo_verify.lyapunov import refute, scaling
+from exo_verify.lyapunov.bracket import Bracket, ProvenEnd
+from exo_verify.lyapunov.bracket_certificate import write_bracket_certificate
 from exo_verify.lyapunov.independent.switched_ivp import integrate
 from exo_verify.lyapunov.independent.witness_replay import COARSE, FINE, replay_cycles, replay_witness
 from exo_verify.lyapunov.pipeline import verify_joint
@@ -39,6 +42,16 @@ def test_known_divergent_case_gives_a_witness_that_replays(small_witness):
     assert all(abs(lam - w.lam) <= 2e-3 * (w.lam - 1) for lam in rep.fine.lambdas)
     assert max(rep.return_gaps) <= 1e-3 and "lambda = " in w.summary()
     assert replay_witness(d)[0]
+
+
+def test_the_tools_own_witness_in_a_bracket_certificate_exits_0(small_witness, tmp_path, capsys):
+    """What ``bracket --certificate`` writes for a witness end, read back and replayed by ``exo-verify check``."""
+    b = Bracket(ProvenEnd(None, None, "no proof"), small_witness.delta, "witness", "a witness", small_witness)
+    path = tmp_path / "bracket.json"
+    write_bracket_certificate(path, "dic", [(1, SMALL, b)])
+    assert main(["check", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "refuted 1.0 (witness): CONFIRMED (witness replayed: " in out and ": diverges)" in out
 
 
 def test_fixed_policy_of_the_notes_gives_a_cycle_that_replays():
@@ -184,7 +197,7 @@ def test_refuted_delta_scales_exactly():
     dL, wL, _ = smallest_refuted_delta("dic", gL, 0.4 * L, 1.99 * L, rel_tol=tol)
     assert d1 is not None and dL is not None
     assert abs(math.log(dL / (L * d1))) <= math.log(1 + tol)
-    assert replay_witness(wL.to_dict())[0]
+    assert replay_witness(w1.to_dict())[0] and replay_witness(wL.to_dict())[0]
 
 
 @pytest.mark.parametrize("controller,gains", [("3sta", {"k1": 5.5, "k2": 1.7, "k3": 10.2}),

@@ -55,7 +55,10 @@ def run(args) -> int:
     options.check_robot_record(args, recorded, f"certificate {args.certificate}")
     validate_entries(entries)
     results = check(entries)
-    checked = check_brackets(brackets, [item.entry for item in results if item.ok])
+    try:
+        checked = check_brackets(brackets, [item.entry for item in results if item.ok])
+    except InputError as exc:
+        raise InputError(f"certificate {args.certificate}: {exc}") from None
     status = 0
     for item in results:
         ent, res = item.entry, item.result

@@ -7,9 +7,9 @@ Both ends are monotone in Delta, and each is a statement about a whole half-line
   proves every Delta <= Delta_p.
 * **refuted** ``Delta_r``: either the necessary condition (at Delta = k3 the disturbance
   d = Delta sign(e3) gives d|e3|/dt >= 0, so e3 never converges: exact), or a divergence witness
-  (:mod:`.witness_search`: a homogeneous switching disturbance and an initial state whose trajectory
-  grows, confirmed by an integrator with error control and event-located switches; simulation
-  evidence, not a proof).  A disturbance admissible at Delta_r is admissible at every larger Delta.
+  (:mod:`.witness_search`: a homogeneous switching disturbance and a cycle of the projected flow
+  along which N grows by lambda > 1 per period, which ``check`` replays at two tolerances with a
+  stated error bound).  A disturbance admissible at Delta_r is admissible at every larger Delta.
 
 :func:`bracket_joint` computes the two ends independently.  :func:`largest_proven_delta` finds
 Delta_p below k3 (refuted exactly): the families, cheapest first from the one that certified at the

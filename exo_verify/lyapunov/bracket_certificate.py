@@ -7,10 +7,10 @@ joint::
      "proven": 23.58 or null, "refuted": 24.8 or null, "ratio": 1.05 or null,
      "refuted_by": "necessary condition" | "witness" | null,
      "proven_certificate": {a joint entry at delta = proven, with its proof tree} or null,
-     "witness": {the divergence witness at delta = refuted (:mod:`.witness_search`)} or null}
+     "witness": {the divergence cycle at delta = refuted (:mod:`.witness_search`, docs/witness.md)} or null}
 
-``check`` replays the proven end's proof tree like any entry, replays the witness with the
-checker's own integrator (:mod:`.independent.witness_replay`), checks that a refutation by the
+``check`` replays the proven end's proof tree like any entry, replays the witness's cycle with the
+checker's own laws and integrator (:mod:`.independent.witness_replay`), checks that a refutation by the
 necessary condition is at exactly k3, and recomputes the ratio; it trusts no recorded number.
 """
 

@@ -130,9 +130,9 @@ def _check_refuted_end(b, problems) -> Optional[str]:
     try:
         ok, text = replay_witness(w)
     except ValueError as exc:
-        raise InputError(f"joint {b['joint']}: witness: {exc}") from None
+        raise InputError(f"bracket of joint {b['joint']}: witness: {exc}") from None
     if not ok:
-        problems.append(f"witness does not diverge when replayed: {text}")
+        problems.append(f"witness rejected by the replay: {text}")
     return text
 
 
