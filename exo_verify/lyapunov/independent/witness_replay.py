@@ -7,13 +7,13 @@ The laws are typed again here, in physical coordinates (e1, e2, e3), ``[x]^r`` =
 
 with the recorded policy d = Delta sign(a1 [e1]^(1/3) + a2 [e2]^(1/2) + a3 e3 (+ a4 [psi]^(1/2))) or
 d = +-Delta, in the homogeneous time tau (dt = N(e) dtau, N = max(|e1|^(1/3), |e2|^(1/2), |e3|)),
-where the field is invariant under the dilation D_L e = (L^3 e1, L^2 e2, L e3).
+where the field commutes with the dilation D_L e = (L^3 e1, L^2 e2, L e3).
 
 A certificate claims a cycle: from ``start`` on the unit section N = 1, after ``period_tau`` the
 state is D_lambda(start) with lambda > 1, so it is again after every period, times lambda.  The
 acceptance rule (docs/witness.md, every threshold fixed here; a dict cannot lower them):
 
-1. the start lies on N = 1 (to 1e-9); at least 3 cycles are claimed;
+1. the start lies on N = 1 (to 1e-9); at least 3 cycles and lambda > 1 are claimed;
 2. the cycles are run one after the other (each from the end of the last, dilated back to N = 1)
    with RK45 and located switches (:mod:`.switched_ivp`) twice: at the coarse step-size control
    rtol 1e-8 and at the fine one rtol 1e-11;
@@ -40,7 +40,7 @@ SECTION_TOL, MIN_CYCLES, MAX_CYCLES, MIN_CONTROLLER_SWITCHES = 1e-9, 3, 50, 2
 ERROR_FACTOR, ERROR_FLOOR, RETURN_TOL = 10.0, 1e-9, 1e-3
 #: (rtol, atol) of the coarse and the fine run; the budget of one cycle
 COARSE, FINE = (1e-8, 1e-10), (1e-11, 1e-13)
-MAX_SWITCHES_PER_CYCLE, MAX_EVALS_PER_CYCLE = 200, 1_000_000
+MAX_SWITCHES_PER_CYCLE, MAX_EVALS_PER_CYCLE = 200, 300_000
 OLD_FORMAT = ("the witness format is old (a trajectory over a horizon, not a divergence cycle): "
               "re-run `exo-verify bracket` to write the certificate again")
 
