@@ -123,6 +123,19 @@ def test_malformed_witness_is_refused(small_witness, edit, name):
         replay_witness(d)
 
 
+def test_growth_must_exceed_the_error_bound_by_the_factor(small_witness, monkeypatch):
+    """Rule 6 is applied to the replay's own error bound: the same witness fails when the factor asked
+    is larger than (lambda - 1) / E_j."""
+    import exo_verify.lyapunov.independent.witness_replay as witness_replay
+
+    rep, _ = replay_cycles(small_witness.to_dict())
+    factor = 2 * max((lam - 1) / e for lam, e in zip(rep.fine.lambdas, rep.errors))
+    assert factor > 2 * witness_replay.ERROR_FACTOR        # the margin the tool's witness has
+    monkeypatch.setattr(witness_replay, "ERROR_FACTOR", factor)
+    ok, text = replay_witness(small_witness.to_dict())
+    assert not ok and "x the error bound" in text, text
+
+
 #: the issue's forgery: DIC joint 3 of Table 1 "refuted" at Delta = 25 by a constant d = -Delta
 #: from (0.8833, 1, -0.0746) over tau 0.082 -- a transient, whatever lambda it claims
 JOINT3 = {"k1": 28.5, "k2": 20.2, "k3": 25.3}
