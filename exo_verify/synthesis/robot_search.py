@@ -84,13 +84,15 @@ def search_robot_gains(model, controller: str, scenario="tracking", uncertainty_
                       compensation=compensation, disturbance=disturbance)
     out = RobotSearch(controller, float(uncertainty_scale), None, None)
     proven = []
-    for cand in (grid or ROBOT_GRID[controller]):
+    grid = list(grid or ROBOT_GRID[controller])
+    for number, cand in enumerate(grid, 1):
         gains, how = scaled_gains(controller, cand, mb.delta_rest, mb.coupling)
         if gains is None:
             out.candidates.append({"normalised": cand, "verdict": "skipped", "reason": how})
+            say(f"candidate {number} of {len(grid)} {cand}: skipped, {how}")
             continue
         gs = GainSet(controller, gains, None, f"<robot-level candidate {cand}>")
-        say(f"candidate {cand} ({how}): robot-level verdict")
+        say(f"candidate {number} of {len(grid)} {cand} ({how}): robot-level verdict")
         rep = verify_robot(model, gs, sc, uncertainty_scale, compensation, budget=budget, say=say, witness=False,
                            disturbance=disturbance)
         out.candidates.append({"normalised": cand, "verdict": rep.verdict, "reason": rep.reason})
