@@ -7,6 +7,7 @@ Gains files written by ``exo-verify search`` and certificates (format 1) carry::
       file: null                     # the robot file as given (null: the shipped robot)
       sha256: 7cb3...                # sha256 of the description file's bytes (the shipped file too)
       uncertainty_sha256: null       # a URDF's uncertainty file beside it (null: none, or a YAML robot)
+      frozen: {panda_finger_joint1: 0.04}   # only when the robot has frozen joints (URDF side file)
 
 This module holds the record's shape (:func:`read_record`), its text and the comparison of a
 recorded robot with the robot in use (:func:`compare_records`); the record of a robot file is
@@ -24,6 +25,8 @@ from .errors import InputError
 
 #: the fields of a ``robot`` record, every one required
 RECORD_FIELDS = ("name", "file", "sha256", "uncertainty_sha256")
+#: the optional field: the frozen joints, {name: value} (absent: none frozen)
+FROZEN_FIELD = "frozen"
 #: the option that accepts a file of another robot
 ACCEPT_OPTION = "--accept-other-robot"
 
@@ -42,7 +45,7 @@ def read_record(obj, where: str) -> dict:
     if not isinstance(obj, dict):
         raise InputError(f"{where}: expected a mapping with the fields {', '.join(RECORD_FIELDS)}")
     missing = [k for k in RECORD_FIELDS if k not in obj]
-    extra = sorted(str(k) for k in obj if k not in RECORD_FIELDS)
+    extra = sorted(str(k) for k in obj if k not in RECORD_FIELDS + (FROZEN_FIELD,))
     if missing or extra:
         raise InputError(f"{where}: " + "; ".join(
             ([f"missing field(s) {', '.join(missing)}"] if missing else [])
@@ -51,8 +54,26 @@ def read_record(obj, where: str) -> dict:
         raise InputError(f"{where}.name: expected a non-empty string, got {obj['name']!r}")
     if obj["file"] is not None and not (isinstance(obj["file"], str) and obj["file"]):
         raise InputError(f"{where}.file: expected a file name or null (the shipped robot), got {obj['file']!r}")
-    return {"name": obj["name"], "file": obj["file"], "sha256": _sha(obj["sha256"], f"{where}.sha256"),
-            "uncertainty_sha256": _sha(obj["uncertainty_sha256"], f"{where}.uncertainty_sha256", nullable=True)}
+    out = {"name": obj["name"], "file": obj["file"], "sha256": _sha(obj["sha256"], f"{where}.sha256"),
+           "uncertainty_sha256": _sha(obj["uncertainty_sha256"], f"{where}.uncertainty_sha256", nullable=True)}
+    frozen = _frozen(obj.get(FROZEN_FIELD), f"{where}.{FROZEN_FIELD}")
+    return dict(out, **({FROZEN_FIELD: frozen} if frozen else {}))
+
+
+def _frozen(obj, where: str) -> dict:
+    """The ``frozen`` field: {joint name: finite number} (None: no joint frozen)."""
+    from .validation import number
+
+    if obj is None:
+        return {}
+    if not isinstance(obj, dict) or not all(isinstance(k, str) and k for k in obj):
+        raise InputError(f"{where}: expected a mapping from joint names to values, got {obj!r}")
+    return {k: number(v, f"{where}.{k}") for k, v in obj.items()}
+
+
+def frozen_of(record: dict) -> dict:
+    """The frozen joints of a record ({} when none)."""
+    return dict(record.get(FROZEN_FIELD) or {})
 
 
 def describe(record: dict) -> str:
@@ -60,9 +81,18 @@ def describe(record: dict) -> str:
     return f"{record['name']!r} ({'the shipped robot' if record['file'] is None else record['file']})"
 
 
+def _key(record: dict) -> tuple:
+    return record["sha256"], frozen_of(record), record["uncertainty_sha256"]
+
+
 def same_robot(recorded: dict, current: dict) -> bool:
-    """The same description bytes and the same uncertainty file (names and paths may differ)."""
-    return (recorded["sha256"], recorded["uncertainty_sha256"]) == (current["sha256"], current["uncertainty_sha256"])
+    """The same description bytes, frozen joints and uncertainty file (names and paths may differ)."""
+    return _key(recorded) == _key(current)
+
+
+def _frozen_text(record: dict) -> str:
+    frozen = frozen_of(record)
+    return ", ".join(f"{k} = {v:g}" for k, v in frozen.items()) if frozen else "none"
 
 
 def compare_records(recorded: Optional[dict], current: dict, source: str, accept: bool = False) -> Optional[str]:
@@ -80,7 +110,12 @@ def compare_records(recorded: Optional[dict], current: dict, source: str, accept
                 f"used with robot {describe(current)}")
     if same_robot(recorded, current):
         return None
-    what = "sha256" if recorded["sha256"] != current["sha256"] else "uncertainty file"
+    if recorded["sha256"] != current["sha256"]:
+        what = "sha256"
+    elif frozen_of(recorded) != frozen_of(current):
+        what = f"frozen joints: {_frozen_text(recorded)} recorded, {_frozen_text(current)} here"
+    else:
+        what = "uncertainty file"
     if not accept:
         raise InputError(f"{source}: robot: the file belongs to robot {describe(recorded)}, not to robot "
                          f"{describe(current)} used here ({what} differs); pass {ACCEPT_OPTION} to use it anyway")

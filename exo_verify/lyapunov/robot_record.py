@@ -16,22 +16,25 @@ def _shipped(robot_file) -> bool:
     return robot_file is None or Path(robot_file).resolve() == default_robot_path().resolve()
 
 
-def robot_record(robot_file=None, name: Optional[str] = None) -> dict:
+def robot_record(robot_file=None, name: Optional[str] = None, frozen: tuple = ()) -> dict:
     """The record ``{name, file, sha256, uncertainty_sha256}`` of ``robot_file`` (None: the shipped
-    robot); ``name`` when the caller has the description loaded, else it is loaded."""
+    robot), with ``frozen`` ({joint: value}) when joints are frozen; ``name`` and ``frozen`` (the
+    description's) when the caller has the description loaded, else it is loaded."""
     from .robot.premises import robot_digests
 
     file = None if _shipped(robot_file) else str(robot_file)
     if name is None:   # loaded first: a missing or malformed robot file gets the robot file's messages
         from ..symbolic_model import load_robot
 
-        name = load_robot(file).name
+        robot = load_robot(file)
+        name, frozen = robot.name, robot.frozen
     try:
         digests = robot_digests(file)
     except OSError as exc:
         raise InputError(f"{robot_file}: cannot read the robot file ({exc.strerror or exc})") from None
-    return {"name": name, "file": file, "sha256": digests["robot_sha256"],
-            "uncertainty_sha256": digests.get("robot_uncertainty_sha256")}
+    out = {"name": name, "file": file, "sha256": digests["robot_sha256"],
+           "uncertainty_sha256": digests.get("robot_uncertainty_sha256")}
+    return dict(out, frozen=dict(frozen)) if frozen else out
 
 
 def model_record(model) -> Optional[dict]:
@@ -41,7 +44,7 @@ def model_record(model) -> Optional[dict]:
         return robot_record(None)
     if not Path(str(model.robot.source)).is_file():
         return None
-    return robot_record(model.robot.source, model.robot.name)
+    return robot_record(model.robot.source, model.robot.name, model.robot.frozen)
 
 
 def check_record(recorded: Optional[dict], robot_file, source: str, accept: bool = False) -> Optional[str]:

@@ -107,6 +107,7 @@ class RobotDescription:
     base: Optional[tuple] = None   # fixed transform (R, p) before the first joint
     tool: Optional[tuple] = None   # fixed transform (R, p) after the last joint (no mass)
     notes: tuple = ()              # statements every report should carry (e.g. a default uncertainty)
+    frozen: tuple = ()             # URDF joints frozen at a value: ((name, value), ...) (see .urdf)
 
     @property
     def is_plain_dh(self) -> bool:

@@ -11,11 +11,12 @@ frame.  Link parameters are expressed in that frame.
   without a limit tag) gets the range [-pi, pi] (every configuration of a joint without stops).
 * ``<dynamics damping friction>`` gives the viscous (N m s/rad) and Coulomb (N m) friction
   of the joint (see :mod:`.recursive`).
-* Refused, with one line naming the file and the element: malformed XML, prismatic, floating,
-  planar or mimic joints, a link with two parents (a loop), a joint whose parent or child link
-  is not defined, several root links, a branch with moving joints on two sides (not a serial
-  chain), a non-positive-definite inertia or one violating the triangle inequality, a positive
-  mass with a zero inertia tensor, negative masses, a joint that moves no mass at all.
+* Refused, with one line naming the file and the element: malformed XML, floating or planar
+  joints, prismatic or mimic joints that are not frozen (below), a link with two parents (a
+  loop), a joint whose parent or child link is not defined, several root links, a branch with
+  moving joints on two sides (not a serial chain), a non-positive-definite inertia or one
+  violating the triangle inequality, a positive mass with a zero inertia tensor, negative
+  masses, a joint that moves no mass at all.
 * Missing mesh files do not matter (only the kinematic and inertial elements are read).
 
 The uncertainty set of eq. (2) comes from ``<stem>.uncertainty.yaml`` beside the URDF::
@@ -24,8 +25,24 @@ The uncertainty set of eq. (2) comes from ``<stem>.uncertainty.yaml`` beside the
     joints:                                           # optional, per joint (body) by joint name
       shoulder_pan_joint: {mass: 0.2, com: 0.1, inertia: 0.2}
 
-Without that file every body gets :data:`DEFAULT_UNCERTAINTY` (+-10 % mass, +-5 % COM, +-10 %
-inertia) and the robot carries a note saying so (shown in ``exo-verify model`` and reports).
+Without that file (or without its ``default``) every body gets :data:`DEFAULT_UNCERTAINTY` (+-10 %
+mass, +-5 % COM, +-10 % inertia) and the robot carries a note saying so (shown in ``exo-verify
+model`` and reports).
+
+**Frozen joints.** The same side file may freeze joints at a value (a gripper's fingers)::
+
+    freeze: {panda_finger_joint1: 0.04}     # joint name: value (rad for revolute, m for prismatic)
+
+A frozen joint is read as a fixed joint whose origin includes its motion at the value (revolute
+and continuous: the rotation about its axis by the value; prismatic: the translation along its
+axis), so its child body is merged into the parent like any fixed joint's.  Its ``<mimic>``
+relation is dropped.  A joint that mimics a frozen joint is frozen with it, at ``multiplier *
+value + offset`` (unless the file freezes it at a value of its own).  A frozen joint must exist and
+move (not fixed, floating or planar), its value must be finite and within the joint's
+``<limit>`` (a joint without limits: within two turns); freezing every moving joint leaves
+nothing to verify.  The frozen joints and values are part of the robot: the side file's sha256
+and the ``frozen`` field of the robot record of gains files and certificates
+(:mod:`exo_verify.robot_identity`) name them, and the robot carries a note listing them.
 Gravity is [0, 0, -9.81] m/s^2 in the root link's frame (URDF does not state it).
 """
 
@@ -39,7 +56,17 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..validation import MAX_LENGTH, bounded, check_limits, check_mass, number, read_text, read_yaml, unknown_keys
+from ..validation import (
+    MAX_LENGTH,
+    MAX_LIMIT,
+    bounded,
+    check_limits,
+    check_mass,
+    number,
+    read_text,
+    read_yaml,
+    unknown_keys,
+)
 from . import joints
 from .robot import UNCERTAINTY_KEYS, Link, RobotDescription, check_inertia
 
@@ -47,6 +74,8 @@ DEFAULT_UNCERTAINTY = (0.1, 0.05, 0.1)
 GRAVITY = (0.0, 0.0, -9.81)
 MOVING = ("revolute", "continuous")
 REFUSED = ("prismatic", "floating", "planar")
+FREEZABLE = MOVING + ("prismatic",)
+SIDE_KEYS = {"default", "joints", "freeze"}
 AXIS_LENGTH = (1e-6, 1e6)   # an axis of another length is a typo, not a direction
 INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 #: attributes read as numbers (a list of them, space-separated) wherever they appear in a link or joint
@@ -172,7 +201,8 @@ class _Body:
         return mass, com, 0.5 * (inertia + inertia.T)
 
 
-def _tree(path, robot):
+def _tree(path, robot, frozen=None):
+    frozen = frozen or {}
     links = {link.name: link for link in robot.links}
     parent_of, children = {}, {name: [] for name in links}
     for j in robot.joints:
@@ -180,12 +210,15 @@ def _tree(path, robot):
         for role, name in (("parent", j.parent), ("child", j.child)):
             if name not in links:
                 raise InputError(f"{where}: {role} link '{name}' is not defined")
-        if j.type in REFUSED:
-            raise InputError(f"{where}: {j.type} joints are not supported (only revolute, continuous and fixed)")
-        if j.type not in MOVING + ("fixed",):
+        side = uncertainty_file(path).name
+        if j.type in REFUSED and j.name not in frozen:
+            hint = f"; freeze it in {side} (freeze: {{{j.name}: VALUE}})" if j.type == "prismatic" else ""
+            raise InputError(f"{where}: {j.type} joints are not supported (only revolute, continuous and fixed){hint}")
+        if j.type not in MOVING + REFUSED + ("fixed",):
             raise InputError(f"{where}: unknown joint type {j.type!r}")
-        if j.mimic is not None:
-            raise InputError(f"{where}: mimic joints are not supported (joint coupled to '{j.mimic.joint}')")
+        if j.mimic is not None and j.name not in frozen:
+            raise InputError(f"{where}: mimic joints are not supported (joint coupled to '{j.mimic.joint}'); "
+                             f"freeze it or '{j.mimic.joint}' in {side} (freeze: {{NAME: VALUE}})")
         if j.child in parent_of:
             raise InputError(f"{path}: link '{j.child}' has two parents (joints '{parent_of[j.child].name}' and "
                              f"'{j.name}'): a closed loop, not a serial chain")
@@ -204,18 +237,85 @@ def uncertainty_file(path) -> Path:
     return Path(path).parent / f"{Path(path).stem}.uncertainty.yaml"
 
 
-def _uncertainty(path: str, joint_names: list):
-    """Per-body relative half-widths and the notes to carry (see the module docstring)."""
+def _side_file(path: str):
+    """The parsed side file beside the URDF ``path`` (a mapping), or None when there is none."""
     side = uncertainty_file(path)
     if not side.is_file():
-        r = DEFAULT_UNCERTAINTY
-        note = (f"uncertainty: default +-{r[0]:.0%} mass, +-{r[1]:.0%} COM, +-{r[2]:.0%} inertia on every body "
-                f"(no {Path(path).stem}.uncertainty.yaml beside {Path(path).name})")
-        return [r] * len(joint_names), (note,)
+        return None
     data = read_yaml(side, "uncertainty file")
+    if not isinstance(data, dict) or unknown_keys(data, SIDE_KEYS):
+        raise InputError(f"{side}: expected a mapping with 'default' and optionally 'joints' and 'freeze'")
+    return data
+
+
+def _joint_range(path: str, j) -> tuple:
+    """The range a joint's value may take: its ``<limit>``, or two turns without one."""
+    where = f"{path}: joint '{j.name}'"
+    if j.type == "continuous" or j.limit is None or j.limit.lower is None or j.limit.upper is None:
+        return (-MAX_LIMIT, MAX_LIMIT) if j.type != "prismatic" else (-MAX_LENGTH, MAX_LENGTH)
+    return number(j.limit.lower, f"{where} limit lower"), number(j.limit.upper, f"{where} limit upper")
+
+
+def _frozen(path: str, data, robot) -> dict:
+    """{joint name: value} of the side file's ``freeze`` (URDF order), mimic followers of frozen
+    joints included (see the module docstring)."""
+    raw = None if data is None else data.get("freeze")
+    if raw is None:
+        return {}
+    where = f"{uncertainty_file(path)}: freeze"
+    if not isinstance(raw, dict):
+        raise InputError(f"{where}: expected a mapping from joint names to values, got {raw!r}")
+    by_name = {j.name: j for j in robot.joints}
+    unknown = [str(k) for k in raw if k not in by_name]
+    if unknown:
+        raise InputError(f"{where}: no joint named {', '.join(unknown)} in {path}")
+    given = {}
+    for name, value in raw.items():
+        j = by_name[name]
+        if j.type not in FREEZABLE:
+            raise InputError(f"{where}.{name}: a {j.type} joint cannot be frozen (only revolute, continuous "
+                             f"and prismatic joints move along one coordinate)")
+        given[name] = number(value, f"{where}.{name}")
+    out = {}
+    for j in robot.joints:   # a follower of a frozen leader, frozen with it
+        if j.name in given:
+            out[j.name] = (given[j.name], None)
+        elif j.mimic is not None and j.mimic.joint in given and j.type in FREEZABLE:
+            m = 1.0 if j.mimic.multiplier is None else number(j.mimic.multiplier, f"{path}: joint '{j.name}' mimic")
+            o = 0.0 if j.mimic.offset is None else number(j.mimic.offset, f"{path}: joint '{j.name}' mimic")
+            out[j.name] = (m * given[j.mimic.joint] + o, j.mimic.joint)
+    for name, (value, leader) in out.items():
+        lower, upper = _joint_range(path, by_name[name])
+        if not lower <= value <= upper:
+            how = f" (mimics '{leader}', frozen at {given[leader]:g})" if leader else ""
+            raise InputError(f"{where}.{name}: {value:g}{how} is outside the joint's range [{lower:g}, {upper:g}]")
+    return {name: value for name, (value, _) in out.items()}
+
+
+def _motion(path: str, j, value: float):
+    """The transform of joint ``j``'s motion at ``value`` (rotation about or translation along its axis)."""
+    axis = _axis(j, f"{path}: joint '{j.name}'")
+    if j.type == "prismatic":
+        return np.eye(3), axis * value
+    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    return np.eye(3) + math.sin(value) * K + (1 - math.cos(value)) * (K @ K), np.zeros(3)
+
+
+def _uncertainty(path: str, joint_names: list, data=None):
+    """Per-body relative half-widths and the notes to carry (see the module docstring); ``data``: the
+    parsed side file (None: there is none)."""
+    side = uncertainty_file(path)
+    if data is None or data.get("default") is None:
+        r = DEFAULT_UNCERTAINTY
+        why = (f"no {side.name} beside {Path(path).name}" if data is None else f"no default in {side.name}")
+        note = (f"uncertainty: default +-{r[0]:.0%} mass, +-{r[1]:.0%} COM, +-{r[2]:.0%} inertia on every body "
+                f"({why})")
+        if data is None:
+            return [r] * len(joint_names), (note,)
+        data = dict(data, default=dict(zip(UNCERTAINTY_KEYS, r)))
+    else:
+        note = None
     where = str(side)
-    if not isinstance(data, dict) or unknown_keys(data, {"default", "joints"}):
-        raise InputError(f"{where}: expected a mapping with 'default' and optionally 'joints'")
 
     def block(raw, w):
         if not isinstance(raw, dict) or unknown_keys(raw, UNCERTAINTY_KEYS) or len(raw) != 3:
@@ -233,13 +333,16 @@ def _uncertainty(path: str, joint_names: list):
     unknown = unknown_keys(per, joint_names)
     if unknown:
         raise InputError(f"{where}: joints: no moving joint named {', '.join(unknown)}")
-    return [block(per[name], f"{where}: joints.{name}") if name in per else default for name in joint_names], ()
+    return ([block(per[name], f"{where}: joints.{name}") if name in per else default for name in joint_names],
+            () if note is None else (note,))
 
 
 def load_urdf(path: str) -> RobotDescription:
     """A :class:`~.robot.RobotDescription` of a serial URDF arm (see the module docstring)."""
     robot = _parse(path)
-    links, children, root = _tree(path, robot)
+    side = _side_file(path)
+    frozen = _frozen(path, side, robot)
+    links, children, root = _tree(path, robot, frozen)
     chain = []          # [(joint, A transform, body)]
     body, T, name = _Body(), joints.IDENTITY, root
     stack = [(root, joints.IDENTITY)]
@@ -250,7 +353,9 @@ def load_urdf(path: str) -> RobotDescription:
             body.add(path, links[name], T)
             for j in children[name]:
                 origin = joints.compose(T, _transform(j.origin, f"{path}: joint '{j.name}'"))
-                if j.type == "fixed":
+                if j.name in frozen:
+                    origin = joints.compose(origin, _motion(path, j, frozen[j.name]))
+                if j.type == "fixed" or j.name in frozen:
                     stack.append((j.child, origin))
                 elif moving is not None:
                     raise InputError(f"{path}: joints '{moving[0].name}' and '{j.name}' both move a branch of one "
@@ -264,20 +369,27 @@ def load_urdf(path: str) -> RobotDescription:
         chain.append(moving + (None,))
         body, stack = _Body(), [(moving[0].child, joints.IDENTITY)]
     if not chain:
+        if frozen:
+            raise InputError(f"{uncertainty_file(path)}: freeze: every moving joint of {path} is frozen "
+                             f"({', '.join(frozen)}): nothing moves")
         raise InputError(f"{path}: no revolute or continuous joint: nothing moves")
     names = [j.name for j, _, _ in chain]
-    uncertainty, notes = _uncertainty(path, names)
+    uncertainty, notes = _uncertainty(path, names, side)
+    if frozen:
+        notes += (f"frozen joints ({uncertainty_file(path).name}): "
+                  + ", ".join(f"{k} = {v:g}" for k, v in frozen.items()),)
     out = []
     for (j, A, b), rel in zip(chain, uncertainty):
         mass, com, inertia = b.combined()
         out.append(_link(path, j, A, mass, com, inertia, rel))
     if out[-1].mass == 0:
         raise InputError(f"{path}: joint '{out[-1].name}' moves no mass (its body and all after it are massless)")
-    return RobotDescription(robot.name or Path(path).stem, GRAVITY, "urdf", tuple(out), path, notes=notes)
+    return RobotDescription(robot.name or Path(path).stem, GRAVITY, "urdf", tuple(out), path, notes=notes,
+                            frozen=tuple(frozen.items()))
 
 
-def _link(path, j, A, mass, com, inertia, rel) -> Link:
-    where = f"{path}: joint '{j.name}'"
+def _axis(j, where: str) -> np.ndarray:
+    """The joint's unit axis (URDF's default x when none is given)."""
     axis = np.array([1.0, 0.0, 0.0] if j.axis is None else j.axis, dtype=float)
     top = float(np.abs(axis).max())
     if not math.isfinite(top) or top == 0:
@@ -286,7 +398,12 @@ def _link(path, j, A, mass, com, inertia, rel) -> Link:
     if not AXIS_LENGTH[0] <= length <= AXIS_LENGTH[1]:
         raise InputError(f"{where}: axis {axis.tolist()} has length {length:g}; a joint axis is a unit direction "
                          f"(lengths {AXIS_LENGTH[0]:g} to {AXIS_LENGTH[1]:g} are normalised)")
-    axis = axis / length
+    return axis / length
+
+
+def _link(path, j, A, mass, com, inertia, rel) -> Link:
+    where = f"{path}: joint '{j.name}'"
+    axis = _axis(j, where)
     if j.type == "continuous" or j.limit is None or j.limit.lower is None or j.limit.upper is None:
         limits = (-math.pi, math.pi)
     else:
