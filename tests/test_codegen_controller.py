@@ -22,7 +22,8 @@ from exo_verify.simulate.scenarios import get_scenario
 from exo_verify.symbolic_model.codegen import STRICT_FLAGS
 
 GAINS = EXAMPLES / "gains"
-SHIPPED = sorted(p.name for p in GAINS.glob("*.yaml"))
+#: the shipped robot's gains files (ur5_dic.yaml and panda_dic.yaml belong to the robots of examples/robots)
+SHIPPED = sorted(p.name for p in GAINS.glob("*.yaml") if (load_gains(p).robot or {}).get("file") is None)
 H = 1e-3
 
 
