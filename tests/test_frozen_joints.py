@@ -118,3 +118,16 @@ def test_a_mimic_joint_whose_leader_moves_names_the_way_out(tmp_path):
     with pytest.raises(InputError, match=re.escape(f"joint '{FINGERS[1]}': mimic joints are not supported (joint "
                                                    f"coupled to '{FINGERS[0]}'); freeze it or '{FINGERS[0]}'")):
         load_robot(str(tmp_path / "panda.urdf"))
+
+
+def test_a_follower_is_frozen_at_multiplier_value_plus_offset(tmp_path, capsys):
+    path = _panda(tmp_path, f"freeze: {{{FINGERS[0]}: 0.04}}\n")
+    text = Path(path).read_text()
+    mimic = f'<mimic joint="{FINGERS[0]}"/>'
+    Path(path).write_text(text.replace(mimic, f'<mimic joint="{FINGERS[0]}" multiplier="0.5" offset="0.01"/>'))
+    assert dict(load_robot(path).frozen) == {FINGERS[0]: 0.04, FINGERS[1]: 0.5 * 0.04 + 0.01}
+    Path(path).write_text(text.replace(mimic, f'<mimic joint="{FINGERS[0]}" multiplier="2"/>'))
+    assert main(["model", "--robot", path]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith(f"freeze.{FINGERS[1]}: 0.08 (mimics '{FINGERS[0]}', frozen at 0.04) is outside the joint's "
+                        f"range [0, 0.04]") and len(err.splitlines()) == 1, err
