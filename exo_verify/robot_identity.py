@@ -56,11 +56,11 @@ def read_record(obj, where: str) -> dict:
         raise InputError(f"{where}.file: expected a file name or null (the shipped robot), got {obj['file']!r}")
     out = {"name": obj["name"], "file": obj["file"], "sha256": _sha(obj["sha256"], f"{where}.sha256"),
            "uncertainty_sha256": _sha(obj["uncertainty_sha256"], f"{where}.uncertainty_sha256", nullable=True)}
-    frozen = _frozen(obj.get(FROZEN_FIELD), f"{where}.{FROZEN_FIELD}")
+    frozen = read_frozen(obj.get(FROZEN_FIELD), f"{where}.{FROZEN_FIELD}")
     return dict(out, **({FROZEN_FIELD: frozen} if frozen else {}))
 
 
-def _frozen(obj, where: str) -> dict:
+def read_frozen(obj, where: str) -> dict:
     """The ``frozen`` field: {joint name: finite number} (None: no joint frozen)."""
     from .validation import number
 
@@ -111,13 +111,13 @@ def compare_records(recorded: Optional[dict], current: dict, source: str, accept
     if same_robot(recorded, current):
         return None
     if recorded["sha256"] != current["sha256"]:
-        what = "sha256"
+        what = "sha256 differs"
     elif frozen_of(recorded) != frozen_of(current):
-        what = f"frozen joints: {_frozen_text(recorded)} recorded, {_frozen_text(current)} here"
+        what = f"frozen joints differ: {_frozen_text(recorded)} recorded, {_frozen_text(current)} here"
     else:
-        what = "uncertainty file"
+        what = "uncertainty file differs"
     if not accept:
         raise InputError(f"{source}: robot: the file belongs to robot {describe(recorded)}, not to robot "
-                         f"{describe(current)} used here ({what} differs); pass {ACCEPT_OPTION} to use it anyway")
+                         f"{describe(current)} used here ({what}); pass {ACCEPT_OPTION} to use it anyway")
     return (f"note: {ACCEPT_OPTION}: {source} belongs to robot {describe(recorded)} and is used with robot "
-            f"{describe(current)} ({what} differs)")
+            f"{describe(current)} ({what})")

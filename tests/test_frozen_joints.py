@@ -53,9 +53,9 @@ def test_frozen_panda_against_pinocchio_reduced_model(tmp_path):
     from pinocchio_reference import PinocchioReference
 
     values = {"panda_joint4": -1.2, FINGERS[0]: 0.03, FINGERS[1]: 0.01}
-    path = _panda(tmp_path, "freeze: {" + ", ".join(f"{k}: {v}" for k, v in values.items()) + "}\n")
-    model = build_model(path)
-    assert model.n == 6 and dict(model.robot.frozen) == values
+    path = _panda(tmp_path, f"freeze: {{{FINGERS[0]}: 0.03, {FINGERS[1]}: 0.01}}\n")   # the side file's ...
+    model = build_model(load_robot(path, freeze={"panda_joint4": -1.2}))               # ... and --freeze-joints
+    assert model.n == 6 and dict(model.robot.frozen) == {"panda_joint4": -1.2, FINGERS[0]: 0.03, FINGERS[1]: 0.01}
     worst = compare(model, PinocchioReference(model.robot, _reduced(pin, path, values)), 100, seed=3)
     assert max(worst.values()) < 1e-10, worst
     other = compare(model, PinocchioReference(model.robot, _reduced(pin, path, dict(values, panda_joint4=-1.1))),
@@ -70,9 +70,9 @@ def test_frozen_joints_are_in_the_robot_record(tmp_path):
     assert read_record(open_hand, "g.yaml: robot") == open_hand
     assert compare_records(open_hand, robot_record(path), "g.yaml") is None
     (tmp_path / "panda.uncertainty.yaml").write_text(f"freeze: {{{FINGERS[0]}: 0.01}}\n")
-    with pytest.raises(InputError, match=re.escape("frozen joints: panda_finger_joint1 = 0.04, panda_finger_joint2 "
-                                                   "= 0.04 recorded, panda_finger_joint1 = 0.01, panda_finger_joint2 "
-                                                   "= 0.01 here")):
+    with pytest.raises(InputError, match=re.escape("frozen joints differ: panda_finger_joint1 = 0.04, "
+                                                   "panda_finger_joint2 = 0.04 recorded, panda_finger_joint1 = 0.01, "
+                                                   "panda_finger_joint2 = 0.01 here")):
         compare_records(open_hand, robot_record(path), "g.yaml")
     with pytest.raises(InputError, match=r"g.yaml: robot.frozen.x: expected a number"):
         read_record(dict(open_hand, frozen={"x": "abc"}), "g.yaml: robot")
@@ -131,3 +131,67 @@ def test_a_follower_is_frozen_at_multiplier_value_plus_offset(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.endswith(f"freeze.{FINGERS[1]}: 0.08 (mimics '{FINGERS[0]}', frozen at 0.04) is outside the joint's "
                         f"range [0, 0.04]") and len(err.splitlines()) == 1, err
+
+
+BAD_OPTION = {
+    "no value": (FINGERS[0], f"--freeze-joints: expected NAME=VALUE items separated by commas, got '{FINGERS[0]}'"),
+    "empty item": (f"{FINGERS[0]}=0.01,", "--freeze-joints: expected NAME=VALUE items separated by commas, got ''"),
+    "not a number": (f"{FINGERS[0]}=abc", f"--freeze-joints: {FINGERS[0]}: expected a number, got 'abc'"),
+    "not finite": (f"{FINGERS[0]}=inf", f"--freeze-joints: {FINGERS[0]}: must be finite"),
+    "twice": (f"{FINGERS[0]}=0.01,{FINGERS[0]}=0.02", f"--freeze-joints: joint '{FINGERS[0]}' given twice"),
+    "unknown joint": ("ghost=0", "--freeze-joints: no joint named ghost in"),
+    "outside the limits": ("panda_joint7=3", "--freeze-joints: panda_joint7: 3 is outside the joint's range"),
+    "every joint": (ALL_ARM.replace(": ", "=").replace(" ", ""), "--freeze-joints: every moving joint of"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_OPTION))
+def test_bad_freeze_option_is_one_line_exit_2(tmp_path, capsys, case):
+    text, expected = BAD_OPTION[case]
+    path = _panda(tmp_path, f"freeze: {{{FINGERS[0]}: 0.04}}\n")
+    assert main(["model", "--robot", path, "--freeze-joints", text]) == 2
+    out, err = capsys.readouterr()
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and expected in lines[0] and out == "", err
+
+
+def test_freeze_option_needs_a_urdf_robot(capsys):
+    yaml_robot = str(EXAMPLE.parent / "asymmetric5.yaml")
+    for argv, expected in ((["model", "--freeze-joints", "a=1"], "--freeze-joints: needs --robot FILE (a URDF)"),
+                           (["model", "--robot", yaml_robot, "--freeze-joints", "a=1"],
+                            f"--freeze-joints: freezing joints needs a URDF robot; {yaml_robot} is a YAML robot")):
+        assert main(argv) == 2
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1 and expected in lines[0], lines
+
+
+def test_freeze_option_is_in_the_record_and_refuses_gains_of_other_fingers(capsys):
+    """The shipped Panda gains (fingers at 0.04) with the fingers frozen at 0.01: exit 2 before any
+    work, one line naming both sets of frozen joints; at 0.04 the record is the shipped file's."""
+    from types import SimpleNamespace
+
+    from exo_verify.cli.options import resolve_robot
+
+    gains = str(EXAMPLE.parents[1] / "gains" / "panda_dic.yaml")
+    args = SimpleNamespace(robot=str(EXAMPLE), freeze_joints=f"{FINGERS[0]}=0.04")
+    resolve_robot(args)
+    assert robot_record(args.robot) == robot_record(str(EXAMPLE))   # the same frozen joints as the side file
+    args = SimpleNamespace(robot=str(EXAMPLE), freeze_joints=f"{FINGERS[0]}=0.01")
+    resolve_robot(args)
+    assert robot_record(args.robot)["frozen"] == {FINGERS[0]: 0.01, FINGERS[1]: 0.01}
+    assert main(["--controller", "dic", "--gains", gains, "--robot", str(EXAMPLE),
+                 "--freeze-joints", f"{FINGERS[0]}=0.01"]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "frozen joints differ: panda_finger_joint1 = 0.04, panda_finger_joint2 = 0.04 " \
+                               "recorded, panda_finger_joint1 = 0.01, panda_finger_joint2 = 0.01 here" in lines[0]
+
+
+def test_robot_certificate_premises_carry_the_frozen_joints(tmp_path):
+    """A robot certificate's ``robot_frozen`` is applied when its robot is rebuilt, and checked."""
+    from exo_verify.lyapunov.robot.premises import check_robot_files, robot_digests
+
+    path = _panda(tmp_path, f"freeze: {{{FINGERS[0]}: 0.04}}\n")
+    prem = {"robot_file": path, "robot_name": "panda", **robot_digests(path)}
+    check_robot_files(dict(prem, robot_frozen={"panda_joint7": 0.3}))
+    with pytest.raises(InputError, match="robot.robot_frozen: panda_joint7: 9 is outside the joint's range"):
+        check_robot_files(dict(prem, robot_frozen={"panda_joint7": 9.0}))

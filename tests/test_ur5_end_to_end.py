@@ -1,6 +1,6 @@
 """The UR5 of examples/robots from model to firmware: the main job, ``bracket``, ``simulate``,
 ``codegen`` (the controller and the model compiled with the strict flags) and ``report``, each through
-the command line (slow: about 25 s).
+the command line (slow: 16 s on an idle 2-core machine, 24 s at load 3.5).
 
 ``simulate`` and ``codegen`` use the shipped ``examples/gains/ur5_dic.yaml``.  Its proofs take about
 a minute and a half (docs/howto-own-robot.md), so the main job and ``bracket`` here run on gains of

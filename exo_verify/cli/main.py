@@ -102,6 +102,7 @@ def main(argv=None) -> int:
             args = parser.parse_args(rest)
         except SystemExit as exc:  # --help
             return int(exc.code or 0)
+        options.resolve_robot(args)
         status = _module(name).run(args)
         if interrupt.interrupted():   # a library that swallowed Ctrl-C: no verdict from an interrupted run
             return _interrupted()

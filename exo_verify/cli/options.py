@@ -107,9 +107,50 @@ def add_torque_limit(parser) -> None:
                         help="actuator saturation |tau| <= NM (default none)")
 
 
+#: the option that freezes joints of a URDF robot (on top of its side file's ``freeze``)
+FREEZE_OPTION = "--freeze-joints"
+
+
 def add_robot(parser) -> None:
+    """``--robot FILE`` and ``--freeze-joints NAME=VALUE,...`` (:func:`resolve_robot` applies it)."""
     parser.add_argument("--robot", metavar="FILE",
                         help="robot file: YAML (dh or mdh) or URDF (*.urdf) (default: the shipped 5-DOF exoskeleton)")
+    parser.add_argument(FREEZE_OPTION, metavar="NAME=VALUE,...",
+                        help="with a URDF --robot: joints frozen at a value (rad, or m for prismatic joints), on top "
+                             "of the freeze key of its side file; a joint that mimics a frozen one is frozen with it "
+                             "(docs/howto-own-robot.md)")
+
+
+def parse_freeze(text: str) -> dict:
+    """{name: value} of ``NAME=VALUE,...`` (InputError naming the option and the item)."""
+    out = {}
+    for item in text.split(","):
+        name, sep, value = (part.strip() for part in item.partition("="))
+        if not sep or not name or not value:
+            raise InputError(f"{FREEZE_OPTION}: expected NAME=VALUE items separated by commas, got {item.strip()!r}")
+        if name in out:
+            raise InputError(f"{FREEZE_OPTION}: joint {name!r} given twice")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            raise InputError(f"{FREEZE_OPTION}: {name}: expected a number, got {value!r}") from None
+    return out
+
+
+def resolve_robot(args) -> None:
+    """With ``--freeze-joints``: ``args.robot`` becomes the loaded description of ``--robot`` with those
+    joints frozen (every command takes a description where it takes a robot file; records, worker jobs
+    and robot certificates carry its frozen joints)."""
+    text = getattr(args, "freeze_joints", None)
+    if text is None:
+        return
+    freeze = parse_freeze(text)
+    if args.robot is None:
+        raise InputError(f"{FREEZE_OPTION}: needs --robot FILE (a URDF); the shipped exoskeleton has no joint "
+                         f"to freeze")
+    from ..symbolic_model import load_robot
+
+    args.robot = load_robot(args.robot, freeze=freeze, origin=FREEZE_OPTION)
 
 
 def add_accept_other_robot(parser) -> None:

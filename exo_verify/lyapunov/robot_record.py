@@ -18,10 +18,13 @@ def _shipped(robot_file) -> bool:
 
 def robot_record(robot_file=None, name: Optional[str] = None, frozen: tuple = ()) -> dict:
     """The record ``{name, file, sha256, uncertainty_sha256}`` of ``robot_file`` (None: the shipped
-    robot), with ``frozen`` ({joint: value}) when joints are frozen; ``name`` and ``frozen`` (the
-    description's) when the caller has the description loaded, else it is loaded."""
+    robot; or a loaded description), with ``frozen`` ({joint: value}) when joints are frozen; ``name``
+    and ``frozen`` (the description's) when the caller has the description loaded, else it is loaded."""
+    from ..symbolic_model.robot import RobotDescription
     from .robot.premises import robot_digests
 
+    if isinstance(robot_file, RobotDescription):   # a description loaded with --freeze-joints
+        robot_file, name, frozen = robot_file.source, robot_file.name, robot_file.frozen
     file = None if _shipped(robot_file) else str(robot_file)
     if name is None:   # loaded first: a missing or malformed robot file gets the robot file's messages
         from ..symbolic_model import load_robot

@@ -216,11 +216,12 @@ def _motion(path: str, j, value: float):
     return np.eye(3) + math.sin(value) * K + (1 - math.cos(value)) * (K @ K), np.zeros(3)
 
 
-def load_urdf(path: str) -> RobotDescription:
-    """A :class:`~.robot.RobotDescription` of a serial URDF arm (see the module docstring)."""
+def load_urdf(path: str, freeze=None, freeze_where: str = "freeze") -> RobotDescription:
+    """A :class:`~.robot.RobotDescription` of a serial URDF arm (see the module docstring); ``freeze``
+    ({joint name: value}, named ``freeze_where`` in messages) freezes joints on top of the side file's."""
     robot = _parse(path)
     side = side_file(path)
-    frozen = frozen_joints(path, side, robot)
+    frozen = frozen_joints(path, side, robot, freeze, freeze_where)
     links, children, root = _tree(path, robot, frozen)
     chain = []          # [(joint, A transform, body)]
     body, T, name = _Body(), joints.IDENTITY, root
@@ -249,13 +250,14 @@ def load_urdf(path: str) -> RobotDescription:
         body, stack = _Body(), [(moving[0].child, joints.IDENTITY)]
     if not chain:
         if frozen:
-            raise InputError(f"{uncertainty_file(path)}: freeze: every moving joint of {path} is frozen "
+            where = freeze_where if freeze else f"{uncertainty_file(path)}: freeze"
+            raise InputError(f"{where}: every moving joint of {path} is frozen "
                              f"({', '.join(frozen)}): nothing moves")
         raise InputError(f"{path}: no revolute or continuous joint: nothing moves")
     names = [j.name for j, _, _ in chain]
     uncertainty, notes = uncertainty_of(path, names, side)
     if frozen:
-        notes += (f"frozen joints ({uncertainty_file(path).name}): "
+        notes += (f"frozen joints ({uncertainty_file(path).name}{' and ' + freeze_where if freeze else ''}): "
                   + ", ".join(f"{k} = {v:g}" for k, v in frozen.items()),)
     out = []
     for (j, A, b), rel in zip(chain, uncertainty):

@@ -21,7 +21,9 @@ relation is dropped.  A joint that mimics a frozen joint is frozen with it, at `
 value + offset`` (unless the file freezes it at a value of its own).  A frozen joint must exist and
 move (not fixed, floating or planar), its value must be finite and within the joint's
 ``<limit>`` (a joint without limits: within two turns); freezing every moving joint leaves
-nothing to verify.  The frozen joints and values are part of the robot: the side file's sha256
+nothing to verify.  ``load_robot(path, freeze={...})`` (``--freeze-joints NAME=VALUE,...`` on the
+command line) freezes joints on top of the side file's, its values winning.  The frozen joints and
+values are part of the robot: the side file's sha256
 and the ``frozen`` field of the robot record of gains files and certificates
 (:mod:`exo_verify.robot_identity`) name them, and the robot carries a note listing them.
 """
@@ -64,40 +66,51 @@ def joint_range(path: str, j) -> tuple:
     return number(j.limit.lower, f"{where} limit lower"), number(j.limit.upper, f"{where} limit upper")
 
 
-def frozen_joints(path: str, data, robot) -> dict:
-    """{joint name: value} of the side file's ``freeze`` (URDF order), mimic followers of frozen
-    joints included (see the module docstring)."""
+def _requested(path: str, data, override, origin: str) -> dict:
+    """{name: (value, where)} of the side file's ``freeze`` and of ``override`` (which wins)."""
+    out = {}
     raw = None if data is None else data.get("freeze")
-    if raw is None:
-        return {}
-    where = f"{uncertainty_file(path)}: freeze"
-    if not isinstance(raw, dict):
-        raise InputError(f"{where}: expected a mapping from joint names to values, got {raw!r}")
+    sources = [] if raw is None else [(raw, f"{uncertainty_file(path)}: freeze", ".")]
+    sources += [] if override is None else [(override, origin, ": ")]
+    for mapping, where, sep in sources:
+        if not isinstance(mapping, dict):
+            raise InputError(f"{where}: expected a mapping from joint names to values, got {mapping!r}")
+        for name, value in mapping.items():
+            out[name] = (value, f"{where}{sep}{name}", where)
+    return out
+
+
+def frozen_joints(path: str, data, robot, override=None, origin: str = "freeze") -> dict:
+    """{joint name: value} of the side file's ``freeze`` and of ``override`` ({name: value}, e.g. from
+    ``--freeze-joints``, named ``origin`` in messages; it wins over the side file), in URDF order,
+    mimic followers of frozen joints included (see the module docstring)."""
+    requested = _requested(path, data, override, origin)
     by_name = {j.name: j for j in robot.joints}
-    unknown = [str(k) for k in raw if k not in by_name]
+    unknown = [(str(k), top) for k, (_, _, top) in requested.items() if k not in by_name]
     if unknown:
-        raise InputError(f"{where}: no joint named {', '.join(unknown)} in {path}")
-    given = {}
-    for name, value in raw.items():
+        raise InputError(f"{unknown[0][1]}: no joint named {', '.join(k for k, _ in unknown)} in {path}")
+    given, where = {}, {}
+    for name, (value, w, _) in requested.items():
         j = by_name[name]
         if j.type not in FREEZABLE:
-            raise InputError(f"{where}.{name}: a {j.type} joint cannot be frozen (only revolute, continuous "
+            raise InputError(f"{w}: a {j.type} joint cannot be frozen (only revolute, continuous "
                              f"and prismatic joints move along one coordinate)")
-        given[name] = number(value, f"{where}.{name}")
+        given[name], where[name] = number(value, w), w
     out = {}
     for j in robot.joints:   # a follower of a frozen leader, frozen with it
         if j.name in given:
-            out[j.name] = (given[j.name], None)
+            out[j.name] = (given[j.name], None, where[j.name])
         elif j.mimic is not None and j.mimic.joint in given and j.type in FREEZABLE:
             m = 1.0 if j.mimic.multiplier is None else number(j.mimic.multiplier, f"{path}: joint '{j.name}' mimic")
             o = 0.0 if j.mimic.offset is None else number(j.mimic.offset, f"{path}: joint '{j.name}' mimic")
-            out[j.name] = (m * given[j.mimic.joint] + o, j.mimic.joint)
-    for name, (value, leader) in out.items():
+            lead = where[j.mimic.joint]
+            out[j.name] = (m * given[j.mimic.joint] + o, j.mimic.joint, lead[:lead.rindex(j.mimic.joint)] + j.name)
+    for name, (value, leader, w) in out.items():
         lower, upper = joint_range(path, by_name[name])
         if not lower <= value <= upper:
             how = f" (mimics '{leader}', frozen at {given[leader]:g})" if leader else ""
-            raise InputError(f"{where}.{name}: {value:g}{how} is outside the joint's range [{lower:g}, {upper:g}]")
-    return {name: value for name, (value, _) in out.items()}
+            raise InputError(f"{w}: {value:g}{how} is outside the joint's range [{lower:g}, {upper:g}]")
+    return {name: value for name, (value, _, _) in out.items()}
 
 
 def uncertainty_of(path: str, joint_names: list, data=None):

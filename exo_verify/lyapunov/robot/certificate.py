@@ -186,7 +186,7 @@ def check_robot(joints, robot, budget=None) -> dict:
     :func:`read_robot_certificate` validated; :func:`.premises.check_robot_files` is the caller's)."""
     from ...gains import GainSet
     from ...simulate.scenarios import get_scenario
-    from ...symbolic_model import build_model
+    from ...symbolic_model import build_model, load_robot
     from ..proof import ProofBudget
     from .claims import compare, rate_and_settling_time, region_of_attraction
     from .joint_proof import prove_joint
@@ -228,7 +228,7 @@ def check_robot(joints, robot, budget=None) -> dict:
             problems.append(f"joint {ent['joint']}: {p.reason}")
     if problems:
         return res
-    model = build_model(prem["robot_file"])
+    model = build_model(load_robot(prem["robot_file"], freeze=prem.get("robot_frozen"), origin="robot.robot_frozen"))
     gains = {k: np.array([ent["gains"][k] for ent in joints]) for k in ("k1", "k2", "k3")}
     gs = GainSet(joints[0]["controller"], gains, None, "<certificate>")
     caps = ([float(e["b_range"][0]) for e in joints], [float(e["b_range"][1]) for e in joints])

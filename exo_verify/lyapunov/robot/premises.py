@@ -6,7 +6,8 @@ initial states; the certificate names all of it (docs/robot_level.md, section 7)
 * ``robot_file`` (null: the shipped default robot), ``robot_name`` and ``robot_sha256``, the sha256
   of the description file's bytes (the shipped file too); for a URDF also
   ``robot_uncertainty_sha256``, that of the uncertainty file beside it (null: none, so the default
-  uncertainty applies);
+  uncertainty applies); ``robot_frozen`` ({joint: value}) when joints of a URDF are frozen (its side
+  file's ``freeze`` or ``--freeze-joints``), absent otherwise;
 * ``scenario`` (the desired trajectory), ``disturbance`` (eq. 31 on or off), ``compensation``
   (tau = M_nom u + h_nom or M_nom u), ``uncertainty_scale`` (times the robot file's block);
 * ``initial_integral_state``: the rule :data:`INITIAL_STATE_RULE` the region assumes of L(0);
@@ -80,7 +81,8 @@ def premises_json(rep, model, scenario) -> dict:
     used = sorted({jr.family for jr in rep.joints})
     if len(used) != 1:
         raise ValueError(f"a robot certificate needs one family for every joint, got {used}")
-    return {"robot_file": robot_file, "robot_name": model.robot.name, **robot_digests(robot_file),
+    frozen = {"robot_frozen": dict(model.robot.frozen)} if model.robot.frozen else {}
+    return {"robot_file": robot_file, "robot_name": model.robot.name, **robot_digests(robot_file), **frozen,
             "scenario": scenario.name, "disturbance": bool(rep.disturbance), "compensation": bool(rep.compensation),
             "uncertainty_scale": float(rep.uncertainty_scale),
             "velocity_terms": "e2" if rep.velocity_in_e2 else "delta",
@@ -112,6 +114,10 @@ def read_premises(robot: dict, joints: list) -> dict:
     if _is_urdf(rf):
         side = robot["robot_uncertainty_sha256"]
         out["robot_uncertainty_sha256"] = None if side is None else _hex(side, "robot_uncertainty_sha256")
+    if robot.get("robot_frozen") is not None:
+        from ...robot_identity import read_frozen
+
+        out["robot_frozen"] = read_frozen(robot["robot_frozen"], "robot.robot_frozen")
     if robot["scenario"] not in SCENARIOS:
         raise InputError(f"robot.scenario: unknown scenario {robot['scenario']!r} (known: {', '.join(SCENARIOS)})")
     try:
@@ -179,7 +185,7 @@ def check_robot_files(prem: dict) -> None:
 
         raise InputError(f"robot.robot_uncertainty_sha256: the certificate records {prem['robot_uncertainty_sha256']} "
                          f"for {uncertainty_file(rf)}, but it is {got['robot_uncertainty_sha256'] or 'absent'}")
-    name = load_robot(rf).name
+    name = load_robot(rf, freeze=prem.get("robot_frozen"), origin="robot.robot_frozen").name
     if name != prem["robot_name"]:
         raise InputError(f"robot.robot_name: the certificate records {prem['robot_name']!r}, but {what} is "
                          f"named {name!r}")
@@ -212,6 +218,8 @@ def premise_lines(prem: dict, controller: str, degree: int) -> list:
         side = prem["robot_uncertainty_sha256"]
         lines.append("premise URDF uncertainty file: " + (f"sha256 {side} (matches the file)" if side else
                                                           "none (the default uncertainty)"))
+    if prem.get("robot_frozen"):
+        lines.append("premise frozen joints: " + ", ".join(f"{k} = {v!r}" for k, v in prem["robot_frozen"].items()))
     fam = prem["families"]
     lines += [f"premise scenario: {prem['scenario']}",
               f"premise eq. 31 disturbance: {'on' if prem['disturbance'] else 'off'}",
