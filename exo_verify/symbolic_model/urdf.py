@@ -11,21 +11,16 @@ frame.  Link parameters are expressed in that frame.
   without a limit tag) gets the range [-pi, pi] (every configuration of a joint without stops).
 * ``<dynamics damping friction>`` gives the viscous (N m s/rad) and Coulomb (N m) friction
   of the joint (see :mod:`.recursive`).
-* Refused, with one line naming the file and the element: malformed XML, prismatic, floating,
-  planar or mimic joints, a link with two parents (a loop), a joint whose parent or child link
-  is not defined, several root links, a branch with moving joints on two sides (not a serial
-  chain), a non-positive-definite inertia or one violating the triangle inequality, a positive
-  mass with a zero inertia tensor, negative masses, a joint that moves no mass at all.
+* Refused, with one line naming the file and the element: malformed XML, floating or planar
+  joints, prismatic or mimic joints that are not frozen (below), a link with two parents (a
+  loop), a joint whose parent or child link is not defined, several root links, a branch with
+  moving joints on two sides (not a serial chain), a non-positive-definite inertia or one
+  violating the triangle inequality, a positive mass with a zero inertia tensor, negative
+  masses, a joint that moves no mass at all.
 * Missing mesh files do not matter (only the kinematic and inertial elements are read).
 
-The uncertainty set of eq. (2) comes from ``<stem>.uncertainty.yaml`` beside the URDF::
-
-    default: {mass: 0.1, com: 0.05, inertia: 0.1}     # relative half-widths, every joint's body
-    joints:                                           # optional, per joint (body) by joint name
-      shoulder_pan_joint: {mass: 0.2, com: 0.1, inertia: 0.2}
-
-Without that file every body gets :data:`DEFAULT_UNCERTAINTY` (+-10 % mass, +-5 % COM, +-10 %
-inertia) and the robot carries a note saying so (shown in ``exo-verify model`` and reports).
+The side file ``<stem>.uncertainty.yaml`` beside the URDF gives the uncertainty set of eq. (2)
+and may freeze joints at a value (a gripper's fingers): see :mod:`.urdf_side`.
 Gravity is [0, 0, -9.81] m/s^2 in the root link's frame (URDF does not state it).
 """
 
@@ -39,11 +34,20 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..validation import MAX_LENGTH, bounded, check_limits, check_mass, number, read_text, read_yaml, unknown_keys
+from ..validation import (
+    MAX_LENGTH,
+    bounded,
+    check_limits,
+    check_mass,
+    number,
+    read_text,
+)
 from . import joints
-from .robot import UNCERTAINTY_KEYS, Link, RobotDescription, check_inertia
+from .robot import Link, RobotDescription, check_inertia
+from .urdf_side import DEFAULT_UNCERTAINTY, frozen_joints, side_file, uncertainty_file, uncertainty_of
 
-DEFAULT_UNCERTAINTY = (0.1, 0.05, 0.1)
+__all__ = ["DEFAULT_UNCERTAINTY", "load_urdf", "uncertainty_file"]
+
 GRAVITY = (0.0, 0.0, -9.81)
 MOVING = ("revolute", "continuous")
 REFUSED = ("prismatic", "floating", "planar")
@@ -172,7 +176,8 @@ class _Body:
         return mass, com, 0.5 * (inertia + inertia.T)
 
 
-def _tree(path, robot):
+def _tree(path, robot, frozen=None):
+    frozen = frozen or {}
     links = {link.name: link for link in robot.links}
     parent_of, children = {}, {name: [] for name in links}
     for j in robot.joints:
@@ -180,12 +185,15 @@ def _tree(path, robot):
         for role, name in (("parent", j.parent), ("child", j.child)):
             if name not in links:
                 raise InputError(f"{where}: {role} link '{name}' is not defined")
-        if j.type in REFUSED:
-            raise InputError(f"{where}: {j.type} joints are not supported (only revolute, continuous and fixed)")
-        if j.type not in MOVING + ("fixed",):
+        side = uncertainty_file(path).name
+        if j.type in REFUSED and j.name not in frozen:
+            hint = f"; freeze it in {side} (freeze: {{{j.name}: VALUE}})" if j.type == "prismatic" else ""
+            raise InputError(f"{where}: {j.type} joints are not supported (only revolute, continuous and fixed){hint}")
+        if j.type not in MOVING + REFUSED + ("fixed",):
             raise InputError(f"{where}: unknown joint type {j.type!r}")
-        if j.mimic is not None:
-            raise InputError(f"{where}: mimic joints are not supported (joint coupled to '{j.mimic.joint}')")
+        if j.mimic is not None and j.name not in frozen:
+            raise InputError(f"{where}: mimic joints are not supported (joint coupled to '{j.mimic.joint}'); "
+                             f"freeze it or '{j.mimic.joint}' in {side} (freeze: {{NAME: VALUE}})")
         if j.child in parent_of:
             raise InputError(f"{path}: link '{j.child}' has two parents (joints '{parent_of[j.child].name}' and "
                              f"'{j.name}'): a closed loop, not a serial chain")
@@ -199,47 +207,22 @@ def _tree(path, robot):
     return links, children, roots[0]
 
 
-def uncertainty_file(path) -> Path:
-    """The uncertainty file read beside the URDF ``path`` when it exists (arm.urdf -> arm.uncertainty.yaml)."""
-    return Path(path).parent / f"{Path(path).stem}.uncertainty.yaml"
+def _motion(path: str, j, value: float):
+    """The transform of joint ``j``'s motion at ``value`` (rotation about or translation along its axis)."""
+    axis = _axis(j, f"{path}: joint '{j.name}'")
+    if j.type == "prismatic":
+        return np.eye(3), axis * value
+    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    return np.eye(3) + math.sin(value) * K + (1 - math.cos(value)) * (K @ K), np.zeros(3)
 
 
-def _uncertainty(path: str, joint_names: list):
-    """Per-body relative half-widths and the notes to carry (see the module docstring)."""
-    side = uncertainty_file(path)
-    if not side.is_file():
-        r = DEFAULT_UNCERTAINTY
-        note = (f"uncertainty: default +-{r[0]:.0%} mass, +-{r[1]:.0%} COM, +-{r[2]:.0%} inertia on every body "
-                f"(no {Path(path).stem}.uncertainty.yaml beside {Path(path).name})")
-        return [r] * len(joint_names), (note,)
-    data = read_yaml(side, "uncertainty file")
-    where = str(side)
-    if not isinstance(data, dict) or unknown_keys(data, {"default", "joints"}):
-        raise InputError(f"{where}: expected a mapping with 'default' and optionally 'joints'")
-
-    def block(raw, w):
-        if not isinstance(raw, dict) or unknown_keys(raw, UNCERTAINTY_KEYS) or len(raw) != 3:
-            raise InputError(f"{w}: expected a mapping with mass, com, inertia")
-        rel = tuple(number(raw[k], f"{w}.{k}") for k in UNCERTAINTY_KEYS)
-        for k, v in zip(UNCERTAINTY_KEYS, rel):
-            if not 0 <= v < 1:
-                raise InputError(f"{w}.{k}: relative perturbation must be in [0, 1), got {v}")
-        return rel
-
-    default = block(data.get("default"), f"{where}: default")
-    per = data.get("joints") or {}
-    if not isinstance(per, dict):
-        raise InputError(f"{where}: joints: expected a mapping from joint names to mass, com, inertia")
-    unknown = unknown_keys(per, joint_names)
-    if unknown:
-        raise InputError(f"{where}: joints: no moving joint named {', '.join(unknown)}")
-    return [block(per[name], f"{where}: joints.{name}") if name in per else default for name in joint_names], ()
-
-
-def load_urdf(path: str) -> RobotDescription:
-    """A :class:`~.robot.RobotDescription` of a serial URDF arm (see the module docstring)."""
+def load_urdf(path: str, freeze=None, freeze_where: str = "freeze") -> RobotDescription:
+    """A :class:`~.robot.RobotDescription` of a serial URDF arm (see the module docstring); ``freeze``
+    ({joint name: value}, named ``freeze_where`` in messages) freezes joints on top of the side file's."""
     robot = _parse(path)
-    links, children, root = _tree(path, robot)
+    side = side_file(path)
+    frozen = frozen_joints(path, side, robot, freeze, freeze_where)
+    links, children, root = _tree(path, robot, frozen)
     chain = []          # [(joint, A transform, body)]
     body, T, name = _Body(), joints.IDENTITY, root
     stack = [(root, joints.IDENTITY)]
@@ -250,7 +233,9 @@ def load_urdf(path: str) -> RobotDescription:
             body.add(path, links[name], T)
             for j in children[name]:
                 origin = joints.compose(T, _transform(j.origin, f"{path}: joint '{j.name}'"))
-                if j.type == "fixed":
+                if j.name in frozen:
+                    origin = joints.compose(origin, _motion(path, j, frozen[j.name]))
+                if j.type == "fixed" or j.name in frozen:
                     stack.append((j.child, origin))
                 elif moving is not None:
                     raise InputError(f"{path}: joints '{moving[0].name}' and '{j.name}' both move a branch of one "
@@ -264,20 +249,28 @@ def load_urdf(path: str) -> RobotDescription:
         chain.append(moving + (None,))
         body, stack = _Body(), [(moving[0].child, joints.IDENTITY)]
     if not chain:
+        if frozen:
+            where = freeze_where if freeze else f"{uncertainty_file(path)}: freeze"
+            raise InputError(f"{where}: every moving joint of {path} is frozen "
+                             f"({', '.join(frozen)}): nothing moves")
         raise InputError(f"{path}: no revolute or continuous joint: nothing moves")
     names = [j.name for j, _, _ in chain]
-    uncertainty, notes = _uncertainty(path, names)
+    uncertainty, notes = uncertainty_of(path, names, side)
+    if frozen:
+        notes += (f"frozen joints ({uncertainty_file(path).name}{' and ' + freeze_where if freeze else ''}): "
+                  + ", ".join(f"{k} = {v:g}" for k, v in frozen.items()),)
     out = []
     for (j, A, b), rel in zip(chain, uncertainty):
         mass, com, inertia = b.combined()
         out.append(_link(path, j, A, mass, com, inertia, rel))
     if out[-1].mass == 0:
         raise InputError(f"{path}: joint '{out[-1].name}' moves no mass (its body and all after it are massless)")
-    return RobotDescription(robot.name or Path(path).stem, GRAVITY, "urdf", tuple(out), path, notes=notes)
+    return RobotDescription(robot.name or Path(path).stem, GRAVITY, "urdf", tuple(out), path, notes=notes,
+                            frozen=tuple(frozen.items()))
 
 
-def _link(path, j, A, mass, com, inertia, rel) -> Link:
-    where = f"{path}: joint '{j.name}'"
+def _axis(j, where: str) -> np.ndarray:
+    """The joint's unit axis (URDF's default x when none is given)."""
     axis = np.array([1.0, 0.0, 0.0] if j.axis is None else j.axis, dtype=float)
     top = float(np.abs(axis).max())
     if not math.isfinite(top) or top == 0:
@@ -286,7 +279,12 @@ def _link(path, j, A, mass, com, inertia, rel) -> Link:
     if not AXIS_LENGTH[0] <= length <= AXIS_LENGTH[1]:
         raise InputError(f"{where}: axis {axis.tolist()} has length {length:g}; a joint axis is a unit direction "
                          f"(lengths {AXIS_LENGTH[0]:g} to {AXIS_LENGTH[1]:g} are normalised)")
-    axis = axis / length
+    return axis / length
+
+
+def _link(path, j, A, mass, com, inertia, rel) -> Link:
+    where = f"{path}: joint '{j.name}'"
+    axis = _axis(j, where)
     if j.type == "continuous" or j.limit is None or j.limit.lower is None or j.limit.upper is None:
         limits = (-math.pi, math.pi)
     else:
