@@ -27,7 +27,7 @@ def robot2(two_joint):
 
 def _tight(model, scale, budget, monkeypatch):
     monkeypatch.setattr(mr, "RHO_TARGET", 0.0)
-    ctx = mbm._context(model, "tracking", False, True)
+    ctx = mbm.context(model, "tracking", False, True)
     plan = mp.plan(ctx, scale, 32)
     return ctx, plan, mr.mass_ratio_bound(ctx, plan, scale, budget)
 

@@ -95,7 +95,7 @@ def test_ur5_from_model_to_firmware(tmp_path, capsys):
                                      "--out", str(tmp_path / "report"), "--no-progress"])
     assert status == 0, err
     md = (tmp_path / "report" / "report.md").read_text()
-    assert "robot 'ur5'" in md and "| 6 | synthesised |" in md and "paper Table 1 |" not in md
+    assert "robot 'ur5'" in md and "| 6 (wrist_3_joint) | synthesised |" in md and "paper Table 1 |" not in md
 
 
 def sim_rmse(sim) -> list:

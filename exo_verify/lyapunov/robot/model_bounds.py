@@ -196,7 +196,7 @@ def model_bounds(model, scenario, region: ModelRegion, uncertainty_scale: float 
         raise InputError(f"scenario: expected a scenario name or a Scenario for {model.n} joints, got {scenario!r}")
     region_arrays = region.arrays(model.n) if isinstance(region, ModelRegion) else \
         ModelRegion(*region).arrays(model.n)
-    ctx = _context(model, scenario, bool(compensation), bool(disturbance), bool(velocity_in_e2))
+    ctx = context(model, scenario, bool(compensation), bool(disturbance), bool(velocity_in_e2))
     built = time.perf_counter()
     plan = mp.plan(ctx, scale, budget)
     planned = time.perf_counter()
@@ -233,7 +233,7 @@ def _check_scalar(value, name: str, lo: float, hi: float) -> float:
     return v
 
 
-def _context(model, scenario, compensation: bool, disturbance: bool, velocity_in_e2: bool = False) -> _Context:
+def context(model, scenario, compensation: bool, disturbance: bool, velocity_in_e2: bool = False) -> _Context:
     """The cached functions for (model, scenario, flags); a scenario name is resolved once."""
     name_key = scenario if isinstance(scenario, str) else id(scenario)
     key = (name_key, compensation, disturbance, velocity_in_e2)
