@@ -49,3 +49,27 @@ def stage_printer(prefix: str, quiet: bool = False, timed: bool = False) -> Call
 def bar_factory(quiet: bool = False) -> Callable[[str, int], ProgressBar]:
     """``factory(label, total)`` making progress bars, silent when ``quiet``."""
     return lambda label, total: ProgressBar(total, label, not quiet)
+
+
+class CountedStages:
+    """Progress of several named jobs of known sizes as timed stage lines: ``counted(name, done, total)``.
+
+    ``say`` is a :func:`stage_printer`; ``totals`` maps each job's name to its size (their sum is the
+    count of the whole run).  A line when a job starts (``done`` 0) and when it completes (``done`` equal
+    to its total), and between them at most one per ``every`` seconds; each names the job's count and
+    the run's: ``joint 2: 5012 of 19215 boxes replayed (14268 of 46799 in all)``.
+    """
+
+    def __init__(self, say: Callable[[str], None], totals: dict, unit: str, every: float = 2.0):
+        self.say, self.totals, self.unit, self.every = say, dict(totals), unit, every
+        self.grand = sum(self.totals.values())
+        self.done = dict.fromkeys(self.totals, 0)
+        self.last = -float("inf")
+
+    def __call__(self, name: str, done: int, total: int) -> None:
+        self.done[name] = done
+        now = time.perf_counter()
+        if 0 < done < total and now - self.last < self.every:
+            return
+        self.last = now
+        self.say(f"{name}: {done} of {total} {self.unit} ({sum(self.done.values())} of {self.grand} in all)")

@@ -73,6 +73,7 @@ def test_a_refutation_below_a_proof_of_the_same_gains_is_rejected(where, tmp_pat
     cert = json.loads(fixture_path("dic_nold_cert.json").read_text())
     entry = next(e for e in cert["joints"] if e["joint"] == 3)          # DIC joint 3, proven at Delta = 1
     monkeypatch.setattr(witness_replay, "replay_witness", lambda w: (True, "diverges (forged)"))
+    monkeypatch.setattr(witness_replay, "check_format", lambda w: None)   # the forged witness is not a real one
     forged = {"joint": 3, "controller": "dic", "gains": entry["gains"], "proven": None, "refuted": 0.99,
               "ratio": None, "refuted_by": "witness", "proven_certificate": None,
               "witness": {"controller": "dic", "gains": entry["gains"], "delta": 0.99}}
@@ -103,6 +104,7 @@ def test_a_refuted_end_not_above_its_proven_end_is_rejected(tmp_path, capsys, mo
     cert = json.loads(fixture_path("dic_nold_cert.json").read_text())
     entry = next(e for e in cert["joints"] if e["joint"] == 3)          # DIC joint 3, proven at Delta = 1
     monkeypatch.setattr(witness_replay, "replay_witness", lambda w: (True, "diverges (forged)"))
+    monkeypatch.setattr(witness_replay, "check_format", lambda w: None)   # the forged witness is not a real one
     d = entry["delta"]
     bracket = {"joint": 3, "controller": "dic", "gains": entry["gains"], "proven": d, "refuted": d, "ratio": 1.0,
                "refuted_by": "witness", "proven_certificate": entry,

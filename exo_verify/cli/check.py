@@ -29,6 +29,7 @@ def add_arguments(parser) -> None:
     options.add_proof_budget(parser)
     options.add_robot(parser)
     options.add_accept_other_robot(parser)
+    options.add_progress(parser)
 
 
 def _exact(x) -> str:
@@ -39,8 +40,9 @@ def _exact(x) -> str:
 def run(args) -> int:
     from ..lyapunov import check
     from ..lyapunov.certificate import read_certificate_parts
-    from ..lyapunov.checker import check_brackets, family_label, validate_entries
+    from ..lyapunov.checker import check_brackets, family_label, replays, validate_brackets, validate_entries
     from ..lyapunov.robot.certificate import load_format2
+    from ..progress import CountedStages, stage_printer
     from ..validation import refuse_special_file
 
     refuse_special_file(args.certificate, "certificate file")   # a FIFO would block the read below
@@ -54,9 +56,20 @@ def run(args) -> int:
     entries, brackets, recorded = read_certificate_parts(args.certificate)
     options.check_robot_record(args, recorded, f"certificate {args.certificate}")
     validate_entries(entries)
-    results = check(entries)
     try:
-        checked = check_brackets(brackets, [item.entry for item in results if item.ok])
+        validate_brackets(brackets)   # unusable input is refused before any progress line: exit 2 is one line
+    except InputError as exc:
+        raise InputError(f"certificate {args.certificate}: {exc}") from None
+    progress = None
+    if not args.no_progress:
+        say = stage_printer("exo-verify check", timed=True)
+        work = replays(entries, brackets)
+        say(f"{len(entries)} joint(s)" + (f", {len(brackets)} bracket(s)" if brackets else "") +
+            f": {sum(work.values())} recorded boxes to replay")
+        progress = CountedStages(say, work, "boxes replayed")
+    results = check(entries, progress)
+    try:
+        checked = check_brackets(brackets, [item.entry for item in results if item.ok], progress)
     except InputError as exc:
         raise InputError(f"certificate {args.certificate}: {exc}") from None
     status = 0

@@ -11,12 +11,12 @@ no search: a claim whose recorded boxes do not prove it is not accepted, whateve
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import List, Optional
+from typing import Callable, List, Optional
 
 from ..errors import InputError
 from .candidates import FAMILIES, family_terms
 from .deltas import check_range
-from .independent.replay import Replay, replay
+from .independent.replay import Replay, recorded_leaves, replay
 from .terms import COORDINATES
 
 
@@ -52,20 +52,49 @@ def validate_entries(entries) -> None:
         family_label(ent)
 
 
-def replay_entry(ent) -> Replay:
-    """The independent replay of the proof tree one entry records (no tree: not proven)."""
+#: ``progress(name, done, total)``: ``done`` of the ``total`` recorded leaf boxes of the replay ``name`` checked
+Progress = Optional[Callable[[str, int, int], None]]
+
+
+def _tree(ent):
+    return ent["proof"].tree if ent["proof"] is not None else None
+
+
+def replay_entry(ent, progress=None) -> Replay:
+    """The independent replay of the proof tree one entry records (no tree: not proven);
+    ``progress(done, total)``: optional, called as the recorded boxes are checked."""
     terms = [(t.powers, t.kinds) for t in ent["terms"]]
-    tree = ent["proof"].tree if ent["proof"] is not None else None
     return replay(ent["controller"], ent["gains"], ent["delta"], terms, ent["coefficients"],
-                  COORDINATES[ent["controller"]], tree)
+                  COORDINATES[ent["controller"]], _tree(ent), progress)
 
 
-def check(entries) -> List[CheckedJoint]:
+def _named(progress: Progress, name: str):
+    return None if progress is None else (lambda done, total: progress(name, done, total))
+
+
+def _joint_name(ent) -> str:
+    return f"joint {ent['joint']}"
+
+
+def _proven_end_name(b) -> str:
+    return f"bracket of joint {b['joint']}, proven end"
+
+
+def replays(entries, brackets=()) -> dict:
+    """{name: recorded leaf boxes} of every replay :func:`check` and :func:`check_brackets` do, in order
+    (the names their ``progress`` gets): the whole work of checking a certificate, known before it."""
+    out = {_joint_name(ent): recorded_leaves(_tree(ent)) for ent in entries}
+    out.update({_proven_end_name(b): recorded_leaves(_tree(b["proven_certificate"]))
+                for b in brackets if b["proven_certificate"] is not None})
+    return out
+
+
+def check(entries, progress: Progress = None) -> List[CheckedJoint]:
     """Replay every entry of :func:`exo_verify.lyapunov.certificate.read_certificate` (validated by
-    :func:`validate_entries`)."""
+    :func:`validate_entries`).  ``progress(name, done, total)``: optional (names: :func:`replays`)."""
     out = []
     for ent in entries:
-        res = replay_entry(ent)
+        res = replay_entry(ent, _named(progress, _joint_name(ent)))
         out.append(CheckedJoint(ent, res, None if res.ok else res.problem))
     return out
 
@@ -93,7 +122,7 @@ def _same_problem(b, other: dict, what: str) -> Optional[str]:
     return None
 
 
-def _check_proven_end(b, problems) -> Optional[Replay]:
+def _check_proven_end(b, problems, progress: Progress = None) -> Optional[Replay]:
     ent = b["proven_certificate"]
     if ent is None:
         return None
@@ -105,10 +134,25 @@ def _check_proven_end(b, problems) -> Optional[Replay]:
         if prob:
             problems.append(prob)
     validate_entries([ent])
-    res = replay_entry(ent)
+    res = replay_entry(ent, _named(progress, _proven_end_name(b)))
     if not res.ok:
         problems.append(f"proven end not proven by the replay: {res.problem}")
     return res
+
+
+def validate_brackets(brackets) -> None:
+    """InputError for a bracket :func:`check_brackets` would refuse as unusable input (a proven end out of
+    range or falsely labelled, a malformed witness), found before any replay."""
+    from .independent.witness_replay import check_format
+
+    for b in brackets:
+        if b["proven_certificate"] is not None:
+            validate_entries([b["proven_certificate"]])
+        if b["refuted_by"] == "witness":
+            try:
+                check_format(b["witness"])
+            except ValueError as exc:
+                raise InputError(f"bracket of joint {b['joint']}: witness: {exc}") from None
 
 
 def _check_refuted_end(b, problems) -> Optional[str]:
@@ -136,17 +180,18 @@ def _check_refuted_end(b, problems) -> Optional[str]:
     return text
 
 
-def check_brackets(brackets, proven_entries=()) -> List[CheckedBracket]:
+def check_brackets(brackets, proven_entries=(), progress: Progress = None) -> List[CheckedBracket]:
     """Replay both ends of every bracket of :func:`.certificate.read_certificate_full`.
 
     ``proven_entries``: the file's joint entries that the replay proved.  A refuted end at or below a
     Delta at which the same controller and gains are proven anywhere in the file (an entry, or the
     replayed proven end of any bracket) contradicts that proof, and the bracket is not confirmed.
+    ``progress(name, done, total)``: optional, for the replays of the proven ends (:func:`replays`).
     """
     out = []
     for b in brackets:
         problems: List[str] = []
-        proven = _check_proven_end(b, problems)
+        proven = _check_proven_end(b, problems, progress)
         text = _check_refuted_end(b, problems)
         p, r = b["proven"], b["refuted"]
         if p is not None and r is not None:

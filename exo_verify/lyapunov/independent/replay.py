@@ -191,13 +191,24 @@ def _check_leaf(orth, sw, sigma, lo, hi, e, acc) -> Optional[str]:
     return None
 
 
-def replay(controller, gains, delta, terms, coeffs, names, record) -> Replay:
+def recorded_leaves(record) -> int:
+    """The number of leaf boxes a recorded tree ({"roots": [pre-order strings]}, or None) names: its
+    ``L`` characters (what :func:`replay` checks when every box passes and the strings are well formed)."""
+    return 0 if record is None else sum(code.count("L") for code in record["roots"])
+
+
+def replay(controller, gains, delta, terms, coeffs, names, record, progress=None) -> Replay:
     """Check one entry against its recorded tree ``record`` ({"section", "half", "roots"}, or None).
 
     terms: (powers (3 exact), kinds (3 of "abs"/"sgn")); coeffs: exact rationals; names: the three
-    coordinate names.  Returns a :class:`Replay`; never raises for a bad tree (it is a problem)."""
+    coordinate names.  ``progress``: optional ``progress(done, total)``, called with 0 before the
+    work and after every leaf box checked (total: :func:`recorded_leaves`); the replay never prints.
+    Returns a :class:`Replay`; never raises for a bad tree (it is a problem)."""
     if record is None:
         return Replay(False, problem="the certificate records no proof (no bisection tree) to check")
+    total = recorded_leaves(record)
+    if progress is not None:
+        progress(0, total)
     orth = _Orthants(controller, gains, terms, coeffs, names, delta)
     sw = SWITCHING[controller]
     try:
@@ -214,6 +225,8 @@ def replay(controller, gains, delta, terms, coeffs, names, record) -> Replay:
                 for blo, bhi, be in leaves(code, lo, hi, e):
                     acc.n += 1
                     bad = _check_leaf(orth, sw, sigma, blo, bhi, be, acc)
+                    if progress is not None:
+                        progress(acc.n, total)
                     if bad is not None:
                         box = ", ".join(f"x{j + 1} in [{a / 2 ** be:.6g}, {b / 2 ** be:.6g}]" for j, (a, b) in
                                         enumerate(zip(blo, bhi)))

@@ -125,6 +125,12 @@ def _parse(d):
     return (c, k, delta, _policy(c, d["policy"])) + _cycle(d["cycle"])
 
 
+def check_format(d: dict) -> None:
+    """ValueError when ``d`` is not a well-formed witness (what :func:`replay_witness` would raise
+    before any integration), so that a caller can refuse it before any work."""
+    _parse(d)
+
+
 def _functions(c, k, delta, p):
     k1, k2, k3 = k
 
