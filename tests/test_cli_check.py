@@ -30,10 +30,15 @@ def cert_obj():
 
 
 def test_valid_certificate_exits_0(tmp_path, capsys, cert_obj):
+    """... with progress on stderr (timed lines): the recorded boxes replayed of the total, ending at the
+    total (stdout as without it: the regression fixtures of `check` are compared with progress on)."""
     assert main(["check", _write(tmp_path, cert_obj)]) == 0
-    out = capsys.readouterr().out
+    out, err = capsys.readouterr()
     assert "joint 3: dic" in out and "PROVEN by the replay of 3231 recorded boxes" in out
     assert "1 of 1 joint(s) proven" in out
+    lines = [line for line in err.splitlines() if line.startswith("exo-verify check [")]
+    assert lines and lines[0].endswith("1 joint(s): 3231 recorded boxes to replay")
+    assert lines[-1].endswith("joint 3: 3231 of 3231 boxes replayed (3231 of 3231 in all)")
 
 
 def test_tampered_coefficient_exits_1_naming_joint_and_box(tmp_path, capsys, cert_obj):
@@ -130,3 +135,13 @@ def test_old_witness_format_exits_2_with_one_line(tmp_path, capsys, cert_obj):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Traceback" not in err
     assert path in err and "bracket of joint 3: witness: the witness format is old" in err and "re-run" in err
+
+
+
+def test_no_progress_silences_the_progress(tmp_path, capsys):
+    obj = json.loads(FIXTURE.read_text())
+    obj["joints"] = [j for j in obj["joints"] if j["joint"] == 4]      # 1,810 recorded boxes
+    obj.pop("brackets", None)
+    assert main(["check", _write(tmp_path, obj), "--no-progress"]) == 0
+    out, err = capsys.readouterr()
+    assert "PROVEN by the replay of 1810 recorded boxes" in out and "exo-verify check" not in err

@@ -53,6 +53,33 @@ def test_ctrl_c_stops_with_130_and_one_line(tmp_path, command, group):
     assert "Traceback" not in err and "arning" not in err, err
 
 
+def test_check_stops_within_2_s_of_ctrl_c_during_the_replay():
+    """`check` interrupted while it replays the recorded boxes (its first progress line seen): exit 130
+    within 2 s, the one line, no traceback (the progress lines before the signal aside)."""
+    proc = subprocess.Popen([sys.executable, "-m", "exo_verify.cli.main", *COMMANDS["check"]], cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        seen = []
+        while not any("boxes replayed" in line for line in seen):
+            seen.append(proc.stderr.readline())
+            assert seen[-1], f"stderr closed before any progress: {seen}"
+        time.sleep(0.2)
+        assert proc.poll() is None, "the check finished before the signal"
+        os.killpg(proc.pid, signal.SIGINT)
+        sent = time.monotonic()
+        _, err = proc.communicate(timeout=10)
+        seconds = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+    lines = [line for line in err.splitlines() if not line.startswith(PROGRESS)]
+    assert proc.returncode == 130, err
+    assert seconds < 2, f"{seconds:.1f} s to stop"
+    assert lines == ["exo-verify: interrupted"], err
+    assert "Traceback" not in err and "arning" not in err, err
+
+
 def test_stop_pool_terminates_running_workers():
     """An interrupted or failed parallel run does not wait for the jobs still running."""
     from exo_verify.parallel import local_pool, stop_pool

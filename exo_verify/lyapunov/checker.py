@@ -143,12 +143,12 @@ def _check_proven_end(b, problems, progress: Progress = None) -> Optional[Replay
 def validate_brackets(brackets) -> None:
     """InputError for a bracket :func:`check_brackets` would refuse as unusable input (a proven end out of
     range or falsely labelled, a malformed witness), found before any replay."""
-    from .independent.witness_replay import check_format
-
     for b in brackets:
         if b["proven_certificate"] is not None:
             validate_entries([b["proven_certificate"]])
         if b["refuted_by"] == "witness":
+            from .independent.witness_replay import check_format  # SciPy: only for a file with a witness
+
             try:
                 check_format(b["witness"])
             except ValueError as exc:
