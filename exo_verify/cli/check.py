@@ -9,6 +9,9 @@ found to have the recorded sha256; every premise is printed, and every claim (le
 T) is re-derived from the premises and compared with the recorded one (docs/robot_level.md, section 7).
 A per-joint certificate's robot record (:mod:`exo_verify.robot_identity`) must name ``--robot`` (the
 shipped robot without it) unless ``--accept-other-robot``; one without the record is read with a note.
+While a per-joint certificate is replayed, progress goes to stderr (``--no-progress``: none) as timed
+lines: the recorded leaf boxes replayed of the total its trees name, per joint and over the file
+(:func:`exo_verify.lyapunov.checker.replays`); unusable input is refused before the first of them.
 
 Exit status: 0 every joint proven (and, for a robot certificate, every claim accepted); 1 some joint
 not proven (the joint, the problem and the recorded box where it fails are named) or a robot claim
