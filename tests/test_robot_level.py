@@ -52,6 +52,7 @@ def test_exact_model_is_proven_with_region_and_settling_time(two_joint, capsys):
         assert j["delta_bound"] >= j["delta_sampled"]
     status, out, err = _run(["check", cert], capsys)
     assert status == 0 and "PROVEN" in out
+    assert "] joint 2 of 2: re-proving" in err and "exo-verify check [" in err   # its stages on stderr
     obj = json.loads(cert.read_text())
     obj["robot"]["level"] *= 1e6                    # claims a region the model bounds do not keep
     cert.write_text(json.dumps(obj))

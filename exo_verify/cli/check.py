@@ -126,6 +126,7 @@ def _print_brackets(checked) -> int:
 def _check_robot(args, obj, budget) -> int:
     from ..lyapunov.robot.certificate import check_robot, read_robot_certificate
     from ..lyapunov.robot.premises import check_robot_files, premise_lines, proof_premise_lines
+    from ..progress import stage_printer
 
     joints, robot = read_robot_certificate(obj, args.certificate)
     prem = robot["premises"]
@@ -135,7 +136,7 @@ def _check_robot(args, obj, budget) -> int:
         raise InputError(f"certificate {args.certificate}: {exc}") from None
     for line in premise_lines(prem, joints[0]["controller"], int(robot["degree"])) + proof_premise_lines(joints, robot):
         print(line)
-    res = check_robot(joints, robot, budget)
+    res = check_robot(joints, robot, budget, stage_printer("exo-verify check", args.no_progress, timed=True))
     if not res["joints"]:
         print("NOT PROVEN before any joint proof:")
     for j in res["joints"]:

@@ -180,10 +180,11 @@ def read_robot_certificate(obj, path) -> tuple:
     return joints, robot
 
 
-def check_robot(joints, robot, budget=None) -> dict:
+def check_robot(joints, robot, budget=None, say=None) -> dict:
     """Re-prove a robot certificate and re-derive its claims; {"proven": bool, "problems": [...],
     "joints": [...], "claims": [Comparison or a level entry, ...]} (the premises are those
-    :func:`read_robot_certificate` validated; :func:`.premises.check_robot_files` is the caller's)."""
+    :func:`read_robot_certificate` validated; :func:`.premises.check_robot_files` is the caller's).
+    ``say(message)``: optional, the stages as they start (a joint's re-proof, the model bounds)."""
     from ...gains import GainSet
     from ...simulate.scenarios import get_scenario
     from ...symbolic_model import build_model
@@ -195,9 +196,11 @@ def check_robot(joints, robot, budget=None) -> dict:
     from .verdict import RegionCheck, velocity_premise
 
     budget = budget or ProofBudget()
+    say = say or (lambda message: None)
     m, problems, out, claims = int(robot["degree"]), [], [], []
     prem, rec = robot["premises"], robot["claims"]
     res = {"proven": False, "problems": problems, "joints": out, "claims": claims}
+    say(f"{len(joints)} joint(s): the exact small-gain check and the region from the premises")
     # the exact small-gain check first: it is cheap, and it decides without any proof
     beta = [[Fraction(v) for v in row] for row in robot["beta_cap"]]
     alpha, eta = exact_constants(beta, robot["lam"], robot["eps_exact"], m)
@@ -219,6 +222,7 @@ def check_robot(joints, robot, budget=None) -> dict:
             claims.append(compare(f"region joint {ent['joint']} {key}", rec["region"][key][j], region[key][j], True))
     proofs = []
     for ent in joints:
+        say(f"joint {ent['joint']} of {n}: re-proving (budget {budget.max_boxes} boxes)")
         p = prove_joint(ent["controller"], ent["gains"], ent["terms"], ent["coefficients"], ent["b_range"],
                         ent["delta"], ent["alpha"], ent["eta"], budget, ent["section"], ent["rate_target"],
                         prem["velocity_terms"] == "e2")
@@ -228,6 +232,7 @@ def check_robot(joints, robot, budget=None) -> dict:
             problems.append(f"joint {ent['joint']}: {p.reason}")
     if problems:
         return res
+    say("model bounds on the box of W <= c under the recorded loop (the level claim)")
     model = build_model(prem["robot_file"])
     gains = {k: np.array([ent["gains"][k] for ent in joints]) for k in ("k1", "k2", "k3")}
     gs = GainSet(joints[0]["controller"], gains, None, "<certificate>")
