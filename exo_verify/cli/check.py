@@ -9,6 +9,9 @@ found to have the recorded sha256; every premise is printed, and every claim (le
 T) is re-derived from the premises and compared with the recorded one (docs/robot_level.md, section 7).
 A per-joint certificate's robot record (:mod:`exo_verify.robot_identity`) must name ``--robot`` (the
 shipped robot without it) unless ``--accept-other-robot``; one without the record is read with a note.
+While a per-joint certificate is replayed, progress goes to stderr (``--no-progress``: none) as timed
+lines: the recorded leaf boxes replayed of the total its trees name, per joint and over the file
+(:func:`exo_verify.lyapunov.checker.replays`); unusable input is refused before the first of them.
 
 Exit status: 0 every joint proven (and, for a robot certificate, every claim accepted); 1 some joint
 not proven (the joint, the problem and the recorded box where it fails are named) or a robot claim
@@ -29,6 +32,7 @@ def add_arguments(parser) -> None:
     options.add_proof_budget(parser)
     options.add_robot(parser)
     options.add_accept_other_robot(parser)
+    options.add_progress(parser)
 
 
 def _exact(x) -> str:
@@ -39,8 +43,9 @@ def _exact(x) -> str:
 def run(args) -> int:
     from ..lyapunov import check
     from ..lyapunov.certificate import read_certificate_parts
-    from ..lyapunov.checker import check_brackets, family_label, validate_entries
+    from ..lyapunov.checker import check_brackets, family_label, replays, validate_brackets, validate_entries
     from ..lyapunov.robot.certificate import load_format2
+    from ..progress import CountedStages, stage_printer
     from ..validation import refuse_special_file
 
     refuse_special_file(args.certificate, "certificate file")   # a FIFO would block the read below
@@ -54,9 +59,20 @@ def run(args) -> int:
     entries, brackets, recorded = read_certificate_parts(args.certificate)
     options.check_robot_record(args, recorded, f"certificate {args.certificate}")
     validate_entries(entries)
-    results = check(entries)
     try:
-        checked = check_brackets(brackets, [item.entry for item in results if item.ok])
+        validate_brackets(brackets)   # unusable input is refused before any progress line: exit 2 is one line
+    except InputError as exc:
+        raise InputError(f"certificate {args.certificate}: {exc}") from None
+    progress = None
+    if not args.no_progress:
+        say = stage_printer("exo-verify check", timed=True)
+        work = replays(entries, brackets)
+        say(f"{len(entries)} joint(s)" + (f", {len(brackets)} bracket(s)" if brackets else "") +
+            f": {sum(work.values())} recorded boxes to replay")
+        progress = CountedStages(say, work, "boxes replayed")
+    results = check(entries, progress)
+    try:
+        checked = check_brackets(brackets, [item.entry for item in results if item.ok], progress)
     except InputError as exc:
         raise InputError(f"certificate {args.certificate}: {exc}") from None
     status = 0
@@ -110,6 +126,7 @@ def _print_brackets(checked) -> int:
 def _check_robot(args, obj, budget) -> int:
     from ..lyapunov.robot.certificate import check_robot, read_robot_certificate
     from ..lyapunov.robot.premises import check_robot_files, premise_lines, proof_premise_lines
+    from ..progress import stage_printer
 
     joints, robot = read_robot_certificate(obj, args.certificate)
     prem = robot["premises"]
@@ -119,7 +136,7 @@ def _check_robot(args, obj, budget) -> int:
         raise InputError(f"certificate {args.certificate}: {exc}") from None
     for line in premise_lines(prem, joints[0]["controller"], int(robot["degree"])) + proof_premise_lines(joints, robot):
         print(line)
-    res = check_robot(joints, robot, budget)
+    res = check_robot(joints, robot, budget, stage_printer("exo-verify check", args.no_progress, timed=True))
     if not res["joints"]:
         print("NOT PROVEN before any joint proof:")
     for j in res["joints"]:
