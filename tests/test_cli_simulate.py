@@ -8,7 +8,7 @@ import yaml
 from conftest import EXAMPLES
 
 from exo_verify.cli.main import main
-from exo_verify.symbolic_model.robot import load_robot
+from exo_verify.symbolic_model import load_robot
 
 G3 = str(EXAMPLES / "gains" / "table1_3sta.yaml")
 GD = str(EXAMPLES / "gains" / "table1_dic.yaml")

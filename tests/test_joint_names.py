@@ -11,7 +11,7 @@ import yaml
 from exo_verify import lyapunov
 from exo_verify.cli.main import main
 from exo_verify.simulate.scenarios import get_scenario
-from exo_verify.symbolic_model.robot import load_robot
+from exo_verify.symbolic_model import load_robot
 
 pytest.importorskip("yourdfpy")
 

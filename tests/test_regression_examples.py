@@ -75,7 +75,7 @@ def _certificate(path):
 def _unnamed(report):
     """The report prepared like its fixture: the joint names, which the fixtures predate, split off
     and required to be the shipped robot's."""
-    from exo_verify.symbolic_model.robot import load_robot
+    from exo_verify.symbolic_model import load_robot
 
     names = load_robot(None).joint_names
     for entry in report["joints"]:
@@ -113,7 +113,7 @@ def test_bracket_unchanged(tmp_path, capsys):
 @pytest.mark.slow
 @pytest.mark.parametrize("controller", ["dic", "3sta"])
 def test_verify_text_unchanged(controller, capsys):
-    from exo_verify.symbolic_model.robot import load_robot
+    from exo_verify.symbolic_model import load_robot
 
     status, out = _run(["--controller", controller, "--gains", GAINS[controller]], capsys)
     lines = out.splitlines(keepends=True)

@@ -213,7 +213,7 @@ def named_robot(args, n: int, model=None):
     -------
     RobotDescription or None
     """
-    from ..symbolic_model.robot import load_robot
+    from ..symbolic_model.robot_file import load_robot
 
     robot = model.robot if model is not None else load_robot(getattr(args, "robot", None))
     return robot if robot.n == n else None

@@ -37,7 +37,9 @@ from ..defaults import (
     BRACKET_REL_TOL,
     BRACKET_WITNESS_RANGE,
 )
+from .candidates import families_for
 from .certify import prove_certificate, search_certificate, search_coefficients
+from .delta_bisection import largest_delta
 from .proof import ProofBudget
 
 
@@ -131,8 +133,6 @@ def _ladder(controller, families, gains, top, say):
 
 def _search_end(controller, families, gains, ceiling, known_ok, known_family, rel_tol, max_searches, say):
     """(family, Delta where the search succeeds, text on why no larger Delta, searches)."""
-    from .pipeline import largest_delta
-
     top = ceiling / (1 + rel_tol)
     if known_ok is not None and known_ok >= top:
         return known_family, known_ok, f"the refuted end {ceiling:.6g} is within {rel_tol:.0%}", 0
@@ -250,7 +250,6 @@ def bracket_gains(gainset, joints=None, family: str = "auto", executor=None, wor
     """
     from ..parallel import run_jobs
     from .deltas import check_range
-    from .pipeline import families_for
 
     fams = families_for(family)
     joints = list(range(1, gainset.n_joints + 1)) if joints is None else list(joints)

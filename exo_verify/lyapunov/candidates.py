@@ -32,10 +32,21 @@ from typing import List
 
 import casadi as ca
 
+from ..defaults import FAMILY_ORDER
 from .closed_loop import field_expr
 from .terms import WEIGHTS, Term
 
 FAMILIES = ("paper", "gf4", "gf5", "gf6", "gf7", "gf8")
+
+
+def families_for(option: str) -> List[str]:
+    """The families ``--family`` names: one, or all of :data:`~exo_verify.defaults.FAMILY_ORDER` for auto."""
+    if option == "auto":
+        return list(FAMILY_ORDER)
+    if option not in FAMILIES:
+        raise ValueError(f"unknown family {option!r}")
+    return [option]
+
 
 _A, _S = "abs", "sgn"
 

@@ -54,6 +54,9 @@ _PROOF_NUMBERS = ("margin", "v_min", "vdot_max", "seconds")
 _TREE = re.compile(r"^[012L]+$")
 #: largest joint number a certificate may carry (a robot has far fewer joints)
 MAX_JOINT = 1000
+_BRACKET_FIELDS = {"joint", "controller", "gains", "proven", "refuted", "ratio", "refuted_by",
+                   "proven_certificate", "witness"}
+REFUTED_BY = ("necessary condition", "witness")
 
 
 def _finite_or_none(x):
@@ -273,6 +276,53 @@ def read_joint(obj, i: int, where: str = "") -> dict:
             "proof": _read_proof(obj.get("proof"), f"{where}.proof"), "evidence": evidence}
 
 
+def _positive_or_null(v, where):
+    return None if v is None else number(v, where)
+
+
+def read_bracket(obj, i: int) -> dict:
+    """One object of the ``brackets`` list (:mod:`.bracket_certificate`), validated structurally (its
+    evidence is replayed by ``check``)."""
+    where = f"brackets[{i}]"
+    if not isinstance(obj, dict):
+        raise InputError(f"{where}: expected an object")
+    if set(obj) != _BRACKET_FIELDS:
+        missing, extra = _BRACKET_FIELDS - set(obj), set(obj) - _BRACKET_FIELDS
+        what = f"missing field(s) {', '.join(sorted(missing))}" if missing else \
+            f"unknown field(s) {', '.join(sorted(extra))}"
+        raise InputError(f"{where}: {what}")
+    joint, controller = obj["joint"], obj["controller"]
+    if isinstance(joint, bool) or not isinstance(joint, int) or not 1 <= joint <= MAX_JOINT:
+        raise InputError(f"{where}.joint: expected a joint number from 1 to {MAX_JOINT}")
+    if not isinstance(controller, str) or controller not in COORDINATES:
+        raise InputError(f"{where}.controller: expected one of {', '.join(COORDINATES)}")
+    gains = obj["gains"]
+    if not isinstance(gains, dict) or set(gains) != {"k1", "k2", "k3"}:
+        raise InputError(f"{where}.gains: expected exactly the keys k1, k2, k3")
+    gains = {k: _positive_or_null(gains[k], f"{where}.gains.{k}") for k in ("k1", "k2", "k3")}
+    if any(v is None for v in gains.values()):
+        raise InputError(f"{where}.gains: a gain is null")
+    out = {"joint": joint, "controller": controller, "gains": gains,
+           **{k: _positive_or_null(obj[k], f"{where}.{k}") for k in ("proven", "refuted", "ratio")}}
+    by = obj["refuted_by"]
+    if by is not None and by not in REFUTED_BY:
+        raise InputError(f"{where}.refuted_by: expected one of {', '.join(REFUTED_BY)} or null")
+    if (by is None) != (out["refuted"] is None):
+        raise InputError(f"{where}: refuted and refuted_by must be both null or both given")
+    out["refuted_by"] = by
+    pc = obj["proven_certificate"]
+    if (pc is None) != (out["proven"] is None):
+        raise InputError(f"{where}: proven and proven_certificate must be both null or both given")
+    out["proven_certificate"] = None if pc is None else read_joint(pc, i, f"{where}.proven_certificate")
+    w = obj["witness"]
+    if (w is not None) != (by == "witness"):
+        raise InputError(f"{where}: a witness is given exactly when refuted_by is \"witness\"")
+    if w is not None and not isinstance(w, dict):
+        raise InputError(f"{where}.witness: expected an object")
+    out["witness"] = w
+    return out
+
+
 def read_certificate(path) -> list:
     """Entries of the certificate file ``path`` (InputError naming the field when malformed)."""
     return read_certificate_full(path)[0]
@@ -280,7 +330,7 @@ def read_certificate(path) -> list:
 
 def read_certificate_full(path):
     """(entries, brackets) of the certificate file ``path``; brackets read by
-    :func:`.bracket_certificate.read_bracket` (an empty list when the file has none)."""
+    :func:`read_bracket` (an empty list when the file has none)."""
     return read_certificate_parts(path)[:2]
 
 
@@ -322,8 +372,6 @@ def read_certificate_parts(path):
         raise InputError(f"certificate {path}: brackets: expected a list")
     if not isinstance(joints, list) or not (joints or brackets):
         raise InputError(f"certificate {path}: joints: expected a non-empty list")
-    from .bracket_certificate import read_bracket
-
     try:
         entries = [read_joint(j, i) for i, j in enumerate(joints)]
         brackets = [read_bracket(b, i) for i, b in enumerate(brackets)]

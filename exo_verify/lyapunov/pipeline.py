@@ -15,14 +15,13 @@ coefficients are for the gains and Delta as given, in the coordinates of
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
-from typing import Callable, List, Optional
+from typing import Callable, Optional
 
-import numpy as np
-
-from ..defaults import FAMILY_ORDER, LARGEST_DELTA_MAX_SEARCHES, LARGEST_DELTA_REL_TOL, PROOF_SPLIT
-from .candidates import FAMILIES
-from .certify import prove_certificate, search_certificate, search_coefficients
+from ..defaults import PROOF_SPLIT
+from .bracket import ProvenEnd, bracket_joint
+from .candidates import families_for
+from .certify import prove_certificate, search_certificate
+from .delta_bisection import LargestDelta, largest_delta
 from .deltas import check_range
 from .proof import ProofBudget
 from .report import GainsReport, JointReport
@@ -32,59 +31,6 @@ def necessary_condition(gains: dict, delta: float):
     """(ok, text): k3 > Delta is necessary for both controllers."""
     ok = gains["k3"] > delta
     return ok, f"k3 > Delta: {gains['k3']:g} {'>' if ok else '<='} {delta:g} (necessary, not sufficient)"
-
-
-def families_for(option: str) -> List[str]:
-    """The families ``--family`` names: one, or all of :data:`~exo_verify.defaults.FAMILY_ORDER` for auto."""
-    if option == "auto":
-        return list(FAMILY_ORDER)
-    if option not in FAMILIES:
-        raise ValueError(f"unknown family {option!r}")
-    return [option]
-
-
-@dataclass(frozen=True)
-class LargestDelta:
-    """Largest Delta at which the search succeeds (None: none found) and how it was found."""
-
-    value: Optional[float]
-    basis: str
-    fails_at: Optional[float] = None     # smallest Delta at which the search was seen to fail (or k3)
-    searches: int = 0
-
-
-def largest_delta(controller: str, family: str, gains: dict, known_ok: Optional[float] = None,
-                  known_bad: Optional[float] = None, rel_tol: float = LARGEST_DELTA_REL_TOL,
-                  max_evals: int = LARGEST_DELTA_MAX_SEARCHES) -> LargestDelta:
-    """Largest Delta for which the LP + exchange search succeeds (bisection in log Delta).
-
-    Feasibility is monotone in Delta (the worst-case V-dot grows with Delta).  The upper
-    end starts at the necessary bound k3.  Numerical level, not proven.
-    """
-    hi = min(known_bad or gains["k3"], gains["k3"])
-    lo, working, evals = known_ok, None, 0
-    if lo is None:
-        cand = hi / 4
-        while evals < 4 and cand > hi * 1e-4:
-            _, r = search_coefficients(controller, family, gains, cand, working)
-            evals += 1
-            if r.feasible:
-                lo, working = cand, r.working
-                break
-            hi, cand = cand, cand / 8
-        if lo is None:
-            return LargestDelta(None, f"no Delta >= {cand:.3g} found certifiable with family {family} "
-                                      f"({evals} searches)", hi, evals)
-    while hi / lo > 1 + rel_tol and evals < max_evals:
-        mid = float(np.sqrt(lo * hi))
-        _, r = search_coefficients(controller, family, gains, mid, working)
-        evals += 1
-        if r.feasible:
-            lo, working = mid, r.working
-        else:
-            hi = mid
-    return LargestDelta(lo, f"bisection in Delta: LP+exchange succeeds at {lo:.4g}, fails (or necessary bound) at "
-                            f"{hi:.4g} (family {family}, {evals} searches; numerical level, not proven)", hi, evals)
 
 
 def _take(rep: JointReport, cs) -> bool:
@@ -209,8 +155,6 @@ def _bracket(rep, fams, say) -> None:
     """The Delta bracket (:mod:`.bracket`): the families from the one that certified at the Delta
     asked up to the richest (all of them when none certified), the proof at the Delta asked standing
     for the proven end when the bracket's proves less."""
-    from .bracket import ProvenEnd, bracket_joint
-
     ladder = fams[fams.index(rep.family):] if rep.family in fams else [fams[-1]]
     known = rep.delta if rep.certified else None
     prefix = f"joint {rep.joint}: "

@@ -11,6 +11,7 @@ functions of it.
 """
 
 from .model import Model, build_model
-from .robot import RobotDescription, load_robot
+from .robot import RobotDescription
+from .robot_file import load_robot
 
 __all__ = ["Model", "RobotDescription", "build_model", "load_robot"]

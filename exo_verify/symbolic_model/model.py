@@ -30,7 +30,8 @@ from . import parameters
 from .lagrange import energies, lagrange_functions
 from .linalg import spd_solve
 from .recursive import rnea
-from .robot import RobotDescription, load_robot
+from .robot import RobotDescription
+from .robot_file import load_robot
 
 _OPTS = {"cse": True}
 

@@ -33,8 +33,8 @@ Modified DH (``convention: mdh``, Craig): frame i = frame i-1 * Rx(alpha) * Tx(a
 * Tz(d), i.e. the ``dh`` row of link i holds Craig's (a_{i-1}, alpha_{i-1}, d_i, theta_i offset);
 joint i turns about the z axis of frame i; link i carries frame i (COM and inertia in it).
 
-A URDF file (``*.urdf``) is read by :mod:`.urdf`.  Every convention is one factorization of the
-general joint model of :mod:`.joints`.
+A URDF file (``*.urdf``) is read by :mod:`.urdf`; :func:`.robot_file.load_robot` reads either.
+Every convention is one factorization of the general joint model of :mod:`.joints`.
 
 The ``uncertainty`` block defines the set of "true" plants of eq. (2): the mass is
 ``m (1 + mass*u_m)``, the COM ``com (1 + com*u_c)``, the inertia tensor
@@ -60,7 +60,6 @@ from ..validation import (
     check_limits,
     check_mass,
     number,
-    read_yaml,
     unknown_keys,
 )
 
@@ -106,7 +105,7 @@ class Link:
 
 @dataclass(frozen=True)
 class RobotDescription:
-    """A validated serial robot. Use :func:`load_robot` to build one from a file."""
+    """A validated serial robot. Use :func:`.robot_file.load_robot` to build one from a file."""
 
     name: str
     gravity: tuple
@@ -371,30 +370,3 @@ def robot_from_dict(data, source: str = "<memory>") -> RobotDescription:
 def default_robot_path() -> Path:
     """Path of the shipped default robot file (the 5-DOF exoskeleton)."""
     return Path(str(resources.files("exo_verify") / "data" / "exo5.yaml"))
-
-
-def load_robot(path=None, freeze=None, origin: str = "freeze") -> RobotDescription:
-    """Load and validate a robot file; ``None`` loads the shipped 5-DOF exoskeleton (a
-    :class:`RobotDescription` is returned as it is).
-
-    ``freeze``: {joint name: value} of a URDF robot's joints to freeze, on top of its side file's
-    (:mod:`.urdf_side`); ``origin`` names it in messages (``--freeze-joints`` on the command line).
-
-    Raises
-    ------
-    InputError
-        One line naming the file, the field and what is wrong.
-    """
-    if isinstance(path, RobotDescription):
-        if not freeze:
-            return path
-        path = path.source
-    p = default_robot_path() if path is None else path   # not Path(""): that is the current directory
-    if str(p).lower().endswith(".urdf"):
-        from .urdf import load_urdf
-
-        return load_urdf(str(p), freeze, origin)
-    if freeze:
-        raise InputError(f"{origin}: freezing joints needs a URDF robot; {p} is a YAML robot file "
-                         f"(leave the joint out of its links instead)")
-    return robot_from_dict(read_yaml(p, "robot file"), str(p))
