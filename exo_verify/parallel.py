@@ -17,6 +17,7 @@ the others and its exception is raised.
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from typing import Callable, Iterable, List, Optional
@@ -38,22 +39,55 @@ def _ignore_interrupt() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def local_pool(workers: int) -> ProcessPoolExecutor:
+class _RecordingContext:
+    """The default :mod:`multiprocessing` context, recording every worker process the pool starts
+    through it (the pool's ``mp_context``), so that :meth:`LocalPool.stop` can terminate them."""
+
+    def __init__(self, workers: list):
+        self._base = multiprocessing.get_context()
+        self._workers = workers
+
+    def Process(self, *args, **kwargs):   # the name of the context's own factory
+        proc = self._base.Process(*args, **kwargs)
+        self._workers.append(proc)
+        return proc
+
+    def __getattr__(self, name):
+        return getattr(self._base, name)
+
+
+class LocalPool(ProcessPoolExecutor):
+    """A process pool whose workers leave Ctrl-C to this process and whose running jobs
+    :meth:`stop` can abandon (the standard pool has no public way to stop a running job).
+
+    ``workers``: the worker processes started so far.
+    """
+
+    def __init__(self, workers: int):
+        self.workers: list = []
+        super().__init__(workers, mp_context=_RecordingContext(self.workers), initializer=_ignore_interrupt)
+
+    def stop(self, terminate: bool) -> None:
+        """Shut down; with ``terminate`` the worker processes are killed first instead of waited for."""
+        procs = list(self.workers)
+        self.shutdown(wait=False, cancel_futures=True)
+        if terminate:
+            for proc in procs:
+                proc.terminate()
+            for proc in procs:
+                proc.join(2)
+        self.shutdown(wait=True)
+
+
+def local_pool(workers: int) -> LocalPool:
     """A process pool whose workers leave Ctrl-C to this process (see :func:`stop_pool`)."""
-    return ProcessPoolExecutor(workers, initializer=_ignore_interrupt)
+    return LocalPool(workers)
 
 
-def stop_pool(pool: ProcessPoolExecutor, terminate: bool) -> None:
+def stop_pool(pool: LocalPool, terminate: bool) -> None:
     """Shut ``pool`` down; with ``terminate`` its worker processes are killed first instead of waited
-    for (jobs abandoned, or an interrupt: the standard pool has no public way to stop a running job)."""
-    procs = list((getattr(pool, "_processes", None) or {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    if terminate:
-        for proc in procs:
-            proc.terminate()
-        for proc in procs:
-            proc.join(2)
-    pool.shutdown(wait=True)
+    for (jobs abandoned, or an interrupt)."""
+    pool.stop(terminate)
 
 
 def run_jobs(fn: Callable, jobs: Iterable, executor: Optional[Executor] = None,

@@ -4,8 +4,6 @@ The parsers are the real ones (``exo_verify.cli.main.build_parser``), walked wit
 option whose default is typed again somewhere instead of read from ``defaults.py`` fails here.
 """
 
-import argparse
-
 import pytest
 
 from exo_verify import defaults
@@ -28,7 +26,7 @@ RESOLVED_LATER = {("simulate", "duration"), ("simulate", "band"), ("codegen", "s
 def _options():
     for name in SUBCOMMANDS:
         for action in build_parser(name)._actions:
-            if isinstance(action, argparse._HelpAction) or action.dest not in COUNTERPARTS:
+            if action.dest not in COUNTERPARTS:
                 continue
             yield pytest.param(name, action, id=f"{name}:{action.option_strings[0]}")
 

@@ -88,7 +88,7 @@ def test_stop_pool_terminates_running_workers():
     for _ in range(2):
         pool.submit(time.sleep, 30)
     time.sleep(0.5)
-    workers = list(pool._processes.values())
+    workers = list(pool.workers)
     start = time.monotonic()
     stop_pool(pool, terminate=True)
     assert time.monotonic() - start < 5
