@@ -22,6 +22,7 @@ extensions = [
     "sphinxarg.ext",
     "sphinx_gallery.gen_gallery",
     "results_tables",
+    "import_diagram",
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}

@@ -1,5 +1,9 @@
-"""The shape of the package: imports only go down the layers, no private names cross a package,
-no module grows past about 400 lines (docs/architecture.md)."""
+"""The shape of the package: imports only go down the layers, no import cycle between modules, no private
+names cross a package, no private attributes of other libraries, no module grows past about 400 lines
+(docs/architecture.md).
+
+The import graph is the one the manual draws (``docs/_ext/import_graph.py``): every import statement,
+those inside functions too."""
 
 import ast
 import importlib.util
@@ -9,47 +13,36 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "exo_verify"
-#: layer of each top-level part; the shared modules directly under exo_verify/ are layer 0
-LAYERS = {"symbolic_model": 1, "simulate": 2, "lyapunov": 3, "synthesis": 4, "cli": 5}
+_SPEC = importlib.util.spec_from_file_location("import_graph", ROOT / "docs" / "_ext" / "import_graph.py")
+graph = importlib.util.module_from_spec(_SPEC)
+_SPEC.loader.exec_module(graph)
+#: every .py file the scans of private names read: the package, the tests, the benchmarks, the manual's
+#: extensions and the examples
+SCANNED = ("exo_verify", "tests", "benchmarks", "docs/_ext", "examples")
+#: private attributes of other libraries that stay, (file, attribute): why
+ALLOWED_PRIVATE = {
+    ("exo_verify/cli/interrupt.py", "_exit"): "os._exit is a documented function of the standard library",
+    ("tests/test_defaults.py", "_actions"): "argparse has no public list of a parser's options",
+    ("docs/_ext/cli_parsers.py", "_actions"): "argparse has no public list of a parser's options "
+                                              "(sphinx-argparse walks the same list)",
+}
 
 
 def _modules():
-    return sorted(p for p in PACKAGE.rglob("*.py"))
+    return graph.module_files(PACKAGE)
 
 
 def _dotted(path: Path) -> str:
-    rel = path.relative_to(ROOT).with_suffix("")
-    parts = list(rel.parts)
-    if parts[-1] == "__init__":
-        parts = parts[:-1]
-    return ".".join(parts)
+    return graph.dotted(path, ROOT)
 
 
 def _layer(dotted: str) -> int:
-    parts = dotted.split(".")
-    return LAYERS.get(parts[1], 0) if len(parts) > 1 else 0
+    return graph.layer(dotted)
 
 
 def _imports(path: Path):
     """Absolute names of every exo_verify module imported by ``path`` (relative imports resolved)."""
-    tree = ast.parse(path.read_text())
-    here = _dotted(path)
-    package = here if path.name == "__init__.py" else here.rsplit(".", 1)[0]
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            for a in node.names:
-                if a.name.startswith("exo_verify"):
-                    yield node, a.name, None
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")
-                base = base[:len(base) - node.level + 1]
-                mod = ".".join(base + ([node.module] if node.module else []))
-            else:
-                mod = node.module or ""
-            if mod.startswith("exo_verify"):
-                for a in node.names:
-                    yield node, mod, a.name
+    return graph.imported_names(path, ROOT)
 
 
 @pytest.mark.parametrize("path", _modules(), ids=lambda p: str(p.relative_to(ROOT)))
@@ -69,7 +62,7 @@ def _is_module(name: str) -> bool:
 def _private_uses(path: Path):
     here = _dotted(path) if path.is_relative_to(PACKAGE) else ""
     own_package = ".".join(here.split(".")[:2])
-    tree = ast.parse(path.read_text())
+    tree = graph.tree(path)
     aliases = {}
     for node, mod, name in _imports(path):
         foreign = not own_package or not mod.startswith(own_package)
@@ -105,3 +98,87 @@ def test_the_independent_checker_imports_nothing_of_the_prover():
         for node, mod, _ in _imports(path):
             assert mod.startswith("exo_verify.lyapunov.independent"), \
                 f"{path.relative_to(ROOT)}:{node.lineno} imports {mod}"
+
+
+def test_no_import_cycle_between_modules():
+    """No module imports itself back through others (imports inside functions count too)."""
+    cycles = graph.cycles(graph.graph(PACKAGE, ROOT))
+    assert not cycles, "import cycles:\n" + "\n".join(" <-> ".join(c) for c in cycles)
+
+
+def test_a_cycle_held_apart_by_an_import_inside_a_function_is_found(tmp_path):
+    pkg = tmp_path / "exo_verify"
+    (pkg / "sub").mkdir(parents=True)
+    for init in (pkg / "__init__.py", pkg / "sub" / "__init__.py"):
+        init.write_text("")
+    (pkg / "sub" / "a.py").write_text("from .b import B\n")
+    (pkg / "sub" / "b.py").write_text("B = 1\n\n\ndef late():\n    from exo_verify.sub import a\n    return a\n")
+    (pkg / "c.py").write_text("from .sub.a import B\n")
+    assert graph.cycles(graph.graph(pkg, tmp_path)) == [["exo_verify.sub.a", "exo_verify.sub.b"]]
+
+
+def _scanned_files():
+    return sorted(f for folder in SCANNED for f in (ROOT / folder).rglob("*.py"))
+
+
+def _is_private(name: str) -> bool:
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+_ACCESSORS = ("getattr", "hasattr", "setattr", "delattr")
+
+
+def _private_names(tree: ast.Module):
+    """(defined, used) private names of ``tree``: defined, its functions, classes, assigned names,
+    attributes assigned on ``self`` / ``cls``, parameters, keywords and import aliases; used, (line, name)
+    of each ``x._name`` and each ``getattr`` / ``hasattr`` / ``setattr`` / ``delattr`` (also
+    ``monkeypatch.setattr``) given ``"_name"``."""
+    defined, used = set(), []
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            defined.add(node.name)
+        elif isinstance(node, ast.Attribute):
+            on_own = isinstance(node.value, ast.Name) and node.value.id in ("self", "cls")
+            if isinstance(node.ctx, ast.Store) and on_own:
+                defined.add(node.attr)
+            used.append((node.lineno, node.attr))
+        elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
+            defined.add(node.id)
+        elif isinstance(node, ast.arg):
+            defined.add(node.arg)
+        elif isinstance(node, ast.keyword) and node.arg:
+            defined.add(node.arg)
+        elif isinstance(node, ast.alias):
+            defined.add(node.asname or node.name.split(".")[0])
+        elif isinstance(node, ast.Call) and len(node.args) >= 2 and isinstance(node.args[1], ast.Constant) \
+                and isinstance(node.args[1].value, str):
+            func = node.func.id if isinstance(node.func, ast.Name) else getattr(node.func, "attr", "")
+            if func in _ACCESSORS:
+                used.append((node.lineno, node.args[1].value))
+    return {n for n in defined if _is_private(n)}, [(line, n) for line, n in used if _is_private(n)]
+
+
+def test_no_private_attributes_of_other_libraries():
+    """A private attribute that no scanned code defines belongs to another library: it may change in any
+    release, so it is not used (except the few of :data:`ALLOWED_PRIVATE`, each with its reason)."""
+    scans = {f: _private_names(graph.tree(f)) for f in _scanned_files()}
+    own = set().union(*(defined for defined, _ in scans.values()))
+    found = [f"{f.relative_to(ROOT)}:{line} uses {name}" for f, (_, used) in scans.items() for line, name in used
+             if name not in own and (str(f.relative_to(ROOT)), name) not in ALLOWED_PRIVATE]
+    assert not found, "\n".join(found)
+
+
+def test_the_private_attribute_scan_finds_a_pool_s_processes():
+    defined, used = _private_names(ast.parse(
+        "def stop(pool):\n    procs = getattr(pool, '_processes', None)\n    pool._shutdown_thread = 1\n"
+        "    self._own = 2\n    return pool._processes, self._own\n"))
+    assert defined == {"_own"}
+    assert sorted(used) == [(2, "_processes"), (3, "_shutdown_thread"), (4, "_own"), (5, "_own"), (5, "_processes")]
+
+
+def test_the_architecture_page_draws_the_imports_and_names_every_module():
+    """docs/architecture.md holds the generated diagram, which lists every module of the package."""
+    page = (ROOT / "docs" / "architecture.md").read_text()
+    assert "```{import-graph}" in page
+    listed = {row[0] for row in graph.module_rows(PACKAGE, ROOT)}
+    assert listed == {graph.short(_dotted(p)) for p in _modules()}

@@ -50,7 +50,7 @@ def _flat(d: dict, prefix: str = "") -> dict:
     return out
 
 
-def _table(header: list[str], rows: list[list[str]], title: str) -> nodes.table:
+def make_table(header: list[str], rows: list[list[str]], title: str) -> nodes.table:
     table = nodes.table()
     table += nodes.title(text=title)
     group = nodes.tgroup(cols=len(header))
@@ -85,7 +85,7 @@ def tables_of(data: dict, name: str) -> list[nodes.table]:
                 recs = [r for r in (_flat(x) for x in v) if sum(x not in (None, "") for x in r.values()) > 1]
                 cols = [c for c in dict.fromkeys(c for r in recs for c in r)
                         if not any(isinstance(r.get(c), str) and len(r[c]) > LONG_TEXT for r in recs)]
-                out.append(_table(cols, [[_fmt(r.get(c, "")) for c in cols] for r in recs], f"{name}: {where}"))
+                out.append(make_table(cols, [[_fmt(r.get(c, "")) for c in cols] for r in recs], f"{name}: {where}"))
             elif isinstance(v, dict):
                 walk(v, where + ".")
             else:
@@ -93,7 +93,7 @@ def tables_of(data: dict, name: str) -> list[nodes.table]:
 
     walk(data, "")
     if scalars:
-        out.append(_table(["figure", "value"], [[k, _fmt(v)] for k, v in scalars.items()], f"{name}: figures"))
+        out.append(make_table(["figure", "value"], [[k, _fmt(v)] for k, v in scalars.items()], f"{name}: figures"))
     return out
 
 
