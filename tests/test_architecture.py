@@ -14,8 +14,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "exo_verify"
 _SPEC = importlib.util.spec_from_file_location("import_graph", ROOT / "docs" / "_ext" / "import_graph.py")
-graph = importlib.util.module_from_spec(_SPEC)
-_SPEC.loader.exec_module(graph)
+import_graph = importlib.util.module_from_spec(_SPEC)
+_SPEC.loader.exec_module(import_graph)
 #: every .py file the scans of private names read: the package, the tests, the benchmarks, the manual's
 #: extensions and the examples
 SCANNED = ("exo_verify", "tests", "benchmarks", "docs/_ext", "examples")
@@ -29,20 +29,20 @@ ALLOWED_PRIVATE = {
 
 
 def _modules():
-    return graph.module_files(PACKAGE)
+    return import_graph.module_files(PACKAGE)
 
 
 def _dotted(path: Path) -> str:
-    return graph.dotted(path, ROOT)
+    return import_graph.dotted(path, ROOT)
 
 
 def _layer(dotted: str) -> int:
-    return graph.layer(dotted)
+    return import_graph.layer(dotted)
 
 
 def _imports(path: Path):
     """Absolute names of every exo_verify module imported by ``path`` (relative imports resolved)."""
-    return graph.imported_names(path, ROOT)
+    return import_graph.imported_names(path, ROOT)
 
 
 @pytest.mark.parametrize("path", _modules(), ids=lambda p: str(p.relative_to(ROOT)))
@@ -62,7 +62,7 @@ def _is_module(name: str) -> bool:
 def _private_uses(path: Path):
     here = _dotted(path) if path.is_relative_to(PACKAGE) else ""
     own_package = ".".join(here.split(".")[:2])
-    tree = graph.tree(path)
+    tree = import_graph.tree(path)
     aliases = {}
     for node, mod, name in _imports(path):
         foreign = not own_package or not mod.startswith(own_package)
@@ -102,7 +102,7 @@ def test_the_independent_checker_imports_nothing_of_the_prover():
 
 def test_no_import_cycle_between_modules():
     """No module imports itself back through others (imports inside functions count too)."""
-    cycles = graph.cycles(graph.graph(PACKAGE, ROOT))
+    cycles = import_graph.cycles(import_graph.graph(PACKAGE, ROOT))
     assert not cycles, "import cycles:\n" + "\n".join(" <-> ".join(c) for c in cycles)
 
 
@@ -114,7 +114,7 @@ def test_a_cycle_held_apart_by_an_import_inside_a_function_is_found(tmp_path):
     (pkg / "sub" / "a.py").write_text("from .b import B\n")
     (pkg / "sub" / "b.py").write_text("B = 1\n\n\ndef late():\n    from exo_verify.sub import a\n    return a\n")
     (pkg / "c.py").write_text("from .sub.a import B\n")
-    assert graph.cycles(graph.graph(pkg, tmp_path)) == [["exo_verify.sub.a", "exo_verify.sub.b"]]
+    assert import_graph.cycles(import_graph.graph(pkg, tmp_path)) == [["exo_verify.sub.a", "exo_verify.sub.b"]]
 
 
 def _scanned_files():
@@ -161,11 +161,14 @@ def _private_names(tree: ast.Module):
 def test_no_private_attributes_of_other_libraries():
     """A private attribute that no scanned code defines belongs to another library: it may change in any
     release, so it is not used (except the few of :data:`ALLOWED_PRIVATE`, each with its reason)."""
-    scans = {f: _private_names(graph.tree(f)) for f in _scanned_files()}
+    scans = {f: _private_names(import_graph.tree(f)) for f in _scanned_files()}
     own = set().union(*(defined for defined, _ in scans.values()))
-    found = [f"{f.relative_to(ROOT)}:{line} uses {name}" for f, (_, used) in scans.items() for line, name in used
-             if name not in own and (str(f.relative_to(ROOT)), name) not in ALLOWED_PRIVATE]
+    foreign = [(str(f.relative_to(ROOT)), line, name) for f, (_, used) in scans.items() for line, name in used
+               if name not in own]
+    found = [f"{f}:{line} uses {name}" for f, line, name in foreign if (f, name) not in ALLOWED_PRIVATE]
     assert not found, "\n".join(found)
+    stale = set(ALLOWED_PRIVATE) - {(f, name) for f, _, name in foreign}
+    assert not stale, f"ALLOWED_PRIVATE entries no longer needed: {sorted(stale)}"
 
 
 def test_the_private_attribute_scan_finds_a_pool_s_processes():
@@ -180,5 +183,5 @@ def test_the_architecture_page_draws_the_imports_and_names_every_module():
     """docs/architecture.md holds the generated diagram, which lists every module of the package."""
     page = (ROOT / "docs" / "architecture.md").read_text()
     assert "```{import-graph}" in page
-    listed = {row[0] for row in graph.module_rows(PACKAGE, ROOT)}
-    assert listed == {graph.short(_dotted(p)) for p in _modules()}
+    listed = {row[0] for row in import_graph.module_rows(PACKAGE, ROOT)}
+    assert listed == {import_graph.short(_dotted(p)) for p in _modules()}
