@@ -37,7 +37,7 @@ def test_diverging_set_is_refuted_not_certified():
     for g, delta in (({"k1": 1.0, "k2": 1.0, "k3": 1.1}, 1.0),
                      ({"k1": 2 ** (2 / 3), "k2": 2 ** 0.5, "k3": 2.2}, 2.0)):
         rep = verify_joint("dic", g, delta, family="gf6", **QUICK)
-        assert rep.verdict == "refuted" and "diverges" in rep.refutation and not rep.certified
+        assert rep.verdict == "refuted" and "a divergent cycle" in rep.refutation and not rep.certified
 
 
 def _recheck_independently(rep, n=60000, seed=2024):
