@@ -13,12 +13,18 @@ A gains file is YAML::
       file: null               # null: the shipped robot
       sha256: 7cb3...          # of the robot file; uncertainty_sha256: of a URDF's uncertainty file
       uncertainty_sha256: null
+    bracket:                   # optional, written by `search`: per joint, the Delta bracket of the gains
+      proven: [1.485, 5.941]   # largest Delta with an interval proof (null: none)
+      refuted: [1.5, 6.0]      # smallest Delta refuted (null: none)
+      refuted_by: [necessary condition, witness]
 
 Gains of 3-STA and DIC: ``k1, k2, k3``; of NTSMC: ``rho, k1, k2, omega1, omega2``.
 A gain given as a single number applies to every joint; a one-value list only when every list has
 one value (next to longer lists it is refused as a likely typo).  ``delta`` is the bound on
 |d f_j/dt| of the lumped perturbation (rad/s^3).  ``robot`` is the record of
 :mod:`exo_verify.robot_identity`; the commands that use gains on a robot compare it with theirs.
+``bracket`` is a statement about the gains, checked for its form and otherwise not used (its
+evidence is the certificate beside the file, which ``exo-verify check`` replays).
 Every problem is reported as an :class:`~exo_verify.errors.InputError` naming the file and the field.
 """
 
@@ -36,7 +42,8 @@ from .files import atomic_write
 from .robot_identity import read_record
 from .validation import number, read_yaml, unknown_keys
 
-ALLOWED_TOP = ("controller", "delta", "gains", "robot")
+ALLOWED_TOP = ("controller", "delta", "gains", "robot", "bracket")
+REFUTED_BY = ("necessary condition", "witness")
 
 
 @dataclass
@@ -160,10 +167,31 @@ def gains_from_dict(data, source: str = "<memory>", controller: Optional[str] = 
     if "delta" in data and data["delta"] is not None:
         delta = parse_delta(data["delta"], f"{source}: delta", n)
     robot = None if data.get("robot") is None else read_record(data["robot"], f"{source}: robot")
+    if data.get("bracket") is not None:
+        _check_bracket(data["bracket"], f"{source}: bracket", n)
     gs = GainSet(name, gains, delta, source, robot)
     if name == "ntsmc":
         _check_ntsmc(gs)
     return gs
+
+
+def _check_bracket(block, where: str, n: int) -> None:
+    """The ``bracket`` block: lists of ``n`` values, ends positive or null, proven below refuted."""
+    keys = ("proven", "refuted", "refuted_by")
+    if not isinstance(block, dict) or set(block) != set(keys):
+        raise InputError(f"{where}: expected a mapping with exactly the keys {', '.join(keys)}")
+    for k in keys:
+        if not isinstance(block[k], list) or len(block[k]) != n:
+            raise InputError(f"{where}.{k}: expected a list of {n} value(s), one per joint")
+    ends = {k: [None if v is None else _number(v, f"{where}.{k}[{i}]") for i, v in enumerate(block[k])]
+            for k in ("proven", "refuted")}
+    for i, (p, r, by) in enumerate(zip(ends["proven"], ends["refuted"], block["refuted_by"])):
+        if by is not None and by not in REFUTED_BY:
+            raise InputError(f"{where}.refuted_by[{i}]: expected one of {', '.join(REFUTED_BY)} or null")
+        if (by is None) != (r is None):
+            raise InputError(f"{where}: joint {i + 1}: refuted and refuted_by must be both null or both given")
+        if p is not None and r is not None and not p < r:
+            raise InputError(f"{where}: joint {i + 1}: the proven end {p:g} is not below the refuted end {r:g}")
 
 
 def _check_ntsmc(gs: GainSet) -> None:
@@ -192,7 +220,13 @@ def load_gains(path, controller: Optional[str] = None) -> GainSet:
     return gains_from_dict(read_yaml(path, "gains file"), str(path), controller)
 
 
-def save_gains(gs: GainSet, path, header: Optional[str] = None) -> None:
-    """Write a gains file (atomically: a temporary file renamed into place); ``header`` becomes comments."""
+def save_gains(gs: GainSet, path, header: Optional[str] = None, bracket: Optional[dict] = None) -> None:
+    """Write a gains file (atomically: a temporary file renamed into place); ``header`` becomes comments;
+    ``bracket``: the file's ``bracket`` block (validated like a file read)."""
     lines = "".join(f"# {line}\n" for line in (header or "").splitlines())
-    atomic_write(path, lines + yaml.safe_dump(gs.to_yaml_dict(), sort_keys=False))
+    data = gs.to_yaml_dict()
+    if bracket is not None:
+        _check_bracket(bracket, f"{path}: bracket", gs.n_joints)
+        data["bracket"] = {k: [None if v is None else (v if isinstance(v, str) else float(v)) for v in vals]
+                           for k, vals in bracket.items()}
+    atomic_write(path, lines + yaml.safe_dump(data, sort_keys=False))

@@ -240,6 +240,10 @@ def add_synthesis_options(parser) -> None:
     parser.add_argument("--objective", default="torque", help="torque | rmse | margin (default torque)")
     add_require(parser)
     parser.add_argument("--duration", type=float, default=DURATION, help="tracking-scenario length, s (default 10)")
+    parser.add_argument("--no-bracket", action="store_true",
+                        help="skip the Delta bracket of the synthesised gains (per joint: the largest Delta "
+                             "proven and the smallest refuted, how much perturbation the gains tolerate); "
+                             "computed by default, several seconds per joint")
     add_robot(parser)
     add_progress(parser)
 

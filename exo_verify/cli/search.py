@@ -4,6 +4,10 @@
     exo-verify search --controller dic --delta 2.5 --joints 1,2 --objective margin --out g.yaml
     exo-verify search --controller dic --robot-level [--uncertainty-scale S] --out g.yaml
 
+After the choice, the Delta bracket of the chosen gains of every joint (largest Delta proven,
+smallest refuted: :mod:`exo_verify.synthesis.chosen_bracket`) is reported and written with the
+gains; ``--no-bracket`` skips it (not computed with ``--robot-level``).
+
 Exit status: 0 every synthesised joint certified at the required level (and files written),
 1 no certified gains found, 2 unusable input.
 """
@@ -91,6 +95,8 @@ def run(args) -> int:
             result = synthesise(args.controller, deltas.values, joints, args.family, args.objective, args.require,
                                 model, args.duration, executor=pool and pool.executor, say=say,
                                 progress_factory=bar_factory(args.no_progress))
+            if not args.no_bracket:
+                _bracket(result, args, pool, say)
     except SynthesisFailed as exc:
         print(f"exo-verify search: no certified gains: {exc}", file=sys.stderr)
         return 1
@@ -103,6 +109,9 @@ def run(args) -> int:
                    "normalised": result.normalised, "objective_values": result.objective_values,
                    "reports": [options.with_name(r.to_json(), model.robot) for r in result.reports],
                    "notes": result.notes,
+                   "brackets": None if args.no_bracket else [
+                       options.with_name(_bracket_json(j, r), model.robot) for j, r in zip(result.joints,
+                                                                                           result.reports)],
                    "files": {k: str(v) for k, v in paths.items()}, "seconds": result.seconds}
         if deltas.estimated_on is not None:
             summary["delta_estimated_on"] = deltas.estimated_on
@@ -116,6 +125,29 @@ def run(args) -> int:
         if args.out and not ok:
             print("nothing written: not every joint reached the required level at its own Delta", file=sys.stderr)
     return 0 if ok else 1
+
+
+def _bracket(result, args, pool, say) -> None:
+    """The Delta bracket of the chosen gains of every joint (set as each report's ``bracket``)."""
+    import time
+
+    from ..synthesis.chosen_bracket import bracket_chosen
+
+    t0 = time.perf_counter()
+    say(f"Delta bracket of the chosen gains of {len(result.joints)} joint(s) (skip it with --no-bracket)")
+    bracket_chosen(result, args.family, executor=pool and pool.executor,
+                   progress=lambda done, total: say(f"{done} of {total} bracket end(s) found"))
+    result.notes.append(f"Delta bracket of the chosen gains in {time.perf_counter() - t0:.1f} s")
+
+
+def _bracket_json(joint: int, rep) -> dict:
+    """The bracket of one synthesised joint in the summary: both ends, the ratio, and the proven end over
+    the Delta the gains were synthesised for."""
+    b = rep.bracket
+    return {"joint": joint, "delta": rep.delta, "proven": b.proven.delta, "family": b.proven.family,
+            "refuted": b.refuted, "refuted_by": b.refuted_by, "ratio": b.ratio,
+            "proven_over_delta": None if b.proven.delta is None else b.proven.delta / rep.delta,
+            "place": b.place(rep.delta)}
 
 
 def _robot_level(args) -> int:

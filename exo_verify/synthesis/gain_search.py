@@ -337,11 +337,20 @@ def write_outputs(result: SynthesisResult, out_path) -> dict:
     header = (f"synthesised by exo-verify search ({result.controller}, objective {result.objective}); "
               f"entries are robot joints {', '.join(map(str, result.joints))}\n"
               f"certificate: {cert.name} (check with: exo-verify check {cert.name})")
+    brackets, block = [], None
+    if result.reports and all(r.bracket is not None for r in result.reports):
+        from ..lyapunov.bracket_certificate import bracket_json
+        from .chosen_bracket import gains_file_block
+
+        brackets = [bracket_json(i + 1, r.controller, r.gains, r.bracket) for i, r in enumerate(result.reports)]
+        block = gains_file_block([r.bracket for r in result.reports])
+        header += ("\nbracket: per joint, the largest Delta proven and the smallest refuted (rad/s^3); "
+                   "their evidence is in the certificate's brackets")
     # both written to temporary files first; only when both are complete is the pair moved into
     # place (the certificate first: the inner block's move runs first), and any failure removes both
     with replacing(out) as tmp_gains, replacing(cert) as tmp_cert:
-        write_certificate(tmp_cert, entries, robot=result.robot)
-        save_gains(result.gainset(), tmp_gains, header)
+        write_certificate(tmp_cert, entries, brackets, robot=result.robot)
+        save_gains(result.gainset(), tmp_gains, header, bracket=block)
     return {"gains": out, "certificate": cert}
 
 
@@ -366,4 +375,33 @@ def describe(result: SynthesisResult, require: str) -> str:
     lines.append(f"objective unit: {unit[result.objective]}")
     for r in result.reports:
         lines.append(f"joint {r.joint}: {r.verdict} - {r.rests_on}")
+    if any(r.bracket is not None for r in result.reports):
+        lines += bracket_table(result)
     return "\n".join(lines)
+
+
+def bracket_table(result: SynthesisResult) -> list:
+    """The Delta bracket of the chosen gains per joint (:mod:`.chosen_bracket`): the lines of ``describe``."""
+    from ..lyapunov.report import bracket_lines
+
+    lines = ["", "Delta bracket of the chosen gains (how much perturbation they tolerate, rad/s^3):",
+             f"{'joint':>5} {'Delta':>8} {'proven':>9} {'family':<6} {'refuted':>9} {'refuted by':<20} "
+             f"{'ratio':>6} {'x Delta':>8}"]
+    for j, r in zip(result.joints, result.reports):
+        b = r.bracket
+        if b is None:
+            continue
+        p = "none" if b.proven.delta is None else f"{b.proven.delta:.4g}"
+        q = "none" if b.refuted is None else f"{b.refuted:.4g}"
+        ratio = "-" if b.ratio is None else f"{b.ratio:.3g}"
+        margin = "-" if b.proven.delta is None else f"{b.proven.delta / r.delta:.3g}"
+        lines.append(f"{j:>5} {r.delta:>8.4g} {p:>9} {b.proven.family or '-':<6} {q:>9} {b.refuted_by or '-':<20} "
+                     f"{ratio:>6} {margin:>8}")
+    for j, r in zip(result.joints, result.reports):
+        if r.bracket is not None:
+            lines += [f"joint {j}:" + line[1:] if k == 0 else line
+                      for k, line in enumerate(bracket_lines(r.bracket, r.delta))]
+    lines.append("proven: largest Delta with an interval proof (it holds for every smaller Delta); refuted: "
+                 "smallest Delta refuted (k3 by the necessary condition, exact; or a divergence witness, "
+                 "simulation evidence); x Delta: the proven end over the Delta the gains were synthesised for")
+    return lines

@@ -1,0 +1,89 @@
+"""The Delta bracket of synthesised gains: how much perturbation the chosen gains tolerate.
+
+A synthesis proves each joint's gains at the Delta asked; the honest answer to "how much
+perturbation do these gains tolerate" is the joint's bracket (:mod:`exo_verify.lyapunov.bracket`):
+the largest Delta with an interval proof and the smallest Delta refuted.  :func:`bracket_chosen`
+computes it for every synthesised joint, at the joint's own gains (not scaled from the normalised
+set), and attaches it to the joint's report (``report.bracket``), so the JSON of ``search``, the
+certificate beside the gains file (its ``brackets``, replayed by ``exo-verify check``) and the
+``bracket`` block of the gains file carry it.
+
+The proven end's family ladder starts at the family that proved the joint at its Delta (as
+``exo-verify --bracket`` does), that Delta is known to succeed, and when the bracket's proof falls
+below it the proof at the Delta asked stands for the proven end.  Joints with the same gains share
+one bracket; the two ends of every bracket are independent jobs run in parallel.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Optional
+
+
+def _end_job(end: str, controller: str, gains: dict, ladder: list, known_ok, known_family):
+    """One end of one bracket (a picklable job)."""
+    from ..lyapunov.bracket import largest_proven_delta, refuted_end
+
+    if end == "proven":
+        return largest_proven_delta(controller, ladder, gains, gains["k3"], known_ok, known_family)
+    return refuted_end(controller, gains)
+
+
+def _ladder(family: str, certified_by: Optional[str]) -> list:
+    from ..lyapunov.pipeline import families_for
+
+    fams = families_for(family)
+    return fams[fams.index(certified_by):] if certified_by in fams else [fams[-1]]
+
+
+def _with_proof_asked(bracket, rep):
+    """The proof at the Delta asked stands for the proven end when the bracket's proves less."""
+    from ..lyapunov.bracket import ProvenEnd
+
+    b = bracket
+    if rep.proven and (b.proven.delta is None or b.proven.delta < rep.delta):
+        b.proven = ProvenEnd(rep.delta, rep.family, f"interval proof at the Delta asked ({rep.family}); "
+                                                    f"{b.proven.basis}", list(rep.terms), list(rep.coefficients),
+                             rep.proof, b.proven.searches, b.proven.proofs)
+    return b
+
+
+def bracket_chosen(result, family: str = "auto", executor=None,
+                   progress: Optional[Callable[[int, int], None]] = None) -> list:
+    """The :class:`~exo_verify.lyapunov.bracket.Bracket` of every joint of a
+    :class:`~.gain_search.SynthesisResult` (in its joint order), also set as each report's ``bracket``.
+
+    ``family``: the synthesis's ``--family`` (``auto``: the ladder of
+    :data:`~exo_verify.defaults.FAMILY_ORDER` from the family that proved the joint).
+    """
+    import copy
+
+    from ..lyapunov.bracket import Bracket
+    from ..parallel import run_jobs
+
+    keys, unique = [], {}
+    for rep in result.reports:
+        gains = {k: float(rep.gains[k]) for k in ("k1", "k2", "k3")}
+        known = rep.delta if rep.certified else None
+        key = (tuple(gains.values()), rep.family, known)
+        keys.append(key)
+        unique.setdefault(key, (gains, _ladder(family, rep.family), known, rep.family))
+    items = list(unique.values())
+    jobs = ([("proven", result.controller, g, lad, known, fam) for g, lad, known, fam in items]
+            + [("refuted", result.controller, g, None, None, None) for g, _, _, _ in items])
+    ends = run_jobs(_end_job, jobs, executor=executor, progress=progress)
+    n = len(items)
+    found = {key: (ends[i], ends[n + i]) for i, key in enumerate(unique)}
+    out = []
+    for rep, key in zip(result.reports, keys):
+        proven, refuted = found[key]
+        b = _with_proof_asked(Bracket(copy.copy(proven), *refuted), rep)
+        rep.bracket = b
+        out.append(b)
+    return out
+
+
+def gains_file_block(brackets) -> dict:
+    """The ``bracket`` block of a gains file (:mod:`exo_verify.gains`): per joint, the two ends and
+    what refuted the upper one (the evidence is in the certificate beside the file)."""
+    return {"proven": [b.proven.delta for b in brackets], "refuted": [b.refuted for b in brackets],
+            "refuted_by": [b.refuted_by for b in brackets]}
