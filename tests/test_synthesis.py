@@ -47,6 +47,32 @@ def test_synthesised_gains_follow_the_scaling_law(synthesis_margin):
 
 
 @pytest.mark.slow
+def test_bracket_of_a_synthesised_joint(synthesis_margin, tmp_path):
+    """A real bracket of the first synthesised joint (`search` reports it; tests/test_synthesis_bracket.py
+    has the formatting): the gains (8, 3, 1.5) chosen for Delta 1 are proven up to Delta 1.485 and
+    refuted at 1.5 = k3 (exact); the proven end is an interval proof at that Delta."""
+    import copy
+
+    from exo_verify.parallel import JobQueue
+    from exo_verify.synthesis.gain_search import _bracket_chosen
+
+    res = copy.deepcopy(synthesis_margin)
+    res.joints, res.reports, res.deltas = res.joints[:1], res.reports[:1], res.deltas[:1]
+    res.gains = {k: v[:1] for k, v in res.gains.items()}
+    with JobQueue(workers=1) as queue:      # as synthesise(bracket=True) does, on its queue (here: this process)
+        note = _bracket_chosen("dic", res.reports, "auto", queue, lambda m: None, lambda label, n: None)
+    assert note.startswith("Delta bracket of the chosen gains in")
+    b = res.reports[0].bracket
+    assert b.refuted == 1.5 and b.refuted_by == "necessary condition"
+    assert 1.0 < b.proven.delta < 1.5 and b.ratio <= 1.02
+    assert b.proven.proof.proven and b.proven.family == res.reports[0].family
+    paths = write_outputs(res, tmp_path / "g.yaml")
+    assert yaml.safe_load(paths["gains"].read_text())["bracket"]["proven"] == [b.proven.delta]
+    (entry,) = json.loads(paths["certificate"].read_text())["brackets"]
+    assert entry["proven_certificate"]["delta"] == b.proven.delta and entry["refuted"] == 1.5
+
+
+@pytest.mark.slow
 def test_map_agrees_with_direct_verification(tmp_path, capsys):
     """A proven point and a point not proven of a 3 x 2 map get the same verdict from the main job."""
     rmap = region_map("dic", 2.0, 4.0, (3.0, 20.0), (1.0, 10.0), 3, 2, families=("gf6",))

@@ -42,7 +42,7 @@ def run(args) -> int:
         try:
             rep = build_report(args.controller, deltas.values, deltas.basis, tmp, args.objective, args.family,
                                args.require, model, args.duration, say=say,
-                               progress_factory=bar_factory(args.no_progress))
+                               progress_factory=bar_factory(args.no_progress), bracket=not args.no_bracket)
         except SynthesisFailed as exc:
             print(f"exo-verify report: no certified gains: {exc}", file=sys.stderr)
             return 1

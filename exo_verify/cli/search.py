@@ -94,9 +94,7 @@ def run(args) -> int:
                 say(f"certification jobs run on {pool.where}")
             result = synthesise(args.controller, deltas.values, joints, args.family, args.objective, args.require,
                                 model, args.duration, executor=pool and pool.executor, say=say,
-                                progress_factory=bar_factory(args.no_progress))
-            if not args.no_bracket:
-                _bracket(result, args, pool, say)
+                                progress_factory=bar_factory(args.no_progress), bracket=not args.no_bracket)
     except SynthesisFailed as exc:
         print(f"exo-verify search: no certified gains: {exc}", file=sys.stderr)
         return 1
@@ -125,19 +123,6 @@ def run(args) -> int:
         if args.out and not ok:
             print("nothing written: not every joint reached the required level at its own Delta", file=sys.stderr)
     return 0 if ok else 1
-
-
-def _bracket(result, args, pool, say) -> None:
-    """The Delta bracket of the chosen gains of every joint (set as each report's ``bracket``)."""
-    import time
-
-    from ..synthesis.chosen_bracket import bracket_chosen
-
-    t0 = time.perf_counter()
-    say(f"Delta bracket of the chosen gains of {len(result.joints)} joint(s) (skip it with --no-bracket)")
-    bracket_chosen(result, args.family, executor=pool and pool.executor,
-                   progress=lambda done, total: say(f"{done} of {total} bracket end(s) found"))
-    result.notes.append(f"Delta bracket of the chosen gains in {time.perf_counter() - t0:.1f} s")
 
 
 def _bracket_json(joint: int, rep) -> dict:

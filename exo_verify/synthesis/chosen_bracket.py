@@ -3,7 +3,8 @@
 A synthesis proves each joint's gains at the Delta asked; the honest answer to "how much
 perturbation do these gains tolerate" is the joint's bracket (:mod:`exo_verify.lyapunov.bracket`):
 the largest Delta with an interval proof and the smallest Delta refuted.  :func:`bracket_chosen`
-computes it for every synthesised joint, at the joint's own gains (not scaled from the normalised
+(and ``synthesise(..., bracket=True)``, on the synthesis's workers) computes it for every
+synthesised joint, at the joint's own gains (not scaled from the normalised
 set), and attaches it to the joint's report (``report.bracket``), so the JSON of ``search``, the
 certificate beside the gains file (its ``brackets``, replayed by ``exo-verify check``) and the
 ``bracket`` block of the gains file carry it.
@@ -47,13 +48,15 @@ def _with_proof_asked(bracket, rep):
     return b
 
 
-def bracket_chosen(result, family: str = "auto", executor=None,
-                   progress: Optional[Callable[[int, int], None]] = None) -> list:
-    """The :class:`~exo_verify.lyapunov.bracket.Bracket` of every joint of a
-    :class:`~.gain_search.SynthesisResult` (in its joint order), also set as each report's ``bracket``.
+def bracket_reports(controller: str, reports, family: str = "auto", run: Optional[Callable] = None,
+                    progress_for: Optional[Callable[[int], Callable]] = None) -> list:
+    """The :class:`~exo_verify.lyapunov.bracket.Bracket` of every joint report (in order), also set as
+    each report's ``bracket``.
 
     ``family``: the synthesis's ``--family`` (``auto``: the ladder of
-    :data:`~exo_verify.defaults.FAMILY_ORDER` from the family that proved the joint).
+    :data:`~exo_verify.defaults.FAMILY_ORDER` from the family that proved the joint).  ``run(fn, jobs,
+    progress)``: how the jobs run (default :func:`exo_verify.parallel.run_jobs`; the synthesis passes
+    its own workers' ``JobQueue.map``); ``progress_for(n_jobs)``: the progress callback of the jobs.
     """
     import copy
 
@@ -61,25 +64,37 @@ def bracket_chosen(result, family: str = "auto", executor=None,
     from ..parallel import run_jobs
 
     keys, unique = [], {}
-    for rep in result.reports:
+    for rep in reports:
         gains = {k: float(rep.gains[k]) for k in ("k1", "k2", "k3")}
         known = rep.delta if rep.certified else None
         key = (tuple(gains.values()), rep.family, known)
         keys.append(key)
         unique.setdefault(key, (gains, _ladder(family, rep.family), known, rep.family))
     items = list(unique.values())
-    jobs = ([("proven", result.controller, g, lad, known, fam) for g, lad, known, fam in items]
-            + [("refuted", result.controller, g, None, None, None) for g, _, _, _ in items])
-    ends = run_jobs(_end_job, jobs, executor=executor, progress=progress)
+    jobs = ([("proven", controller, g, lad, known, fam) for g, lad, known, fam in items]
+            + [("refuted", controller, g, None, None, None) for g, _, _, _ in items])
+    ends = (run or run_jobs)(_end_job, jobs, progress=progress_for and progress_for(len(jobs)))
     n = len(items)
     found = {key: (ends[i], ends[n + i]) for i, key in enumerate(unique)}
     out = []
-    for rep, key in zip(result.reports, keys):
+    for rep, key in zip(reports, keys):
         proven, refuted = found[key]
         b = _with_proof_asked(Bracket(copy.copy(proven), *refuted), rep)
         rep.bracket = b
         out.append(b)
     return out
+
+
+def bracket_chosen(result, family: str = "auto", executor=None,
+                   progress: Optional[Callable[[int, int], None]] = None) -> list:
+    """:func:`bracket_reports` of the joints of a :class:`~.gain_search.SynthesisResult` (jobs on
+    ``executor``, default a local pool); ``synthesise(..., bracket=True)`` does this on its own workers."""
+    from ..parallel import run_jobs
+
+    def run(fn, jobs, progress=None):
+        return run_jobs(fn, jobs, executor=executor, progress=progress)
+
+    return bracket_reports(result.controller, result.reports, family, run, progress and (lambda n: progress))
 
 
 def gains_file_block(brackets) -> dict:

@@ -139,7 +139,7 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
                family: str = "auto", objective: str = "torque", require: str = "proof", model=None,
                duration: float = 10.0, executor=None, say: Optional[Callable[[str], None]] = None,
                progress_factory: Optional[Callable[[str, int], Callable]] = None,
-               grid: Optional[dict] = None) -> SynthesisResult:
+               grid: Optional[dict] = None, bracket: bool = False) -> SynthesisResult:
     """Find gains certified at ``deltas`` (one per robot joint) that optimise ``objective``.
 
     Parameters
@@ -152,6 +152,8 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
         scenario, or "margin" (largest certifiable Delta)
     require : "proof" (interval proof) or "numeric" (numerically verified suffices)
     grid : {"k1": [...], "k2": [...], "k3": [...]} normalised values (default :data:`GRID`)
+    bracket : also the Delta bracket of every chosen joint's gains (:mod:`.chosen_bracket`; each
+        report's ``bracket``), on the same workers, when every joint reached ``require``
     """
     if controller not in GRID:
         raise InputError(f"--controller {controller}: gain synthesis needs a Lyapunov analysis (dic or 3sta)")
@@ -176,7 +178,9 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
         say("verifying the chosen gains at each joint's Delta")
         reports = final_reports(controller, gains, deltas[np.array(joints) - 1], joints, chosen, require, queue,
                                 lazy)
-    bad = [f"{r.joint} ({r.verdict})" for r in reports if not level_ok(r.verdict, require)]
+        bad = [f"{r.joint} ({r.verdict})" for r in reports if not level_ok(r.verdict, require)]
+        if bracket and not bad:
+            notes.append(_bracket_chosen(controller, reports, family, queue, say, bar))
     if bad:
         raise SynthesisFailed(f"the chosen gains of joint(s) {', '.join(bad)} did not reach '{require}' when "
                               f"verified at their own Delta; nothing is reported as certified")
@@ -184,6 +188,18 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
 
     return SynthesisResult(controller, deltas[np.array(joints) - 1], joints, normalised, gains, reports,
                            results, objective, values, time.perf_counter() - t0, notes, model_record(model))
+
+
+def _bracket_chosen(controller, reports, family, queue, say, bar) -> str:
+    """The Delta brackets of the chosen gains on the search's workers; the note saying so."""
+    from .chosen_bracket import bracket_reports
+
+    t0 = time.perf_counter()
+    if queue.running:           # work done ahead is no longer needed: free the workers
+        queue.abandon()
+    say(f"Delta bracket of the chosen gains of {len(reports)} joint(s): largest Delta proven, smallest refuted")
+    bracket_reports(controller, reports, family, queue.map, lambda n: bar("bracket", n))
+    return f"Delta bracket of the chosen gains in {time.perf_counter() - t0:.1f} s"
 
 
 def _none_certified(n, family, require):

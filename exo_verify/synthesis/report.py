@@ -36,6 +36,7 @@ class Report:
     seconds: float = 0.0
     robot_notes: tuple = ()    # statements of the robot description (e.g. a default uncertainty set)
     robot: str = "the shipped exoskeleton"   # RobotDescription.label
+    bracketed: bool = False    # the Delta brackets of both gain sets were computed (report.bracket of each)
 
 
 def compares_with_paper(model) -> bool:
@@ -54,11 +55,16 @@ def check_report(controller: str, model) -> None:
 
 def build_report(controller: str, deltas, delta_basis: str, out_dir, objective: str = "torque",
                  family: str = "auto", require: str = "proof", model=None, duration: float = 10.0,
-                 say: Optional[Callable[[str], None]] = None, progress_factory=None) -> Report:
-    """Run the whole pipeline; figures go to ``out_dir``.  ``model`` None: the shipped exoskeleton."""
+                 say: Optional[Callable[[str], None]] = None, progress_factory=None,
+                 bracket: bool = True) -> Report:
+    """Run the whole pipeline; figures go to ``out_dir``.  ``model`` None: the shipped exoskeleton.
+
+    ``bracket``: the Delta bracket (largest Delta proven, smallest refuted) of every joint of the
+    synthesised gains (:mod:`.chosen_bracket`) and of the paper's, in the table and the certificate."""
     from ..gains import GainSet
     from ..lyapunov import verify_gains
     from ..paper import paper_gainset
+    from ..parallel import default_workers
     from ..simulate.experiments import simulate_gains
     from ..simulate.plots import write_plots
     from .gain_search import synthesise, write_outputs
@@ -69,15 +75,16 @@ def build_report(controller: str, deltas, delta_basis: str, out_dir, objective: 
     out = Path(out_dir)
     deltas = np.asarray(deltas, float)
     syn = synthesise(controller, deltas, None, family, objective, require, model, duration, say=say,
-                     progress_factory=progress_factory)
+                     progress_factory=progress_factory, bracket=bracket)
     out.mkdir(parents=True, exist_ok=True)
     files = write_outputs(syn, out / "synthesised_gains.yaml")
     paper = paper_reports = sim_p = None
     if compares_with_paper(model):
         paper = paper_gainset(controller)
         say("verifying the paper's Table 1 gains at the same Delta")
+        more = {"bracket": True, "workers": default_workers()} if bracket else {}
         paper_reports = verify_gains(paper, deltas, family=family, use_proof=(require == "proof"), bisect=True,
-                                     progress=say).joints
+                                     progress=say, **more).joints
     say("simulating " + ("both gain sets" if paper else "the synthesised gains") + " in the tracking scenario")
     sim_s = simulate_gains(GainSet(controller, syn.gains, deltas, "synthesised"), "tracking", model=model,
                            duration=duration)
@@ -90,7 +97,7 @@ def build_report(controller: str, deltas, delta_basis: str, out_dir, objective: 
     figs["files"] = files
     return Report(controller, deltas, delta_basis, syn, paper, paper_reports, sim_s, sim_p, figs,
                   time.perf_counter() - t0, tuple(model.robot.notes) if model is not None else (),
-                  "the shipped exoskeleton" if model is None else model.robot.label)
+                  "the shipped exoskeleton" if model is None else model.robot.label, bracket)
 
 
 def _fmt(x, spec=".4g"):
@@ -103,6 +110,19 @@ def _joint(rep: Report, j: int) -> str:
     """The joint cell of a table: number and name in the robot description, e.g. "4 (elbow_flexion_extension)"."""
     robot = rep.sim_synth.robot
     return f"{j + 1}" if robot is None else f"{j + 1} ({robot.joint_names[j]})"
+
+
+_DELTA_HEAD = {False: "largest certifiable Delta", True: "Delta bracket: proven / refuted (ratio)"}
+
+
+def _delta_cell(rep: Report, r, synthesised: bool = False) -> str:
+    """The Delta column of a joint report: its bracket, or (without brackets) the paper gains' largest
+    certifiable Delta of the search ("-" for the synthesised gains, certified at their own Delta)."""
+    from ..lyapunov.report import bracket_cell
+
+    if rep.bracketed:
+        return "-" if r.bracket is None else bracket_cell(r.bracket)
+    return "-" if synthesised else _fmt(r.largest_delta)
 
 
 def _metrics_table(rep: Report, n: int) -> list:
@@ -134,20 +154,26 @@ def write_markdown(rep: Report, out_dir) -> Path:
          f"Synthesised: objective `{syn.objective}`, {'; '.join(syn.notes)}. "
          "Certification ran on normalised gains at Delta = 1 and was scaled per joint by the exact "
          "homogeneity law; every synthesised joint was then verified again at its own Delta.", "",
-         "| joint | set | k1 | k2 | k3 | verdict (family) | largest certifiable Delta | rests on |",
+         f"| joint | set | k1 | k2 | k3 | verdict (family) | {_DELTA_HEAD[rep.bracketed]} | rests on |",
          "|---|---|---|---|---|---|---|---|"]
     for j in range(n):
         r = syn.reports[j]
         g = {k: syn.gains[k][j] for k in ("k1", "k2", "k3")}
         L.append(f"| {_joint(rep, j)} | synthesised | {g['k1']:.4g} | {g['k2']:.4g} | {g['k3']:.4g} | "
-                 f"{r.verdict} ({r.family}) | - | {r.rests_on} |")
+                 f"{r.verdict} ({r.family}) | {_delta_cell(rep, r, synthesised=True)} | {r.rests_on} |")
         if paper:
             p = rep.paper_reports[j]
             L.append(f"| {_joint(rep, j)} | paper Table 1 | {p.gains['k1']:.4g} | {p.gains['k2']:.4g} | "
-                     f"{p.gains['k3']:.4g} | {p.verdict} ({p.family or '-'}) | {_fmt(p.largest_delta)} | "
+                     f"{p.gains['k3']:.4g} | {p.verdict} ({p.family or '-'}) | {_delta_cell(rep, p)} | "
                      f"{p.rests_on} |")
     if not paper:
         L += ["", "The paper's Table 1 gains are compared only on the shipped exoskeleton."]
+    if rep.bracketed:
+        L += ["", "Delta bracket: the largest Delta with an interval proof (it holds for every smaller Delta) / "
+              "the smallest Delta refuted (k3 by the necessary condition, exact; * by a divergence witness, "
+              "simulation evidence), and their ratio: how much perturbation the gains tolerate, whatever the "
+              "Delta they were verified at. Both ends of every bracket are in the certificate beside the "
+              "synthesised gains (synthesised joints) and are replayed by `exo-verify check`."]
     L += ["", "Verdict levels: **proven** (interval branch-and-bound proof of V > 0 and worst-case V-dot < 0 "
           "on a homogeneous section (every dilation orbit) for the exact coefficients in the certificate), "
           "**numerically verified** (LP + exchange + dense re-check; sampled evidence, not a proof), **not certified** "
