@@ -54,13 +54,13 @@ def test_bracket_of_a_synthesised_joint(synthesis_margin, tmp_path):
     import copy
 
     from exo_verify.parallel import JobQueue
-    from exo_verify.synthesis.gain_search import _bracket_chosen
+    from exo_verify.synthesis.chosen_bracket import bracket_on_queue
 
     res = copy.deepcopy(synthesis_margin)
     res.joints, res.reports, res.deltas = res.joints[:1], res.reports[:1], res.deltas[:1]
     res.gains = {k: v[:1] for k, v in res.gains.items()}
     with JobQueue(workers=1) as queue:      # as synthesise(bracket=True) does, on its queue (here: this process)
-        note = _bracket_chosen("dic", res.reports, "auto", queue, lambda m: None, lambda label, n: None)
+        note = bracket_on_queue("dic", res.reports, "auto", queue, lambda m: None, lambda label, n: None)
     assert note.startswith("Delta bracket of the chosen gains in")
     b = res.reports[0].bracket
     assert b.refuted == 1.5 and b.refuted_by == "necessary condition"

@@ -97,6 +97,46 @@ def bracket_chosen(result, family: str = "auto", executor=None,
     return bracket_reports(result.controller, result.reports, family, run, progress and (lambda n: progress))
 
 
+def bracket_on_queue(controller, reports, family, queue, say, bar) -> str:
+    """:func:`bracket_reports` on a synthesis's ``queue`` (a :class:`exo_verify.parallel.JobQueue`); the
+    note saying so."""
+    import time
+
+    t0 = time.perf_counter()
+    if queue.running:           # work done ahead is no longer needed: free the workers
+        queue.abandon()
+    say(f"Delta bracket of the chosen gains of {len(reports)} joint(s): largest Delta proven, smallest refuted")
+    bracket_reports(controller, reports, family, queue.map, lambda n: bar("bracket", n))
+    return f"Delta bracket of the chosen gains in {time.perf_counter() - t0:.1f} s"
+
+
+def bracket_table(result) -> list:
+    """The Delta bracket of the chosen gains per joint: the lines of ``describe`` (:mod:`.gain_search`)."""
+    from ..lyapunov.report import bracket_lines
+
+    lines = ["", "Delta bracket of the chosen gains (how much perturbation they tolerate, rad/s^3):",
+             f"{'joint':>5} {'Delta':>8} {'proven':>9} {'family':<6} {'refuted':>9} {'refuted by':<20} "
+             f"{'ratio':>6} {'x Delta':>8}"]
+    for j, r in zip(result.joints, result.reports):
+        b = r.bracket
+        if b is None:
+            continue
+        p = "none" if b.proven.delta is None else f"{b.proven.delta:.4g}"
+        q = "none" if b.refuted is None else f"{b.refuted:.4g}"
+        ratio = "-" if b.ratio is None else f"{b.ratio:.3g}"
+        margin = "-" if b.proven.delta is None else f"{b.proven.delta / r.delta:.3g}"
+        lines.append(f"{j:>5} {r.delta:>8.4g} {p:>9} {b.proven.family or '-':<6} {q:>9} {b.refuted_by or '-':<20} "
+                     f"{ratio:>6} {margin:>8}")
+    for j, r in zip(result.joints, result.reports):
+        if r.bracket is not None:
+            lines += [f"joint {j}:" + line[1:] if k == 0 else line
+                      for k, line in enumerate(bracket_lines(r.bracket, r.delta))]
+    lines.append("proven: largest Delta with an interval proof (it holds for every smaller Delta); refuted: "
+                 "smallest Delta refuted (k3 by the necessary condition, exact; or a divergence witness, "
+                 "simulation evidence); x Delta: the proven end over the Delta the gains were synthesised for")
+    return lines
+
+
 def gains_file_block(brackets) -> dict:
     """The ``bracket`` block of a gains file (:mod:`exo_verify.gains`): per joint, the two ends and
     what refuted the upper one (the evidence is in the certificate beside the file)."""

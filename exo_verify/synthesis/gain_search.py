@@ -180,7 +180,9 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
                                 lazy)
         bad = [f"{r.joint} ({r.verdict})" for r in reports if not level_ok(r.verdict, require)]
         if bracket and not bad:
-            notes.append(_bracket_chosen(controller, reports, family, queue, say, bar))
+            from .chosen_bracket import bracket_on_queue
+
+            notes.append(bracket_on_queue(controller, reports, family, queue, say, bar))
     if bad:
         raise SynthesisFailed(f"the chosen gains of joint(s) {', '.join(bad)} did not reach '{require}' when "
                               f"verified at their own Delta; nothing is reported as certified")
@@ -188,18 +190,6 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
 
     return SynthesisResult(controller, deltas[np.array(joints) - 1], joints, normalised, gains, reports,
                            results, objective, values, time.perf_counter() - t0, notes, model_record(model))
-
-
-def _bracket_chosen(controller, reports, family, queue, say, bar) -> str:
-    """The Delta brackets of the chosen gains on the search's workers; the note saying so."""
-    from .chosen_bracket import bracket_reports
-
-    t0 = time.perf_counter()
-    if queue.running:           # work done ahead is no longer needed: free the workers
-        queue.abandon()
-    say(f"Delta bracket of the chosen gains of {len(reports)} joint(s): largest Delta proven, smallest refuted")
-    bracket_reports(controller, reports, family, queue.map, lambda n: bar("bracket", n))
-    return f"Delta bracket of the chosen gains in {time.perf_counter() - t0:.1f} s"
 
 
 def _none_certified(n, family, require):
@@ -392,32 +382,7 @@ def describe(result: SynthesisResult, require: str) -> str:
     for r in result.reports:
         lines.append(f"joint {r.joint}: {r.verdict} - {r.rests_on}")
     if any(r.bracket is not None for r in result.reports):
+        from .chosen_bracket import bracket_table
+
         lines += bracket_table(result)
     return "\n".join(lines)
-
-
-def bracket_table(result: SynthesisResult) -> list:
-    """The Delta bracket of the chosen gains per joint (:mod:`.chosen_bracket`): the lines of ``describe``."""
-    from ..lyapunov.report import bracket_lines
-
-    lines = ["", "Delta bracket of the chosen gains (how much perturbation they tolerate, rad/s^3):",
-             f"{'joint':>5} {'Delta':>8} {'proven':>9} {'family':<6} {'refuted':>9} {'refuted by':<20} "
-             f"{'ratio':>6} {'x Delta':>8}"]
-    for j, r in zip(result.joints, result.reports):
-        b = r.bracket
-        if b is None:
-            continue
-        p = "none" if b.proven.delta is None else f"{b.proven.delta:.4g}"
-        q = "none" if b.refuted is None else f"{b.refuted:.4g}"
-        ratio = "-" if b.ratio is None else f"{b.ratio:.3g}"
-        margin = "-" if b.proven.delta is None else f"{b.proven.delta / r.delta:.3g}"
-        lines.append(f"{j:>5} {r.delta:>8.4g} {p:>9} {b.proven.family or '-':<6} {q:>9} {b.refuted_by or '-':<20} "
-                     f"{ratio:>6} {margin:>8}")
-    for j, r in zip(result.joints, result.reports):
-        if r.bracket is not None:
-            lines += [f"joint {j}:" + line[1:] if k == 0 else line
-                      for k, line in enumerate(bracket_lines(r.bracket, r.delta))]
-    lines.append("proven: largest Delta with an interval proof (it holds for every smaller Delta); refuted: "
-                 "smallest Delta refuted (k3 by the necessary condition, exact; or a divergence witness, "
-                 "simulation evidence); x Delta: the proven end over the Delta the gains were synthesised for")
-    return lines
