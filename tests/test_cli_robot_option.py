@@ -153,7 +153,7 @@ def test_report_on_a_two_joint_robot(robot2, tmp_path, capsys):
     robot, _ = robot2
     out = tmp_path / "rep"
     status = main(["report", "--controller", "dic", "--robot", robot, "--out", str(out), "--no-progress",
-                   "--require", "numeric", "--duration", "1", "--family", "gf5"])
+                   "--require", "numeric", "--duration", "1", "--family", "gf5", "--no-bracket"])
     printed = capsys.readouterr().out
     assert status == 0 and f"robot 'elbow-wrist' ({robot})" in printed
     md = (out / "report.md").read_text()

@@ -168,7 +168,7 @@ def test_synthesis_on_dask_matches_the_local_pool(cluster, tmp_path, capsys):
     c, client = cluster
     client.wait_for_workers(2, timeout=30)
     argv = ["search", "--controller", "dic", "--delta", "1,4,1,1,1", "--joints", "1,2", "--family", "gf6",
-            "--json", "--no-progress"]
+            "--json", "--no-progress", "--no-bracket"]   # the bracket's jobs go through the same queue
     status, out_local, _ = _run(argv + ["--out", str(tmp_path / "l.yaml")], capsys)
     assert status == 0
     status, out_dask, _ = _run(argv + ["--out", str(tmp_path / "d.yaml"), "--dask", c.scheduler_address], capsys)
