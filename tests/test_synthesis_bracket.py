@@ -136,3 +136,21 @@ def test_report_table_has_the_bracket_column(tmp_path):
     assert "| largest certifiable Delta |" in md and "Delta bracket" not in md
     assert "| 1 | synthesised | 8 | 3 | 1.5 | proven (gf6) | - |" in md
     assert "| 1 | paper Table 1 | 8 | 3 | 1.5 | proven (gf6) | 1.2 |" in md
+
+
+def test_proofs_step_down_no_further_than_the_delta_proven_before(monkeypatch):
+    """The bracket of synthesised gains spends no proof at or below the Delta the joint is proven at
+    (its own proof stands there); the search and proof are stubbed: only the count of attempts is tested."""
+    from exo_verify.lyapunov import bracket
+
+    tried = []
+    monkeypatch.setattr(bracket, "_search_end", lambda *a: ("gf6", 10.0, "no coefficients at 10.2", 1))
+    monkeypatch.setattr(bracket, "_proof_at",
+                        lambda c, f, g, d, b: (tried.append(d), (None, SimpleNamespace(proven=False)))[1])
+    gains = {"k1": 8.0, "k2": 3.0, "k3": 12.0}
+    end = bracket.largest_proven_delta("dic", ["gf6"], gains, 12.0, floor=9.5)
+    assert end.delta is None and "down to the Delta proven before, 9.5" in end.basis
+    assert len(tried) == 3 and min(tried) > 9.5          # 10, 9.80, 9.61; 9.42 is below the floor
+    tried.clear()
+    bracket.largest_proven_delta("dic", ["gf6"], gains, 12.0)
+    assert len(tried) == bracket.BRACKET_MAX_PROOFS      # without a floor: every attempt of the budget

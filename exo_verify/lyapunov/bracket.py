@@ -152,12 +152,16 @@ def largest_proven_delta(controller: str, families, gains: dict, ceiling: float,
                          known_family: Optional[str] = None, rel_tol: float = BRACKET_REL_TOL,
                          max_searches: int = BRACKET_MAX_SEARCHES, max_proofs: int = BRACKET_MAX_PROOFS,
                          budget: ProofBudget = ProofBudget(max_boxes=BRACKET_PROOF_MAX_BOXES),
-                         say: Optional[Callable[[str], None]] = None) -> ProvenEnd:
+                         say: Optional[Callable[[str], None]] = None,
+                         floor: Optional[float] = None) -> ProvenEnd:
     """The largest Delta (rad/s^3) below ``ceiling`` (the refuted end) with an interval proof.
 
     ``families``, cheapest first: the first whose search succeeds within ``rel_tol`` of the ceiling is
     used (none larger can do better than the refuted end allows); when none does, the last (richest)
     is bisected.  ``known_ok``: a Delta at which ``known_family``'s search is known to succeed.
+    ``floor``: a Delta the caller has proven with a certificate of its own; the proofs step down no
+    further than it (a proof at or below it would prove less than the caller's), and when none holds
+    above it the result has no Delta (the caller's proof stands for the proven end).
     """
     say = say or (lambda msg: None)
     families = list(families)
@@ -168,6 +172,8 @@ def largest_proven_delta(controller: str, families, gains: dict, ceiling: float,
     hi, lo, best, proofs = None, None, None, 0
     start = d
     while proofs < max_proofs:          # step down from the search's end until a proof holds
+        if floor is not None and d <= floor:
+            break
         say(f"bracket: interval proof at Delta {d:.5g} ({fam})")
         cs, pr = _proof_at(controller, fam, gains, d, budget)
         proofs, searches = proofs + 1, searches + 1
@@ -176,7 +182,8 @@ def largest_proven_delta(controller: str, families, gains: dict, ceiling: float,
             break
         hi, d = d, d / (1 + 2 * rel_tol)
     if best is None:
-        return ProvenEnd(None, fam, f"no proof in {proofs} attempts from Delta {start:.6g} down to {d:.6g} "
+        down = f"down to {d:.6g}" if floor is None or d > floor else f"down to the Delta proven before, {floor:.6g}"
+        return ProvenEnd(None, fam, f"no proof in {proofs} attempts from Delta {start:.6g} {down} "
                                     f"(budget {budget.describe()}); {upper}", searches=searches, proofs=proofs)
     while hi is not None and hi / lo > 1 + rel_tol and proofs < max_proofs:
         mid = float(np.sqrt(lo * hi))

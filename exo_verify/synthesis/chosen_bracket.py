@@ -10,8 +10,9 @@ certificate beside the gains file (its ``brackets``, replayed by ``exo-verify ch
 ``bracket`` block of the gains file carry it.
 
 The proven end's family ladder starts at the family that proved the joint at its Delta (as
-``exo-verify --bracket`` does), that Delta is known to succeed, and when the bracket's proof falls
-below it the proof at the Delta asked stands for the proven end.  Joints with the same gains share
+``exo-verify --bracket`` does), that Delta is known to succeed, and the bracket's proofs step down
+no further than it: when none holds above it, the joint's own proof at the Delta asked stands for
+the proven end (a proof below it would prove less).  Joints with the same gains share
 one bracket; the two ends of every bracket are independent jobs run in parallel.
 """
 
@@ -20,12 +21,12 @@ from __future__ import annotations
 from typing import Callable, Optional
 
 
-def _end_job(end: str, controller: str, gains: dict, ladder: list, known_ok, known_family):
-    """One end of one bracket (a picklable job)."""
+def _end_job(end: str, controller: str, gains: dict, ladder: list, known_ok, known_family, floor=None):
+    """One end of one bracket (a picklable job); ``floor``: the Delta the joint is proven at."""
     from ..lyapunov.bracket import largest_proven_delta, refuted_end
 
     if end == "proven":
-        return largest_proven_delta(controller, ladder, gains, gains["k3"], known_ok, known_family)
+        return largest_proven_delta(controller, ladder, gains, gains["k3"], known_ok, known_family, floor=floor)
     return refuted_end(controller, gains)
 
 
@@ -67,12 +68,13 @@ def bracket_reports(controller: str, reports, family: str = "auto", run: Optiona
     for rep in reports:
         gains = {k: float(rep.gains[k]) for k in ("k1", "k2", "k3")}
         known = rep.delta if rep.certified else None
-        key = (tuple(gains.values()), rep.family, known)
+        key = (tuple(gains.values()), rep.family, known, rep.proven)
         keys.append(key)
-        unique.setdefault(key, (gains, _ladder(family, rep.family), known, rep.family))
+        unique.setdefault(key, (gains, _ladder(family, rep.family), known, rep.family,
+                                rep.delta if rep.proven else None))
     items = list(unique.values())
-    jobs = ([("proven", controller, g, lad, known, fam) for g, lad, known, fam in items]
-            + [("refuted", controller, g, None, None, None) for g, _, _, _ in items])
+    jobs = ([("proven", controller, g, lad, known, fam, floor) for g, lad, known, fam, floor in items]
+            + [("refuted", controller, g, None, None, None) for g, *_ in items])
     ends = (run or run_jobs)(_end_job, jobs, progress=progress_for and progress_for(len(jobs)))
     n = len(items)
     found = {key: (ends[i], ends[n + i]) for i, key in enumerate(unique)}
