@@ -243,7 +243,8 @@ def add_synthesis_options(parser) -> None:
     parser.add_argument("--no-bracket", action="store_true",
                         help="skip the Delta bracket of the synthesised gains (per joint: the largest Delta "
                              "proven and the smallest refuted, how much perturbation the gains tolerate); "
-                             "computed by default, several seconds per joint")
+                             "computed by default; its proofs can take many times the search itself "
+                             "(docs/synthesis-guide.md)")
     add_robot(parser)
     add_progress(parser)
 
