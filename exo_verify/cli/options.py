@@ -275,12 +275,20 @@ def proof_budget(args):
     return ProofBudget(max_boxes=args.proof_boxes, min_width=PROOF_MIN_WIDTH, time_limit=t)
 
 
+def add_bracket(parser, help: str) -> None:
+    """``--bracket``: also compute the Delta bracket (off by default, on every command that has it)."""
+    parser.add_argument("--bracket", action="store_true", help=help)
+
+
 def add_synthesis_options(parser) -> None:
     """Options shared by ``search`` and ``report``."""
     add_family(parser)
     parser.add_argument("--objective", default="torque", help="torque | rmse | margin (default torque)")
     add_require(parser)
     parser.add_argument("--duration", type=float, default=DURATION, help="tracking-scenario length, s (default 10)")
+    add_bracket(parser, "also bracket the Delta of the synthesised gains (per joint: the largest Delta proven and "
+                        "the smallest refuted, how much perturbation the gains tolerate); its proofs can take "
+                        "many times the search itself (docs/synthesis-guide.md)")
     add_robot(parser)
     add_progress(parser)
 

@@ -33,10 +33,9 @@ def add_arguments(parser) -> None:
                                                                    "every certified joint")
     parser.add_argument("--simulate", action="store_true",
                         help="also simulate the robot (--robot; default: the shipped exoskeleton) with these gains")
-    parser.add_argument("--bracket", action="store_true",
-                        help="also bracket every joint's Delta: the largest Delta with an interval proof and the "
-                             "smallest refuted Delta (a column of the table, 'bracket' in the JSON and the "
-                             "certificate)")
+    options.add_bracket(parser, "also bracket every joint's Delta: the largest Delta with an interval proof and "
+                                "the smallest refuted Delta (a column of the table, 'bracket' in the JSON and the "
+                                "certificate)")
     options.add_removed(parser, "--no-largest-delta",
                         "leave it out (no bracket is the default) and use --bracket to ask for one")
     options.add_proof_budget(parser)

@@ -139,7 +139,7 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
                family: str = "auto", objective: str = "torque", require: str = "proof", model=None,
                duration: float = 10.0, executor=None, say: Optional[Callable[[str], None]] = None,
                progress_factory: Optional[Callable[[str, int], Callable]] = None,
-               grid: Optional[dict] = None) -> SynthesisResult:
+               grid: Optional[dict] = None, bracket: bool = False) -> SynthesisResult:
     """Find gains certified at ``deltas`` (one per robot joint) that optimise ``objective``.
 
     Parameters
@@ -152,6 +152,8 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
         scenario, or "margin" (largest certifiable Delta)
     require : "proof" (interval proof) or "numeric" (numerically verified suffices)
     grid : {"k1": [...], "k2": [...], "k3": [...]} normalised values (default :data:`GRID`)
+    bracket : also the Delta bracket of every chosen joint's gains (:mod:`.chosen_bracket`; each
+        report's ``bracket``), on the same workers, when every joint reached ``require``
     """
     if controller not in GRID:
         raise InputError(f"--controller {controller}: gain synthesis needs a Lyapunov analysis (dic or 3sta)")
@@ -176,7 +178,11 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
         say("verifying the chosen gains at each joint's Delta")
         reports = final_reports(controller, gains, deltas[np.array(joints) - 1], joints, chosen, require, queue,
                                 lazy)
-    bad = [f"{r.joint} ({r.verdict})" for r in reports if not level_ok(r.verdict, require)]
+        bad = [f"{r.joint} ({r.verdict})" for r in reports if not level_ok(r.verdict, require)]
+        if bracket and not bad:
+            from .chosen_bracket import bracket_on_queue
+
+            notes.append(bracket_on_queue(controller, reports, family, queue, say, bar))
     if bad:
         raise SynthesisFailed(f"the chosen gains of joint(s) {', '.join(bad)} did not reach '{require}' when "
                               f"verified at their own Delta; nothing is reported as certified")
@@ -337,11 +343,20 @@ def write_outputs(result: SynthesisResult, out_path) -> dict:
     header = (f"synthesised by exo-verify search ({result.controller}, objective {result.objective}); "
               f"entries are robot joints {', '.join(map(str, result.joints))}\n"
               f"certificate: {cert.name} (check with: exo-verify check {cert.name})")
+    brackets, block = [], None
+    if result.reports and all(r.bracket is not None for r in result.reports):
+        from ..lyapunov.bracket_certificate import bracket_json
+        from .chosen_bracket import gains_file_block
+
+        brackets = [bracket_json(i + 1, r.controller, r.gains, r.bracket) for i, r in enumerate(result.reports)]
+        block = gains_file_block([r.bracket for r in result.reports])
+        header += ("\nbracket: per joint, the largest Delta proven and the smallest refuted (rad/s^3); "
+                   "their evidence is in the certificate's brackets")
     # both written to temporary files first; only when both are complete is the pair moved into
     # place (the certificate first: the inner block's move runs first), and any failure removes both
     with replacing(out) as tmp_gains, replacing(cert) as tmp_cert:
-        write_certificate(tmp_cert, entries, robot=result.robot)
-        save_gains(result.gainset(), tmp_gains, header)
+        write_certificate(tmp_cert, entries, brackets, robot=result.robot)
+        save_gains(result.gainset(), tmp_gains, header, bracket=block)
     return {"gains": out, "certificate": cert}
 
 
@@ -366,4 +381,8 @@ def describe(result: SynthesisResult, require: str) -> str:
     lines.append(f"objective unit: {unit[result.objective]}")
     for r in result.reports:
         lines.append(f"joint {r.joint}: {r.verdict} - {r.rests_on}")
+    if any(r.bracket is not None for r in result.reports):
+        from .chosen_bracket import bracket_table
+
+        lines += bracket_table(result)
     return "\n".join(lines)
