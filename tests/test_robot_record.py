@@ -126,7 +126,7 @@ def test_search_writes_the_record_of_the_robot_it_searched_on(tmp_path):
     from exo_verify.synthesis.gain_search import SynthesisResult, write_outputs
 
     ent = read_certificate(STA)[0]
-    rep = SimpleNamespace(joint=2, verdict="proven", rests_on="interval proof", **{
+    rep = SimpleNamespace(joint=2, verdict="proven", rests_on="interval proof", bracket=None, **{
         k: ent[k] for k in ("controller", "gains", "delta", "family", "terms", "coefficients", "proof")})
     gains = {k: np.array([ent["gains"][k]]) for k in ("k1", "k2", "k3")}
     record = model_record(SimpleNamespace(robot=load_robot(str(OTHER))))
