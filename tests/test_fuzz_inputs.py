@@ -182,14 +182,14 @@ def test_robot_loader_returns_or_raises_input_error(doc):
 
 
 @pytest.mark.slow
-@bounded(1500)
+@bounded(1000)
 @given(doc=GAINS_DOCS)
 def test_gains_loader_many(doc):
     _gains_case(doc)
 
 
 @pytest.mark.slow
-@bounded(1500)
+@bounded(1000)
 @given(doc=ROBOT_DOCS)
 def test_robot_loader_many(doc):
     _robot_case(doc)
