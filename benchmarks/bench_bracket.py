@@ -9,9 +9,14 @@ of other third-order sliding-mode papers listed in PUBLISHED:
    witness replayed by scipy's solve_ivp with its own transcription of the laws);
 2. the wall time of each 5-joint bracket on the local pool (target <= 60 s on 2 cores);
 3. the baseline a user would otherwise run for one joint: bisection in log Delta of the interval
-   proof itself, richest family, from k3 / 100 to k3, to the same 1 % (same run, ratio).
+   proof itself, richest family, from k3 / 100 to k3, to the same 1 % (same run, ratio);
+4. the 6-joint UR5 gains (examples/gains/ur5_dic.yaml) on the local pool, with the bracket's searches
+   (``defaults.BRACKET_SEARCH``: HiGHS' dual simplex re-solving each round's LP from the last basis)
+   and with the searches of before (``search={}``: Clarabel's interior point from scratch every
+   round), same run, both ends and the wall-time ratio (target: at most 60 s on 2 cores).
 
-Usage: python benchmarks/bench_bracket.py [--quick]   (--quick: Table 1 DIC only, no baseline)
+Usage: python benchmarks/bench_bracket.py [--quick | --ur5]
+(--quick: Table 1 DIC only, no baseline; --ur5: part 4 only)
 Writes the figures as JSON to benchmarks/results/bracket.json.
 """
 
@@ -113,14 +118,47 @@ def part_baseline() -> dict:
             "bracket_proven": b.proven.delta}
 
 
+def _ur5_bracket(search):
+    """(wall seconds, brackets) of the UR5 gains on the local pool with the searches' options ``search``."""
+    gs = load_gains(ROOT / "examples" / "gains" / "ur5_dic.yaml")
+    t0 = time.perf_counter()
+    brackets = bracket_gains(gs, search=search)
+    return time.perf_counter() - t0, brackets
+
+
+def part_ur5() -> dict:
+    from exo_verify.defaults import BRACKET_SEARCH
+
+    print("\n== 4. the 6-joint UR5 gains: the bracket's searches against Clarabel from scratch (same run) ==")
+    t_new, new = _ur5_bracket(dict(BRACKET_SEARCH))
+    t_old, old = _ur5_bracket({})
+    print("| joint | proven (bracket searches) | proven (Clarabel searches) | refuted |")
+    print("|---|---|---|---|")
+    for j, (a, b) in enumerate(zip(new, old), 1):
+        print(f"| {j} | {a.proven.delta:.4g} ({a.proven.family}) | {b.proven.delta:.4g} ({b.proven.family}) | "
+              f"{a.refuted:.4g} ({a.refuted_by}) |")
+    print(f"wall: {t_new:.1f} s with {BRACKET_SEARCH}, {t_old:.1f} s with Clarabel from scratch; ratio "
+          f"{t_old / t_new:.2f}x")
+    return {"search": dict(BRACKET_SEARCH), "seconds": t_new, "clarabel_seconds": t_old,
+            "proven": [b.proven.delta for b in new], "clarabel_proven": [b.proven.delta for b in old],
+            "refuted": [b.refuted for b in new]}
+
+
 if __name__ == "__main__":
     quick = "--quick" in sys.argv
     t0 = time.perf_counter()
-    out = {"brackets": part_brackets(quick)}
-    if not quick:
+    if "--ur5" in sys.argv:
+        out = {"ur5": part_ur5()}
+    else:
+        out = {"brackets": part_brackets(quick)}
+    if not quick and "--ur5" not in sys.argv:
         out["baseline"] = part_baseline()
+        out["ur5"] = part_ur5()
     out["total_seconds"] = time.perf_counter() - t0
     dest = ROOT / "benchmarks" / "results"
     dest.mkdir(exist_ok=True)
-    (dest / "bracket.json").write_text(json.dumps(out, indent=1, default=str) + "\n")
+    path = dest / "bracket.json"
+    if "--ur5" in sys.argv and path.exists():          # part 4 alone updates its own entry only
+        out = {**json.loads(path.read_text()), "ur5": out["ur5"]}
+    path.write_text(json.dumps(out, indent=1, default=str) + "\n")
     print(f"\ntotal {out['total_seconds']:.1f} s; figures in {dest / 'bracket.json'}")

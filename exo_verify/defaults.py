@@ -55,6 +55,10 @@ BRACKET_MAX_PROOFS = 6
 BRACKET_PROOF_MAX_BOXES = 400_000
 #: ... and the lowest Delta, relative to k3, at which a divergence witness is searched.
 BRACKET_WITNESS_RANGE = 0.01
+#: ... and the options of its searches (``lyapunov/search/exchange.py: search``): the LP re-solved
+#: by HiGHS' dual simplex from the last round's basis (the same optimal margin as Clarabel's LP, from
+#: a few simplex iterations a round; docs/bracket.md).  The searches only say where to try a proof.
+BRACKET_SEARCH = {"lp": "highs"}
 
 # --- strategies ------------------------------------------------------------------------------
 #: The backend of the certificate search's LP (``lyapunov/search/lp.py: LP_BACKENDS``): "direct" (the

@@ -132,3 +132,24 @@ def test_the_papers_tables_only_on_the_shipped_robot():
     assert "(0.2634)" in tables[0] and "joints of the shipped exoskeleton: 1 shoulder_flexion_extension" in tables[0]
     assert "(0.2634)" not in tables[1] and "not compared with the paper's Tables 3-4" in tables[1]
     assert "joints of robot 'exo5-upper-limb' (copy.yaml): 1 shoulder_flexion_extension" in tables[1]
+
+
+def test_check_names_the_joints_of_the_robot_its_certificate_records(arm, capsys):
+    """``check`` of a per-joint certificate of the arm names the arm's joints; an old certificate
+    without the robot record, checked without ``--robot``, lists joint numbers only."""
+    robot, _, d = arm
+    gains, cert = d / "one_joint.yaml", d / "one_joint_cert.json"
+    gains.write_text(yaml.safe_dump({"controller": "dic", "gains": {"k1": [10.0], "k2": [10.0], "k3": [20.0]}}))
+    status, _, _ = _run(["--controller", "dic", "--gains", gains, "--robot", robot, "--delta", "1",
+                         "--certificate", cert], capsys)
+    assert status == 0
+    status, out, _ = _run(["check", cert, "--robot", robot, "--no-progress"], capsys)
+    lines = out.splitlines()
+    assert status == 0 and lines[0] == f"joints of robot 'mini_arm' ({robot}): 1 pan_joint, 2 lift_joint"
+    assert lines[1].startswith("joint 1 (pan_joint): dic k1=10.0") and "PROVEN" in lines[1]
+    _no_exoskeleton(out)
+    old = json.loads(cert.read_text())
+    old.pop("robot")
+    cert.write_text(json.dumps(old))
+    status, out, err = _run(["check", cert, "--no-progress"], capsys)
+    assert status == 0 and out.startswith("joint 1: dic k1=10.0") and "does not say which robot" in err

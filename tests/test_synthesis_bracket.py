@@ -144,9 +144,10 @@ def test_proofs_step_down_no_further_than_the_delta_proven_before(monkeypatch):
     from exo_verify.lyapunov import bracket
 
     tried = []
-    monkeypatch.setattr(bracket, "_search_end", lambda *a: ("gf6", 10.0, "no coefficients at 10.2", 1))
+    monkeypatch.setattr(bracket, "_search_end", lambda *a: ("gf6", 10.0, "no coefficients at 10.2", 1, None))
     monkeypatch.setattr(bracket, "_proof_at",
-                        lambda c, f, g, d, b: (tried.append(d), (None, SimpleNamespace(proven=False)))[1])
+                        lambda c, f, g, d, *a: (tried.append(d),
+                                                (SimpleNamespace(found=False), SimpleNamespace(proven=False)))[1])
     gains = {"k1": 8.0, "k2": 3.0, "k3": 12.0}
     end = bracket.largest_proven_delta("dic", ["gf6"], gains, 12.0, floor=9.5)
     assert end.delta is None and "down to the Delta proven before, 9.5" in end.basis

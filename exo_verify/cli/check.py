@@ -59,6 +59,7 @@ def run(args) -> int:
     entries, brackets, recorded = read_certificate_parts(args.certificate)
     options.check_robot_record(args, recorded, f"certificate {args.certificate}")
     validate_entries(entries)
+    named = _named_robot(args, recorded, entries)
     try:
         validate_brackets(brackets)   # unusable input is refused before any progress line: exit 2 is one line
     except InputError as exc:
@@ -76,10 +77,12 @@ def run(args) -> int:
     except InputError as exc:
         raise InputError(f"certificate {args.certificate}: {exc}") from None
     status = 0
+    if named is not None:
+        print(named.joints_line())
     for item in results:
         ent, res = item.entry, item.result
         g = ent["gains"]
-        head = (f"joint {ent['joint']}: {ent['controller']} k1={_exact(g['k1'])} k2={_exact(g['k2'])} "
+        head = (f"{_joint(ent['joint'], named)}: {ent['controller']} k1={_exact(g['k1'])} k2={_exact(g['k2'])} "
                 f"k3={_exact(g['k3'])} delta={_exact(ent['delta'])} family={family_label(ent)} "
                 f"({len(ent['terms'])} terms, {len(ent['coefficients'])} exact coefficients)")
         if item.ok:
@@ -88,7 +91,7 @@ def run(args) -> int:
             continue
         status = 1
         print(f"{head}: NOT PROVEN: {item.problem}")
-    status = max(status, _print_brackets(checked))
+    status = max(status, _print_brackets(checked, named))
     n_ok = sum(1 for item in results if item.ok)
     print(f"{n_ok} of {len(results)} joint(s) proven" +
           (f", {sum(c.ok for c in checked)} of {len(checked)} bracket(s) confirmed" if checked else "") +
@@ -102,11 +105,27 @@ def _end(x) -> str:
     return "none" if x is None else _exact(x)
 
 
-def _print_brackets(checked) -> int:
+def _named_robot(args, recorded, entries):
+    """The robot whose joint names label the output: the robot in use (``--robot``, else the shipped
+    one) when the certificate records a robot or ``--robot`` is given, and it has every joint listed;
+    None otherwise (an old certificate without the record, checked without ``--robot``: joint numbers
+    only, since the names of the shipped robot could belong to another arm)."""
+    if recorded is None and args.robot is None:
+        return None
+    robot = options.named_robot(args, None)
+    return robot if all(1 <= int(e["joint"]) <= robot.n for e in entries) else None
+
+
+def _joint(j, robot) -> str:
+    """``joint 3 (elbow_joint)`` with the robot's name of 1-based joint ``j``, ``joint 3`` without a robot."""
+    return f"joint {j}" if robot is None else f"joint {j} ({robot.joint_names[int(j) - 1]})"
+
+
+def _print_brackets(checked, named=None) -> int:
     status = 0
     for c in checked:
         b = c.bracket
-        head = (f"bracket of joint {b['joint']}: proven {_end(b['proven'])}, refuted {_end(b['refuted'])} "
+        head = (f"bracket of {_joint(b['joint'], named)}: proven {_end(b['proven'])}, refuted {_end(b['refuted'])} "
                 f"({b['refuted_by'] or 'no refutation'})")
         if c.ok:
             parts = []
@@ -134,13 +153,18 @@ def _check_robot(args, obj, budget) -> int:
         check_robot_files(prem)
     except InputError as exc:
         raise InputError(f"certificate {args.certificate}: {exc}") from None
+    from ..symbolic_model import load_robot
+
+    named = load_robot(prem["robot_file"], freeze=prem.get("robot_frozen"), origin="robot.robot_frozen")
+    print(named.joints_line())
     for line in premise_lines(prem, joints[0]["controller"], int(robot["degree"])) + proof_premise_lines(joints, robot):
         print(line)
     res = check_robot(joints, robot, budget, stage_printer("exo-verify check", args.no_progress, timed=True))
     if not res["joints"]:
         print("NOT PROVEN before any joint proof:")
     for j in res["joints"]:
-        print(f"joint {j['joint']}: {'PROVEN' if j['proven'] else 'NOT PROVEN'} ({j['n_boxes']} boxes): {j['reason']}")
+        print(f"{_joint(j['joint'], named if int(j['joint']) <= named.n else None)}: "
+              f"{'PROVEN' if j['proven'] else 'NOT PROVEN'} ({j['n_boxes']} boxes): {j['reason']}")
     shown = [cl.text() for cl in res["claims"]]
     for line in shown:
         print(line)

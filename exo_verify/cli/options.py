@@ -206,7 +206,7 @@ def named_robot(args, n: int, model=None):
     Parameters
     ----------
     args : argparse.Namespace with ``robot``
-    n : int, the number of joints listed
+    n : int or None, the number of joints listed (None: any)
     model : Model, optional (already built: its robot is used)
 
     Returns
@@ -216,7 +216,7 @@ def named_robot(args, n: int, model=None):
     from ..symbolic_model.robot_file import load_robot
 
     robot = model.robot if model is not None else load_robot(getattr(args, "robot", None))
-    return robot if robot.n == n else None
+    return robot if n is None or robot.n == n else None
 
 
 def with_name(entry: dict, robot) -> dict:

@@ -35,6 +35,7 @@ from ..defaults import (
     BRACKET_MAX_SEARCHES,
     BRACKET_PROOF_MAX_BOXES,
     BRACKET_REL_TOL,
+    BRACKET_SEARCH,
     BRACKET_WITNESS_RANGE,
 )
 from .candidates import families_for
@@ -107,13 +108,19 @@ class Bracket:
                 f"ratio {ratio}")
 
 
-def _proof_at(controller, family, gains, delta, budget):
-    """(CertificateSearch, ProofResult or None) at ``delta``; the proof only when coefficients exist."""
-    cs = search_certificate(controller, family, gains, delta)
+def _proof_at(controller, family, gains, delta, budget, search, working=None):
+    """(CertificateSearch, ProofResult or None) at ``delta``; the proof only when coefficients exist.
+    ``search``: the search options; ``working``: the first search's initial working set."""
+    cs = search_certificate(controller, family, gains, delta, working=working, search_options=search)
     if not cs.found:
         return cs, None
     proof, _ = prove_certificate(controller, gains, delta, cs.terms, cs.coefficients, budget)
     return cs, proof
+
+
+def _working(cs, working):
+    """The working set the next certificate search starts from: that of ``cs`` when it found one."""
+    return cs.working if cs.found and cs.working is not None else working
 
 
 def _proven(cs, proof, delta, family, basis, searches, proofs) -> ProvenEnd:
@@ -121,31 +128,33 @@ def _proven(cs, proof, delta, family, basis, searches, proofs) -> ProvenEnd:
                      searches, proofs)
 
 
-def _ladder(controller, families, gains, top, say):
-    """The first family (cheapest first) whose search succeeds at ``top``, and the searches spent."""
+def _ladder(controller, families, gains, top, say, search):
+    """(the first family, cheapest first, whose search succeeds at ``top``, the searches spent, its
+    working set)."""
     for n, fam in enumerate(families, 1):
         say(f"bracket: search at Delta {top:.5g} ({fam})")
-        _, r = search_coefficients(controller, fam, gains, top)
+        _, r = search_coefficients(controller, fam, gains, top, **search)
         if r.feasible:
-            return fam, n
-    return None, len(families)
+            return fam, n, r.working
+    return None, len(families), None
 
 
-def _search_end(controller, families, gains, ceiling, known_ok, known_family, rel_tol, max_searches, say):
-    """(family, Delta where the search succeeds, text on why no larger Delta, searches)."""
+def _search_end(controller, families, gains, ceiling, known_ok, known_family, rel_tol, max_searches, say, search):
+    """(family, Delta where the search succeeds, text on why no larger Delta, searches, the working set
+    of the search that succeeded there or None)."""
     top = ceiling / (1 + rel_tol)
     if known_ok is not None and known_ok >= top:
-        return known_family, known_ok, f"the refuted end {ceiling:.6g} is within {rel_tol:.0%}", 0
-    fam, n = _ladder(controller, families, gains, top, say)
+        return known_family, known_ok, f"the refuted end {ceiling:.6g} is within {rel_tol:.0%}", 0, None
+    fam, n, working = _ladder(controller, families, gains, top, say, search)
     if fam is not None:
-        return fam, top, f"the refuted end {ceiling:.6g} is within {rel_tol:.0%}", n
+        return fam, top, f"the refuted end {ceiling:.6g} is within {rel_tol:.0%}", n, working
     fam = families[-1]
     say(f"bracket: largest Delta of the search ({fam})")
     lp = largest_delta(controller, fam, gains, known_ok=known_ok if known_family == fam else None, known_bad=top,
-                       rel_tol=rel_tol, max_evals=max_searches)
+                       rel_tol=rel_tol, max_evals=max_searches, search_options=search)
     if lp.value is None:
-        return fam, None, lp.basis, n + lp.searches
-    return fam, lp.value, f"the search finds no coefficients at {lp.fails_at:.6g}", n + lp.searches
+        return fam, None, lp.basis, n + lp.searches, None
+    return fam, lp.value, f"the search finds no coefficients at {lp.fails_at:.6g}", n + lp.searches, lp.working
 
 
 def largest_proven_delta(controller: str, families, gains: dict, ceiling: float, known_ok: Optional[float] = None,
@@ -153,7 +162,7 @@ def largest_proven_delta(controller: str, families, gains: dict, ceiling: float,
                          max_searches: int = BRACKET_MAX_SEARCHES, max_proofs: int = BRACKET_MAX_PROOFS,
                          budget: ProofBudget = ProofBudget(max_boxes=BRACKET_PROOF_MAX_BOXES),
                          say: Optional[Callable[[str], None]] = None,
-                         floor: Optional[float] = None) -> ProvenEnd:
+                         floor: Optional[float] = None, search: Optional[dict] = None) -> ProvenEnd:
     """The largest Delta (rad/s^3) below ``ceiling`` (the refuted end) with an interval proof.
 
     ``families``, cheapest first: the first whose search succeeds within ``rel_tol`` of the ceiling is
@@ -162,11 +171,15 @@ def largest_proven_delta(controller: str, families, gains: dict, ceiling: float,
     ``floor``: a Delta the caller has proven with a certificate of its own; the proofs step down no
     further than it (a proof at or below it would prove less than the caller's), and when none holds
     above it the result has no Delta (the caller's proof stands for the proven end).
+    ``search``: the options of every search (:func:`.certify.search_coefficients`; default
+    :data:`~exo_verify.defaults.BRACKET_SEARCH`).  Each certificate search starts from the working set
+    of the last search that succeeded; only the interval proof makes an end proven.
     """
     say = say or (lambda msg: None)
+    search = dict(BRACKET_SEARCH if search is None else search)
     families = list(families)
-    fam, d, upper, searches = _search_end(controller, families, gains, ceiling, known_ok, known_family, rel_tol,
-                                          max_searches, say)
+    fam, d, upper, searches, working = _search_end(controller, families, gains, ceiling, known_ok, known_family,
+                                                   rel_tol, max_searches, say, search)
     if d is None:
         return ProvenEnd(None, fam, f"no proof: {upper}", searches=searches)
     hi, lo, best, proofs = None, None, None, 0
@@ -175,8 +188,9 @@ def largest_proven_delta(controller: str, families, gains: dict, ceiling: float,
         if floor is not None and d <= floor:
             break
         say(f"bracket: interval proof at Delta {d:.5g} ({fam})")
-        cs, pr = _proof_at(controller, fam, gains, d, budget)
+        cs, pr = _proof_at(controller, fam, gains, d, budget, search, working)
         proofs, searches = proofs + 1, searches + 1
+        working = _working(cs, working)
         if pr is not None and pr.proven:
             lo, best = d, (cs, pr)
             break
@@ -188,8 +202,9 @@ def largest_proven_delta(controller: str, families, gains: dict, ceiling: float,
     while hi is not None and hi / lo > 1 + rel_tol and proofs < max_proofs:
         mid = float(np.sqrt(lo * hi))
         say(f"bracket: interval proof at Delta {mid:.5g} ({fam})")
-        cs, pr = _proof_at(controller, fam, gains, mid, budget)
+        cs, pr = _proof_at(controller, fam, gains, mid, budget, search, working)
         proofs, searches = proofs + 1, searches + 1
+        working = _working(cs, working)
         if pr is not None and pr.proven:
             lo, best = mid, (cs, pr)
         else:
@@ -240,20 +255,22 @@ def bracket_joint(controller: str, gains: dict, families, known_ok: Optional[flo
     return Bracket(proven, value, by, basis, witness)
 
 
-def _end_job(end: str, controller: str, gains: dict, families):
+def _end_job(end: str, controller: str, gains: dict, families, search=None):
     """One end of one joint's bracket (the unit of parallel work of :func:`bracket_gains`)."""
     if end == "proven":
-        return largest_proven_delta(controller, families, gains, gains["k3"])
+        return largest_proven_delta(controller, families, gains, gains["k3"], search=search)
     return refuted_end(controller, gains)
 
 
 def bracket_gains(gainset, joints=None, family: str = "auto", executor=None, workers=None,
-                  progress: Optional[Callable[[int, int], None]] = None) -> list:
+                  progress: Optional[Callable[[int, int], None]] = None, search: Optional[dict] = None) -> list:
     """Brackets of the ``joints`` (1-based; default all) of a :class:`exo_verify.gains.GainSet`,
     in joint order; the two ends of every joint are independent jobs run in parallel (the same result
     on any pool; the proven ends, the longer ones, are queued first).
 
     ``family``: a family name, or ``auto`` for the ladder of :data:`~exo_verify.defaults.FAMILY_ORDER`.
+    ``search``: the options of the proven ends' searches (default
+    :data:`~exo_verify.defaults.BRACKET_SEARCH`; see :func:`largest_proven_delta`).
     """
     from ..parallel import run_jobs
     from .deltas import check_range
@@ -264,7 +281,7 @@ def bracket_gains(gainset, joints=None, family: str = "auto", executor=None, wor
         g = gainset.joint(j - 1)
         check_range(gainset.controller, g, float(g["k3"]) / 2, j)
     gains = [{k: float(v) for k, v in gainset.joint(j - 1).items()} for j in joints]
-    jobs = [(end, gainset.controller, g, fams) for end in ("proven", "refuted") for g in gains]
+    jobs = [(end, gainset.controller, g, fams, search) for end in ("proven", "refuted") for g in gains]
     ends = run_jobs(_end_job, jobs, executor=executor, workers=workers, progress=progress)
     n = len(joints)
     return [Bracket(ends[i], *ends[n + i]) for i in range(n)]

@@ -176,6 +176,7 @@ class CertificateSearch:
     search: Optional[dict] = None
     dense: Optional[dict] = None
     rests_on: str = ""
+    working: Optional[np.ndarray] = None    # the working set of the search that found the coefficients
 
 
 def _search_record(res, family, attempt) -> dict:
@@ -185,21 +186,25 @@ def _search_record(res, family, attempt) -> dict:
 
 def search_certificate(controller: str, family: str, gains: dict, delta: float, joint: int = 1,
                        say: Optional[Callable[[str], None]] = None, attempts: int = 3,
-                       search_delta: Optional[float] = None) -> CertificateSearch:
+                       search_delta: Optional[float] = None, working=None,
+                       search_options: Optional[dict] = None) -> CertificateSearch:
     """Search, fix exactly, re-check; dense-check violators go back into the working set and the
     final re-check always uses a grid and random points (new seed) the search never saw.
 
     ``search_delta`` (>= delta) runs the search at a larger bound: worst-case V-dot grows with
     Delta, so coefficients that work at search_delta work at delta; the re-check (and the proof
-    that follows) use the real delta.
+    that follows) use the real delta.  ``working``: the first search's initial working set (normalised
+    coordinates, e.g. that of an earlier search of the same joint); ``search_options`` go to every
+    search (:func:`search_coefficients`).  Neither changes what a found certificate rests on: the
+    re-check's points are new, and a proof follows.
     """
     say = say or (lambda msg: None)
     out = CertificateSearch(False, family)
-    working = None
+    opts = dict(search_options or {})
     k = [gains["k1"], gains["k2"], gains["k3"]]
     sd = delta if search_delta is None else search_delta
     for attempt in range(attempts):
-        fam_n, res = search_coefficients(controller, family, gains, sd, working)
+        fam_n, res = search_coefficients(controller, family, gains, sd, working, **opts)
         out.search = _search_record(res, family, attempt + 1)
         if not res.feasible:
             return out
@@ -211,7 +216,7 @@ def search_certificate(controller: str, family: str, gains: dict, delta: float, 
                      "max_worst_Vdot": dc.max_vdot, "worst_point_x": dc.worst_point,
                      "singular_constraints_exact": sign_ok}
         if dc.passed and sign_ok:
-            out.found, out.terms, out.coefficients = True, list(fam_n.terms), coeffs
+            out.found, out.terms, out.coefficients, out.working = True, list(fam_n.terms), coeffs, res.working
             out.rests_on = (f"LP+exchange ({res.rounds} rounds, {res.n_working} points) and a dense re-check on "
                             f"{dc.n_points} unseen points (max worst-case V-dot {dc.max_vdot:.3g}, min V "
                             f"{dc.min_v:.3g} on the unit cube); sampled evidence, NOT a proof")
