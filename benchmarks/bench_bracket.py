@@ -11,9 +11,10 @@ of other third-order sliding-mode papers listed in PUBLISHED:
 3. the baseline a user would otherwise run for one joint: bisection in log Delta of the interval
    proof itself, richest family, from k3 / 100 to k3, to the same 1 % (same run, ratio);
 4. the 6-joint UR5 gains (examples/gains/ur5_dic.yaml) on the local pool, with the bracket's searches
-   (``defaults.BRACKET_SEARCH``: HiGHS' dual simplex re-solving each round's LP from the last basis)
-   and with the searches of before (``search={}``: Clarabel's interior point from scratch every
-   round), same run, both ends and the wall-time ratio (target: at most 60 s on 2 cores).
+   (``defaults.BRACKET_SEARCH``: the searches that locate the end re-solve each round's LP by HiGHS'
+   dual simplex from the last basis) and with Clarabel's interior point from scratch in every search
+   (``search={}``, the searches of before), same run, both ends and the wall-time ratio (targets: at
+   most 90 s, issue 30, and 60 s, issue 28, on 2 cores).
 
 Usage: python benchmarks/bench_bracket.py [--quick | --ur5]
 (--quick: Table 1 DIC only, no baseline; --ur5: part 4 only)

@@ -55,10 +55,15 @@ BRACKET_MAX_PROOFS = 6
 BRACKET_PROOF_MAX_BOXES = 400_000
 #: ... and the lowest Delta, relative to k3, at which a divergence witness is searched.
 BRACKET_WITNESS_RANGE = 0.01
-#: ... and the options of its searches (``lyapunov/search/exchange.py: search``): the LP re-solved
-#: by HiGHS' dual simplex from the last round's basis (the same optimal margin as Clarabel's LP, from
-#: a few simplex iterations a round; docs/bracket.md).  The searches only say where to try a proof.
+#: ... and the options of the searches that locate the proven end (the family ladder and the
+#: bisection; ``lyapunov/search/exchange.py: search``): the LP re-solved by HiGHS' dual simplex from
+#: the last round's basis (the same optimal margin as Clarabel's LP, from a few simplex iterations a
+#: round; docs/verification.md) ...
 BRACKET_SEARCH = {"lp": "highs"}
+#: ... and of the searches whose coefficients go to the interval proof: Clarabel's interior point
+#: (the defaults), whose optimum lies inside the optimal face rather than at a vertex and is proven
+#: at a larger Delta (measured: PID-like CSMC D1 0.995 against 0.966 with HiGHS' vertex).
+BRACKET_CERTIFICATE_SEARCH = {}
 
 # --- strategies ------------------------------------------------------------------------------
 #: The backend of the certificate search's LP (``lyapunov/search/lp.py: LP_BACKENDS``): "direct" (the

@@ -31,6 +31,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..defaults import (
+    BRACKET_CERTIFICATE_SEARCH,
     BRACKET_MAX_PROOFS,
     BRACKET_MAX_SEARCHES,
     BRACKET_PROOF_MAX_BOXES,
@@ -162,7 +163,8 @@ def largest_proven_delta(controller: str, families, gains: dict, ceiling: float,
                          max_searches: int = BRACKET_MAX_SEARCHES, max_proofs: int = BRACKET_MAX_PROOFS,
                          budget: ProofBudget = ProofBudget(max_boxes=BRACKET_PROOF_MAX_BOXES),
                          say: Optional[Callable[[str], None]] = None,
-                         floor: Optional[float] = None, search: Optional[dict] = None) -> ProvenEnd:
+                         floor: Optional[float] = None, search: Optional[dict] = None,
+                         certificate_search: Optional[dict] = None) -> ProvenEnd:
     """The largest Delta (rad/s^3) below ``ceiling`` (the refuted end) with an interval proof.
 
     ``families``, cheapest first: the first whose search succeeds within ``rel_tol`` of the ceiling is
@@ -171,12 +173,15 @@ def largest_proven_delta(controller: str, families, gains: dict, ceiling: float,
     ``floor``: a Delta the caller has proven with a certificate of its own; the proofs step down no
     further than it (a proof at or below it would prove less than the caller's), and when none holds
     above it the result has no Delta (the caller's proof stands for the proven end).
-    ``search``: the options of every search (:func:`.certify.search_coefficients`; default
-    :data:`~exo_verify.defaults.BRACKET_SEARCH`).  Each certificate search starts from the working set
-    of the last search that succeeded; only the interval proof makes an end proven.
+    ``search``: the options of the searches that locate the end, the ladder and the bisection
+    (:func:`.certify.search_coefficients`; default :data:`~exo_verify.defaults.BRACKET_SEARCH`);
+    ``certificate_search``: those of the searches whose coefficients are proven (default
+    :data:`~exo_verify.defaults.BRACKET_CERTIFICATE_SEARCH`).  Each certificate search starts from the
+    working set of the last search that succeeded; only the interval proof makes an end proven.
     """
     say = say or (lambda msg: None)
     search = dict(BRACKET_SEARCH if search is None else search)
+    cert = dict(BRACKET_CERTIFICATE_SEARCH if certificate_search is None else certificate_search)
     families = list(families)
     fam, d, upper, searches, working = _search_end(controller, families, gains, ceiling, known_ok, known_family,
                                                    rel_tol, max_searches, say, search)
@@ -188,7 +193,7 @@ def largest_proven_delta(controller: str, families, gains: dict, ceiling: float,
         if floor is not None and d <= floor:
             break
         say(f"bracket: interval proof at Delta {d:.5g} ({fam})")
-        cs, pr = _proof_at(controller, fam, gains, d, budget, search, working)
+        cs, pr = _proof_at(controller, fam, gains, d, budget, cert, working)
         proofs, searches = proofs + 1, searches + 1
         working = _working(cs, working)
         if pr is not None and pr.proven:
@@ -202,7 +207,7 @@ def largest_proven_delta(controller: str, families, gains: dict, ceiling: float,
     while hi is not None and hi / lo > 1 + rel_tol and proofs < max_proofs:
         mid = float(np.sqrt(lo * hi))
         say(f"bracket: interval proof at Delta {mid:.5g} ({fam})")
-        cs, pr = _proof_at(controller, fam, gains, mid, budget, search, working)
+        cs, pr = _proof_at(controller, fam, gains, mid, budget, cert, working)
         proofs, searches = proofs + 1, searches + 1
         working = _working(cs, working)
         if pr is not None and pr.proven:
@@ -255,22 +260,24 @@ def bracket_joint(controller: str, gains: dict, families, known_ok: Optional[flo
     return Bracket(proven, value, by, basis, witness)
 
 
-def _end_job(end: str, controller: str, gains: dict, families, search=None):
+def _end_job(end: str, controller: str, gains: dict, families, search=None, certificate_search=None):
     """One end of one joint's bracket (the unit of parallel work of :func:`bracket_gains`)."""
     if end == "proven":
-        return largest_proven_delta(controller, families, gains, gains["k3"], search=search)
+        return largest_proven_delta(controller, families, gains, gains["k3"], search=search,
+                                    certificate_search=certificate_search)
     return refuted_end(controller, gains)
 
 
 def bracket_gains(gainset, joints=None, family: str = "auto", executor=None, workers=None,
-                  progress: Optional[Callable[[int, int], None]] = None, search: Optional[dict] = None) -> list:
+                  progress: Optional[Callable[[int, int], None]] = None, search: Optional[dict] = None,
+                  certificate_search: Optional[dict] = None) -> list:
     """Brackets of the ``joints`` (1-based; default all) of a :class:`exo_verify.gains.GainSet`,
     in joint order; the two ends of every joint are independent jobs run in parallel (the same result
     on any pool; the proven ends, the longer ones, are queued first).
 
     ``family``: a family name, or ``auto`` for the ladder of :data:`~exo_verify.defaults.FAMILY_ORDER`.
-    ``search``: the options of the proven ends' searches (default
-    :data:`~exo_verify.defaults.BRACKET_SEARCH`; see :func:`largest_proven_delta`).
+    ``search``, ``certificate_search``: the options of the proven ends' searches (see
+    :func:`largest_proven_delta`).
     """
     from ..parallel import run_jobs
     from .deltas import check_range
@@ -281,7 +288,8 @@ def bracket_gains(gainset, joints=None, family: str = "auto", executor=None, wor
         g = gainset.joint(j - 1)
         check_range(gainset.controller, g, float(g["k3"]) / 2, j)
     gains = [{k: float(v) for k, v in gainset.joint(j - 1).items()} for j in joints]
-    jobs = [(end, gainset.controller, g, fams, search) for end in ("proven", "refuted") for g in gains]
+    jobs = [(end, gainset.controller, g, fams, search, certificate_search) for end in ("proven", "refuted")
+            for g in gains]
     ends = run_jobs(_end_job, jobs, executor=executor, workers=workers, progress=progress)
     n = len(joints)
     return [Bracket(ends[i], *ends[n + i]) for i in range(n)]
