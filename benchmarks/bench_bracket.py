@@ -3,7 +3,9 @@
 Prints, for the paper's Table 1 (both controllers, every joint) and for the published gain sets
 of other third-order sliding-mode papers listed in PUBLISHED:
 
-1. per joint: the proven end (largest Delta with an interval proof, and its family), the refuted
+1. per joint: the proven end (largest Delta with an interval proof, and its family; with the Delta
+   asked, as ``exo-verify bracket`` passes it from the gains file: a proof is tried there when it lies
+   above the bisection's proven end), the refuted
    end (k3 by the necessary condition, or a divergence witness), their ratio, and whether the
    independent checker confirms both ends (the proof tree replayed with exact arithmetic, the
    witness replayed by scipy's solve_ivp with its own transcription of the laws);
@@ -72,6 +74,12 @@ def _confirm(gs, brackets) -> list:
         return [c.ok for c in check_brackets(read)]
 
 
+def _asked(gs):
+    """The Delta asked per joint (the gains file's, or the source's for a published set), as the
+    ``bracket`` command passes it: a proof is tried there when it lies above the proven end."""
+    return None if gs.delta is None or isinstance(gs.delta, str) else [float(d) for d in gs.delta]
+
+
 def part_brackets(quick: bool) -> list:
     print("== 1-2. brackets (proven / refuted Delta), confirmed by the independent checker ==")
     print("| gains | joint | k1 | k2 | k3 | proven Delta (family) | refuted Delta (by) | ratio | both ends confirmed |")
@@ -79,7 +87,7 @@ def part_brackets(quick: bool) -> list:
     rows = []
     for name, gs in _cases(quick):
         t0 = time.perf_counter()
-        brackets = bracket_gains(gs)
+        brackets = bracket_gains(gs, asked=_asked(gs))
         wall = time.perf_counter() - t0
         t1 = time.perf_counter()
         ok = _confirm(gs, brackets)

@@ -172,3 +172,43 @@ def test_stiff_gains_are_not_refuted_by_an_integration_artefact():
     rep = verify_joint("dic", {"k1": 1e6, "k2": 1e3, "k3": 2.0}, 1.0, family="gf4", bisect=False, paper=False)
     assert rep.verdict != "refuted"
     assert "no divergence witness" in rep.rests_on
+
+
+def test_a_delta_asked_inside_the_last_bisection_step_is_proven_there(monkeypatch):
+    """``proven_at_asked``: a Delta asked between the proven end and k3 gets one search and proof of its
+    own, which become the proven end when the proof holds; below the proven end, or at k3 and above,
+    nothing is tried.  The search and proof are stubbed: only what is tried and kept is tested."""
+    from types import SimpleNamespace
+
+    from exo_verify.lyapunov import bracket
+
+    tried = []
+    verdict = {"proven": True}
+
+    def proof_at(controller, fam, gains, delta, budget, search, working=None):
+        tried.append((fam, delta))
+        cs = SimpleNamespace(found=True, terms=["t"], coefficients=[1])
+        return cs, SimpleNamespace(proven=verdict["proven"], n_boxes=7)
+
+    monkeypatch.setattr(bracket, "_proof_at", proof_at)
+    gains = {"k1": 2.7, "k2": 5.345, "k3": 1.1}
+
+    def end():
+        return bracket.ProvenEnd(0.995, "gf8", "interval proof at Delta 0.995; no proof at 1.005", searches=18,
+                                 proofs=3)
+
+    got = bracket.proven_at_asked(end(), "dic", gains, ["gf6", "gf8"], 1.0)
+    assert tried == [("gf8", 1.0)] and got.delta == 1.0 and got.family == "gf8"
+    assert got.basis.startswith("interval proof at the Delta asked, 1, on 7 boxes") and "0.995" in got.basis
+    assert (got.searches, got.proofs) == (19, 4)
+    for asked in (None, 0.9, 0.995, 1.1, 2.0):                 # nothing to try: the end stands as it is
+        tried.clear()
+        assert bracket.proven_at_asked(end(), "dic", gains, ["gf8"], asked).delta == 0.995 and not tried
+    verdict["proven"] = False
+    got = bracket.proven_at_asked(end(), "dic", gains, ["gf8"], 1.0)
+    assert got.delta == 0.995 and got.basis.endswith("at the Delta asked, 1: no proof within the budget "
+                                                      f"({bracket.ProofBudget(max_boxes=bracket.BRACKET_PROOF_MAX_BOXES).describe()})")
+    none = bracket.ProvenEnd(None, None, "no proof", searches=2)
+    tried.clear()
+    verdict["proven"] = True
+    assert bracket.proven_at_asked(none, "dic", gains, ["gf6", "gf8"], 1.0).delta == 1.0 and tried == [("gf8", 1.0)]

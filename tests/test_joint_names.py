@@ -136,10 +136,10 @@ def test_the_papers_tables_only_on_the_shipped_robot():
 
 def test_check_names_the_joints_of_the_robot_its_certificate_records(arm, capsys):
     """``check`` of a per-joint certificate of the arm names the arm's joints; an old certificate
-    without the robot record, checked without ``--robot``, lists joint numbers only."""
-    robot, _, d = arm
-    gains, cert = d / "one_joint.yaml", d / "one_joint_cert.json"
-    gains.write_text(yaml.safe_dump({"controller": "dic", "gains": {"k1": [10.0], "k2": [10.0], "k3": [20.0]}}))
+    without the robot record, checked without ``--robot``, lists joint numbers only (joint 1 alone of a
+    robot of several joints too: a one-joint gains file stands for every joint)."""
+    robot, gains, d = arm
+    cert = d / "arm_cert.json"
     status, _, _ = _run(["--controller", "dic", "--gains", gains, "--robot", robot, "--delta", "1",
                          "--certificate", cert], capsys)
     assert status == 0
@@ -147,6 +147,7 @@ def test_check_names_the_joints_of_the_robot_its_certificate_records(arm, capsys
     lines = out.splitlines()
     assert status == 0 and lines[0] == f"joints of robot 'mini_arm' ({robot}): 1 pan_joint, 2 lift_joint"
     assert lines[1].startswith("joint 1 (pan_joint): dic k1=10.0") and "PROVEN" in lines[1]
+    assert lines[2].startswith("joint 2 (lift_joint): dic k1=10.0") and "PROVEN" in lines[2]
     _no_exoskeleton(out)
     old = json.loads(cert.read_text())
     old.pop("robot")

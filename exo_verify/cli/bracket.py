@@ -114,7 +114,8 @@ def run(args) -> int:
     say = stage_printer("exo-verify bracket", timed=True)
     say(f"{len(joints)} joint(s), controller {gs.controller}, family {args.family}")
     brackets = bracket_gains(gs, joints, args.family,
-                             progress=lambda done, total: say(f"{done} of {total} bracket end(s) found"))
+                             progress=lambda done, total: say(f"{done} of {total} bracket end(s) found"),
+                             asked=None if deltas is None else [float(deltas[j - 1]) for j in joints])
     status = _status(brackets, joints, deltas)
     if args.certificate:
         from ..lyapunov.bracket_certificate import write_bracket_certificate

@@ -59,7 +59,7 @@ def run(args) -> int:
     entries, brackets, recorded = read_certificate_parts(args.certificate)
     options.check_robot_record(args, recorded, f"certificate {args.certificate}")
     validate_entries(entries)
-    named = _named_robot(args, recorded, entries)
+    named = _named_robot(args, recorded, [int(e["joint"]) for e in entries] + [int(b["joint"]) for b in brackets])
     try:
         validate_brackets(brackets)   # unusable input is refused before any progress line: exit 2 is one line
     except InputError as exc:
@@ -105,15 +105,18 @@ def _end(x) -> str:
     return "none" if x is None else _exact(x)
 
 
-def _named_robot(args, recorded, entries):
+def _named_robot(args, recorded, listed):
     """The robot whose joint names label the output: the robot in use (``--robot``, else the shipped
-    one) when the certificate records a robot or ``--robot`` is given, and it has every joint listed;
-    None otherwise (an old certificate without the record, checked without ``--robot``: joint numbers
-    only, since the names of the shipped robot could belong to another arm)."""
+    one) when the certificate records a robot or ``--robot`` is given, and the 1-based joints
+    ``listed`` are joints of it; None otherwise.  An old certificate without the record, checked
+    without ``--robot``, and one that lists joint 1 alone of a robot of several joints (it may come
+    from a one-joint gains file, which stands for every joint) keep joint numbers only."""
     if recorded is None and args.robot is None:
         return None
     robot = options.named_robot(args, None)
-    return robot if all(1 <= int(e["joint"]) <= robot.n for e in entries) else None
+    if not listed or not all(1 <= j <= robot.n for j in listed) or (set(listed) == {1} and robot.n > 1):
+        return None
+    return robot
 
 
 def _joint(j, robot) -> str:

@@ -260,24 +260,54 @@ def bracket_joint(controller: str, gains: dict, families, known_ok: Optional[flo
     return Bracket(proven, value, by, basis, witness)
 
 
-def _end_job(end: str, controller: str, gains: dict, families, search=None, certificate_search=None):
+def proven_at_asked(end: ProvenEnd, controller: str, gains: dict, families, delta: Optional[float],
+                    certificate_search: Optional[dict] = None,
+                    budget: ProofBudget = ProofBudget(max_boxes=BRACKET_PROOF_MAX_BOXES)) -> ProvenEnd:
+    """``end``, or a proof at the Delta asked ``delta`` when that lies above ``end`` and below k3.
+
+    The bisection of :func:`largest_proven_delta` resolves the proven end to ``rel_tol``; a Delta the
+    user asks for can lie inside that last step, or beyond a proof that failed within its budget
+    with the coefficients of a nearby Delta.  One certificate search at ``delta`` itself (family of
+    ``end``, else the richest) and its interval proof settle it; a proof there proves every smaller
+    Delta, so it becomes the proven end.  Without one, ``end`` stands and its basis says so.
+    """
+    if delta is None or not delta < gains["k3"] or (end.delta is not None and delta <= end.delta):
+        return end
+    fam = end.family or list(families)[-1]
+    cert = dict(BRACKET_CERTIFICATE_SEARCH if certificate_search is None else certificate_search)
+    cs, pr = _proof_at(controller, fam, gains, float(delta), budget, cert)
+    if pr is None or not pr.proven:
+        why = "no coefficients found" if pr is None else f"no proof within the budget ({budget.describe()})"
+        end.basis = f"{end.basis}; at the Delta asked, {delta:.6g}: {why}"
+        end.searches, end.proofs = end.searches + 1, end.proofs + (pr is not None)
+        return end
+    basis = (f"interval proof at the Delta asked, {delta:.6g}, on {pr.n_boxes} boxes (family {fam}); "
+             f"the bisection: {end.basis}")
+    return _proven(cs, pr, delta, fam, basis, end.searches + 1, end.proofs + 1)
+
+
+def _end_job(end: str, controller: str, gains: dict, families, search=None, certificate_search=None,
+             asked=None):
     """One end of one joint's bracket (the unit of parallel work of :func:`bracket_gains`)."""
     if end == "proven":
-        return largest_proven_delta(controller, families, gains, gains["k3"], search=search,
-                                    certificate_search=certificate_search)
+        found = largest_proven_delta(controller, families, gains, gains["k3"], search=search,
+                                     certificate_search=certificate_search)
+        return proven_at_asked(found, controller, gains, families, asked, certificate_search)
     return refuted_end(controller, gains)
 
 
 def bracket_gains(gainset, joints=None, family: str = "auto", executor=None, workers=None,
                   progress: Optional[Callable[[int, int], None]] = None, search: Optional[dict] = None,
-                  certificate_search: Optional[dict] = None) -> list:
+                  certificate_search: Optional[dict] = None, asked=None) -> list:
     """Brackets of the ``joints`` (1-based; default all) of a :class:`exo_verify.gains.GainSet`,
     in joint order; the two ends of every joint are independent jobs run in parallel (the same result
     on any pool; the proven ends, the longer ones, are queued first).
 
     ``family``: a family name, or ``auto`` for the ladder of :data:`~exo_verify.defaults.FAMILY_ORDER`.
     ``search``, ``certificate_search``: the options of the proven ends' searches (see
-    :func:`largest_proven_delta`).
+    :func:`largest_proven_delta`).  ``asked``: the Delta asked per joint of ``joints`` (rad/s^3, or
+    None): where one lies above a proven end and below k3, a proof is tried there
+    (:func:`proven_at_asked`).
     """
     from ..parallel import run_jobs
     from .deltas import check_range
@@ -288,8 +318,9 @@ def bracket_gains(gainset, joints=None, family: str = "auto", executor=None, wor
         g = gainset.joint(j - 1)
         check_range(gainset.controller, g, float(g["k3"]) / 2, j)
     gains = [{k: float(v) for k, v in gainset.joint(j - 1).items()} for j in joints]
-    jobs = [(end, gainset.controller, g, fams, search, certificate_search) for end in ("proven", "refuted")
-            for g in gains]
+    asked = [None] * len(joints) if asked is None else [None if a is None else float(a) for a in asked]
+    jobs = [(end, gainset.controller, g, fams, search, certificate_search, a) for end in ("proven", "refuted")
+            for g, a in zip(gains, asked)]
     ends = run_jobs(_end_job, jobs, executor=executor, workers=workers, progress=progress)
     n = len(joints)
     return [Bracket(ends[i], *ends[n + i]) for i in range(n)]
