@@ -48,7 +48,7 @@ def calls(monkeypatch):
         seen["estimate"] = model.robot.name
         return estimate(model, scenario, n_plants=0, duration=0.05)
 
-    def bracket(gs, joints, family, progress=None):
+    def bracket(gs, joints, family, progress=None, asked=None):
         seen["bracket"] = joints
         return []
 

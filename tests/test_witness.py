@@ -230,3 +230,58 @@ def test_3sta_witness_with_psi_coordinate_replays_and_is_deterministic():
     ok, text = replay_witness(w.to_dict())
     assert ok, text
     assert find_witness("3sta", g, 1.5).to_dict() == w.to_dict()
+
+
+def _long_run_growth(gains, delta, a, x0, chunk, chunks=300):
+    """Growth of log N per unit tau over the second half of ``chunks`` chunks of tau under
+    d = delta sign(a . h(e)), DIC, from a transcription of the closed loop of this test's own (switches
+    located by the checker's integrator, which uses nothing of the package); the state is dilated back
+    to N = 1 after every chunk (exact by homogeneity) and log N accumulated.  A chunk of about one
+    cycle keeps the integrator's steps short enough to see every switch (over 4 tau at a time, RK45's
+    steps grow until a pair of policy switches falls inside one step and is missed)."""
+    horizon = chunk * chunks
+    k1, k2, k3 = gains["k1"], gains["k2"], gains["k3"]
+
+    def sp(v, r):
+        return math.copysign(abs(v) ** r, v)
+
+    def norm(x):
+        return max(abs(x[0]) ** (1 / 3), abs(x[1]) ** 0.5, abs(x[2]))
+
+    def policy(x):
+        return a[0] * sp(x[0], 1 / 3) + a[1] * sp(x[1], 0.5) + a[2] * x[2]
+
+    def field(x, signs):
+        n = norm(x)
+        return [n * x[1], n * (-k1 * sp(x[0], 1 / 3) - k2 * sp(x[1], 0.5) + x[2]),
+                n * (-k3 * signs[0] + delta * signs[1])]
+
+    funcs = [lambda x: x[0], policy]
+    x = list(x0)
+    signs = [1.0 if x[0] >= 0 else -1.0, 1.0 if policy(x) >= 0 else -1.0]
+    logn, half = 0.0, None
+    for i in range(chunks):
+        if i == chunks // 2:
+            half = logn
+        y, signs, _, _ = integrate(field, funcs, x, signs, chunk, 1e-10, 1e-13, 10_000, 10_000_000)
+        lam = norm(y)
+        logn += math.log(lam)
+        x = [y[0] / lam ** 3, y[1] / lam ** 2, y[2] / lam]
+    return (logn - half) / (horizon / 2)
+
+
+@pytest.mark.slow
+def test_a_slow_divergence_is_refuted_within_two_percent_of_the_limit_of_its_policy():
+    """DIC Table 1 joint 2: the refuted end lies below 8 (16.82 with a coarse-rate gate of 0.05), its
+    witness grows by less than 0.05 per tau, and an independent long-horizon simulation of the same
+    policy grows at the refuted end and decays 2 % below it: the bracket is narrowed on the cycle's own
+    growth, so the refuted end is within 2 % of where that policy stops diverging."""
+    g = {"k1": 23.2, "k2": 3.2, "k3": 24.8}
+    value, w, basis = smallest_refuted_delta("dic", g, 5.742, g["k3"])
+    assert value is not None and value < 8.0, basis
+    assert math.log(w.lam) / w.cycle["period_tau"] < 0.05
+    assert replay_witness(w.to_dict())[0]
+    a, x0, T = w.policy["a"], w.cycle["start"], w.cycle["period_tau"]
+    grows = _long_run_growth(g, value, a, x0, T)
+    assert abs(grows - math.log(w.lam) / T) <= 0.2 * math.log(w.lam) / T     # the cycle's own growth
+    assert _long_run_growth(g, value / 1.02, a, x0, T) < 0

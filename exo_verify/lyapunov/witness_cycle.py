@@ -33,7 +33,7 @@ from .witness_policy import CONFIRM_METHOD, dilate, float_gs, g_expr, hom_norm
 
 RTOL, ATOL = 1e-10, 1e-13
 SETTLE_TOL, MAX_RETURNS, START_FRACTION, CYCLES = 1e-9, 60, 0.37, 3
-CLOSE_TOL, MIN_EXCESS, LAMBDA_MARGIN = 1e-4, 1e-3, 1e-3
+CLOSE_TOL, MIN_EXCESS, LAMBDA_MARGIN = 1e-4, 2e-4, 1e-3
 MAX_SWITCHES_PER_RETURN, ZENO_COUNT, ZENO_WINDOW = 400, 30, 1e-7
 SECTION = "controller switching function (e1 for DIC, psi for 3-STA) crossing zero upwards"
 

@@ -29,7 +29,7 @@ from typing import Optional
 import numpy as np
 
 from . import scaling
-from .witness_cycle import ATOL, RTOL, find_cycle
+from .witness_cycle import ATOL, MIN_EXCESS, RTOL, find_cycle
 from .witness_policy import BATCH, CHUNK, CONFIRM_METHOD, NP, batch_rates, physical_policy
 
 KIND_FEEDBACK, KIND_CONSTANT = "homogeneous switching feedback", "constant"
@@ -49,7 +49,7 @@ class Budget:
     confirm_max_evals: int = 400_000
     global_checks: int = 2          # global searches at the lower end of the bracket
     bisect_batch: int = 32          # trajectories per rate evaluation while bracketing Delta
-    rate_min: float = 0.05          # growth rate of log N per tau that counts as diverging
+    rate_min: float = 0.005         # coarse growth rate of log N per tau worth confirming
     seed: int = 20261215
 
 
@@ -258,24 +258,41 @@ def _rate_at(controller, gains, delta, cands, budget):
     return local_search(controller, k, float(delta) / L, h, cands, budget, 1, rng, budget.bisect_batch)
 
 
+def _cycle_at(controller, gains, delta, cands, budget):
+    """The candidates near ``cands`` refined at ``delta`` (:func:`_rate_at`) and confirmed: (Witness or
+    None, excess, refined candidates, reason).  ``excess`` = lambda - 1 - MIN_EXCESS of the best cycle
+    found (positive exactly when a witness is confirmed), or None when no candidate settles on a cycle."""
+    c = _rate_at(controller, gains, delta, cands, budget)
+    best, why = None, "no cycle"
+    for cand in c[:budget.confirmations]:
+        w, conf = _confirm_candidate(controller, gains, delta, *cand, budget)
+        if w is not None:
+            return w, conf.lam - 1 - MIN_EXCESS, c, conf.reason
+        if conf.period_tau > 0 and (best is None or conf.lam - 1 - MIN_EXCESS > best):
+            best, why = conf.lam - 1 - MIN_EXCESS, conf.reason
+    return None, best, c, why
+
+
 def _narrow(controller, gains, state, rel_tol, budget, evals, max_evals):
-    """Shrink the bracket: r(a) >= rate_min (refuted side, a > b), r(b) < rate_min; Illinois regula
-    falsi in log Delta for the first steps, then bisection."""
-    a, ra, b, rb, cands = state
+    """Shrink the bracket [b, a] (a refuted by the confirmed witness ``w``, b not): Illinois regula
+    falsi in log Delta on the excess lambda - 1 - MIN_EXCESS of the continued cycle while both ends
+    have one (bisection otherwise, and after 6 steps).  Returns the new state and the evaluations."""
+    a, ea, w, why, b, eb, cands = state
     last, first = 0, evals
     while a / b > 1 + rel_tol and evals < max_evals:
         la, lb = math.log(a), math.log(b)
-        t = min(max(ra / (ra - rb), 0.05), 0.95) if evals - first < 4 else 0.5
+        falsi = eb is not None and evals - first < 6 and ea > eb
+        t = min(max(ea / (ea - eb), 0.05), 0.95) if falsi else 0.5
         mid = math.exp(la + t * (lb - la))
-        c = _rate_at(controller, gains, mid, cands, budget)
+        wm, em, c, reason = _cycle_at(controller, gains, mid, cands, budget)
         evals += 1
-        if c[0][0] >= budget.rate_min:
-            a, ra, cands = mid, c[0][0] - budget.rate_min, c
-            rb, last = (rb / 2 if last == 1 else rb), 1
+        if wm is not None:
+            a, ea, w, why, cands = mid, em, wm, reason, c
+            eb, last = (eb / 2 if (last == 1 and eb is not None) else eb), 1
         else:
-            b, rb = mid, c[0][0] - budget.rate_min
-            ra, last = (ra / 2 if last == -1 else ra), -1
-    return a, ra, b, rb, cands, evals
+            b, eb = mid, em
+            ea, last = (ea / 2 if last == -1 else ea), -1
+    return (a, ea, w, why, b, eb, cands), evals
 
 
 def smallest_refuted_delta(controller: str, gains: dict, lo: float, hi: float, rel_tol: float = 0.01,
@@ -283,10 +300,14 @@ def smallest_refuted_delta(controller: str, gains: dict, lo: float, hi: float, r
     """(smallest Delta in [lo, hi] with a confirmed witness (bracketed to ``rel_tol``) or None, its Witness, basis).
 
     Divergence under some admissible disturbance is monotone in Delta, so the set of refuted Delta
-    is an interval [D*, inf): the bracket is narrowed on the growth rate r(Delta) of the best policy
-    (refined locally at each Delta; regula falsi on r - rate_min in log Delta, bisection fallback);
-    the lower end is then searched globally (when a policy diverges there the bracket moves down),
-    and the upper end is confirmed by a divergence cycle (moved up by rel_tol when none is found).
+    is an interval [D*, inf).  The rule: a Delta is refuted where a divergence cycle is confirmed
+    (:func:`.witness_cycle.find_cycle`: lambda - 1 >= MIN_EXCESS per period, error-controlled), and
+    the bracket is narrowed on that cycle's own growth factor, the policy continued from the last
+    confirmed witness and refined locally at each Delta (regula falsi on lambda - 1 - MIN_EXCESS in
+    log Delta, bisection fallback); the coarse growth rate only filters the global search's
+    candidates (it reads high near the limit: 0.016 per tau where lambda = 0.994).  The lower end is
+    then searched globally (when a cycle is confirmed there the bracket moves down).  The result
+    rests on the witness at its upper end only, a cycle certificate that ``check`` replays.
     """
     w_hi, notes = _find(controller, gains, hi, budget)
     if w_hi is None:
@@ -295,44 +316,33 @@ def smallest_refuted_delta(controller: str, gains: dict, lo: float, hi: float, r
     L = float(gains["k3"])
     # back to z-coordinates: the direction in z with the same sign of g, the state e / k3
     cands = [(0.0, physical_policy(controller, p_hi, 1.0 / L), np.array(w_hi.cycle["start"]) / L)]
-    cands = _rate_at(controller, gains, hi, cands, budget)
-    a, ra = float(hi), cands[0][0] - budget.rate_min
-    c_lo = _rate_at(controller, gains, lo, cands, budget)
-    b, rb = float(lo), c_lo[0][0] - budget.rate_min
-    evals = 2
-    if rb >= 0:
-        for c in c_lo[:budget.confirmations]:
-            w, conf = _confirm_candidate(controller, gains, lo, *c, budget)
-            if w is not None:
-                return float(lo), w, f"witness already at the lower end Delta = {lo:g}: {conf.reason}"
-        rb = -1e-9
-    a, ra, b, rb, cands, evals = _narrow(controller, gains, (a, ra, b, rb, cands), rel_tol, budget, evals, max_evals)
-    checks = 0
-    while b > lo and checks < budget.global_checks:
-        # the lower end was judged by a local search only: search it globally, go on below when refuted
-        g_b = coarse_candidates(controller, gains, b, budget)
+    a, ea, w, why_hi = float(hi), w_hi.lam - 1 - MIN_EXCESS, w_hi, w_hi.summary()
+    w_lo, eb, c_lo, why = _cycle_at(controller, gains, lo, cands, budget)
+    if w_lo is not None:
+        return float(lo), w_lo, f"witness already at the lower end Delta = {lo:g}: {why}"
+    b, evals, checks = float(lo), 1, 0
+    state, evals = _narrow(controller, gains, (a, ea, w, why_hi, b, eb, cands), rel_tol, budget, evals, max_evals)
+    while state[4] > lo and checks < budget.global_checks:
+        # the lower end was judged by a continued policy only: search it globally, go on below when refuted
+        b = state[4]
         checks += 1
-        if g_b[0][0] < budget.rate_min:
-            break
-        a, ra, cands = b, g_b[0][0] - budget.rate_min, g_b[:1]
-        c_lo = _rate_at(controller, gains, lo, cands, budget)
+        g_b = [c for c in coarse_candidates(controller, gains, b, budget)[:budget.confirmations]
+               if c[0] >= budget.rate_min]
+        found = None
+        for cand in g_b:
+            wg, conf = _confirm_candidate(controller, gains, b, *cand, budget)
+            if wg is not None:
+                found = (wg, conf.lam - 1 - MIN_EXCESS, conf.reason, [cand])
+                break
         evals += 1
-        if c_lo[0][0] >= budget.rate_min:
-            a, cands = float(lo), c_lo
+        if found is None:
             break
-        b, rb = float(lo), c_lo[0][0] - budget.rate_min
-        a, ra, b, rb, cands, evals = _narrow(controller, gains, (a, ra, b, rb, cands), rel_tol, budget, evals,
-                                             evals + max_evals)
-    work = f"{evals} rate evaluations of {budget.bisect_batch} trajectories x {budget.refine_chunks * CHUNK} steps"
-    for _ in range(4):
-        for c in cands[:budget.confirmations]:
-            w, conf = _confirm_candidate(controller, gains, a, *c, budget)
-            if w is not None:
-                return a, w, (f"bracket [{b:.6g}, {a:.6g}] (ratio {a / b:.4g}, {work}): no policy of the global "
-                              f"search has growth rate >= {budget.rate_min:g} per tau at {b:.6g}; "
-                              f"confirmed witness at {a:.6g}: {conf.reason}")
-        if a >= hi:
-            break
-        b, a = a, min(a * (1 + rel_tol), hi)
-        cands = _rate_at(controller, gains, a, cands, budget)
-    return float(hi), w_hi, f"no confirmation below hi ({work}); the witness at hi = {hi:g} stands"
+        state, evals = _narrow(controller, gains, (b, found[1], found[0], found[2], float(lo), None, found[3]),
+                               rel_tol, budget, evals, evals + max_evals)
+    a, ea, w, why, b, eb, _ = state
+    work = (f"{evals} cycle evaluations (each: {budget.bisect_batch} trajectories x {budget.refine_chunks * CHUNK} "
+            f"steps, then at most {budget.confirmations} cycles)")
+    below = ("no cycle found" if eb is None else f"the best cycle has lambda - 1 = {eb + MIN_EXCESS:.3g} "
+             f"< {MIN_EXCESS:g}")
+    return a, w, (f"bracket [{b:.6g}, {a:.6g}] (ratio {a / b:.4g}, {work}): at {b:.6g} {below}; "
+                  f"confirmed witness at {a:.6g}: {why}")
