@@ -13,7 +13,7 @@ Prints, in one run,
 
   * (``--unstaged-baseline``) the same synthesis and map with the default search at each point
     (unstaged, its LP solved by Clarabel from scratch every round), the default split rule, and, in
-    the synthesis, each candidate certified by ``verify_joint`` (``EXO_VERIFY_UNSTAGED_MAP=1``), timed
+    the synthesis, each candidate certified by ``verify_joint`` (point strategy "unstaged"), timed
     in the same run, with the ratios, and the points whose verdicts differ.
 
 Run:  python benchmarks/bench_synthesis.py [--quick] [--map-n N] [--skip-synthesis] [--unstaged-baseline]
@@ -23,31 +23,15 @@ Writes benchmarks/results/synthesis.json.
 from __future__ import annotations
 
 import argparse
-import os
 import subprocess
 import sys
 import tempfile
 import time
-from contextlib import contextmanager
 from pathlib import Path
 
 import yaml
 
 MAP = ("dic", 1.0, 2.0, (0.5, 40.0), (0.3, 15.0))
-
-
-@contextmanager
-def unstaged():
-    """``EXO_VERIFY_UNSTAGED_MAP=1`` inside: the default search, split rule and per-point verification."""
-    saved = os.environ.get("EXO_VERIFY_UNSTAGED_MAP")
-    os.environ["EXO_VERIFY_UNSTAGED_MAP"] = "1"
-    try:
-        yield
-    finally:
-        if saved is None:
-            del os.environ["EXO_VERIFY_UNSTAGED_MAP"]
-        else:
-            os.environ["EXO_VERIFY_UNSTAGED_MAP"] = saved
 
 
 def synthesis_figures(full: bool, baseline: bool = False) -> dict:
@@ -64,10 +48,9 @@ def synthesis_figures(full: bool, baseline: bool = False) -> dict:
     out = {"seconds": t_syn, "joints_proven": proven, "certifications": len(res.candidates),
            "normalised": res.normalised, "notes": res.notes}
     if baseline:
-        with unstaged():
-            t0 = time.perf_counter()
-            base = synthesise("dic", deltas, objective="torque")
-            t_base = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        base = synthesise("dic", deltas, objective="torque", strategy="unstaged")
+        t_base = time.perf_counter() - t0
         same = "the same gains" if base.normalised == res.normalised else f"OTHER gains {base.normalised}"
         print(f"baseline: the same synthesis certifying each candidate by verify_joint (--family auto, default "
               f"search and split rule): {t_base:.1f} s -> {t_base / t_syn:.2f}x, {same}")
@@ -103,10 +86,9 @@ def unstaged_baseline(n: int, rmap, t_map: float) -> dict:
     """The same map with the default (unstaged) search at each point: the map before the staged search."""
     from exo_verify.synthesis.region_map import region_map
 
-    with unstaged():
-        t0 = time.perf_counter()
-        base = region_map(*MAP, n, n)
-        t_base = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    base = region_map(*MAP, n, n, strategy="unstaged")
+    t_base = time.perf_counter() - t0
     diff = _differences(rmap, base)
     said = "same verdicts and families" if not diff else \
         f"{len(diff)} of {n * n} points differ (k1, k2, this map, baseline): {diff}"

@@ -10,7 +10,9 @@ place, :func:`strategy_default`:
 
 * ``EXO_VERIFY_CVXPY_LP=1``: the LP backend is "cvxpy" (``lyapunov/search/lp.py: LP_BACKENDS``);
 * ``EXO_VERIFY_NUMPY_INTERVALS=1`` (or true, yes): the interval kernel is "numpy"
-  (``lyapunov/proof/natural_c.py: INTERVAL_KERNELS``).
+  (``lyapunov/proof/natural_c.py: INTERVAL_KERNELS``);
+* ``EXO_VERIFY_UNSTAGED_MAP=1``: the point strategy of maps and synthesis is "unstaged"
+  (``synthesis/point_verdict.py: POINT_STRATEGIES``), the benchmarks' baseline.
 """
 
 from __future__ import annotations
@@ -74,20 +76,39 @@ LP_BACKEND = "direct"
 #: "compiled" (the C kernel; numpy when gcc is missing or the build fails) or "numpy" (the reference;
 #: ends bit-identical, tested).  ``EXO_VERIFY_NUMPY_INTERVALS=1`` overrides.
 INTERVAL_KERNEL = "compiled"
+#: How a map point or a synthesis candidate is verified (``synthesis/point_verdict.py:
+#: POINT_STRATEGIES``): "staged" (the fast search in stages straight to a "smear" proof, then
+#: ``verify_joint`` for what it leaves open) or "unstaged" (the default search and split rule, and
+#: ``verify_joint`` per candidate: the baseline).  ``EXO_VERIFY_UNSTAGED_MAP=1`` overrides.
+POINT_STRATEGY = "staged"
 
 
 def strategy_default(strategy: str) -> str:
-    """The default name of ``strategy`` ("lp_backend" or "interval_kernel"): its constant above,
+    """The default name of ``strategy`` ("lp_backend", "interval_kernel" or "point_strategy"): its constant above,
     unless its environment variable is set to one of the values that select the reference strategy
     (any other value leaves the default).  The one place those variables are read."""
     table = {   # strategy -> (its default, the variable that overrides it, the values that do, the choice)
         "lp_backend": (LP_BACKEND, "EXO_VERIFY_CVXPY_LP", ("1",), "cvxpy"),
         "interval_kernel": (INTERVAL_KERNEL, "EXO_VERIFY_NUMPY_INTERVALS", ("1", "true", "yes"), "numpy"),
+        "point_strategy": (POINT_STRATEGY, "EXO_VERIFY_UNSTAGED_MAP", ("1",), "unstaged"),
     }
     if strategy not in table:
         raise ValueError(f"unknown strategy {strategy!r}; choose from {', '.join(table)}")
     default, variable, values, chosen = table[strategy]
     return chosen if os.environ.get(variable, "") in values else default
+
+
+def choose(strategy: str, registry: dict, name=None, what: str = "strategy"):
+    """``registry[name]``, the entry of a strategy's registry (None: its default name,
+    :func:`strategy_default`); an unknown name raises InputError naming ``what`` and the choices.
+    The one lookup of the LP backends, interval kernels and point strategies."""
+    from .errors import InputError
+
+    name = strategy_default(strategy) if name is None else name
+    try:
+        return registry[name]
+    except (KeyError, TypeError):
+        raise InputError(f"unknown {what} {name!r}; choose from {', '.join(registry)}") from None
 
 
 # --- simulation ------------------------------------------------------------------------------

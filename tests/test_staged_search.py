@@ -11,12 +11,13 @@ exo_verify/lyapunov/search/exchange.py; ``point_verdict.FAST_SEARCH``).
 """
 
 import numpy as np
+import pytest
 from search_checks import assert_proven
 
 import exo_verify.lyapunov.search.exchange as exchange
 from exo_verify.lyapunov.search.family import evaluate_rates, prepare_family
 from exo_verify.lyapunov.search.infeasibility import no_margin
-from exo_verify.synthesis.point_verdict import FAST_SEARCH, fast_search_options
+from exo_verify.synthesis.point_verdict import FAST_SEARCH, MAP_PROOF_SPLIT, point_strategy
 
 INFEASIBLE = {"k1": 1.7208, "k2": 5.5012, "k3": 2.0}   # gf6 has no certificate here (4 rounds)
 FEASIBLE = {"k1": 13.004, "k2": 5.501, "k3": 2.0}      # gf6 proves this point (3 rounds)
@@ -37,10 +38,21 @@ def _run(gains, monkeypatch, **options):
 
 
 def test_the_map_searches_in_stages_unless_the_baseline_is_asked(monkeypatch):
+    """The point strategy is chosen by name; the environment variable only sets the default name."""
+    from exo_verify.defaults import PROOF_SPLIT
+    from exo_verify.errors import InputError
+
     assert FAST_SEARCH == {"staged": True, "lp": "highs", "refine": "stencil", "stage_grid_n": 18}
-    assert fast_search_options() == FAST_SEARCH
+    monkeypatch.delenv("EXO_VERIFY_UNSTAGED_MAP", raising=False)
+    staged = point_strategy()
+    assert (staged.name, staged.search_options(), staged.split, staged.certifier) == ("staged", FAST_SEARCH,
+                                                                                      MAP_PROOF_SPLIT, "map")
+    base = point_strategy("unstaged")
+    assert (base.search_options(), base.split, base.certifier) == ({}, PROOF_SPLIT, "verify_joint")
     monkeypatch.setenv("EXO_VERIFY_UNSTAGED_MAP", "1")
-    assert fast_search_options() == {}
+    assert point_strategy().name == "unstaged" and point_strategy("staged") is staged
+    with pytest.raises(InputError, match="unknown point strategy 'fast'; choose from staged, unstaged"):
+        point_strategy("fast")
 
 
 def test_staged_search_ends_infeasible_without_refinement(monkeypatch):

@@ -3,9 +3,10 @@
 Per joint: the largest Delta with an interval proof and the smallest Delta refuted (the necessary
 bound k3, exact, or a divergence witness), their ratio, and where the Delta asked (``--delta`` or
 the gains file's) lies.  A Delta asked above the proven end and below k3 gets a proof attempt of its
-own, which becomes the proven end when it holds (:func:`exo_verify.lyapunov.bracket.proven_at_asked`).  No paper conditions and no verdict at one Delta: the fast path for CI and
-for synthesis.  ``--certificate OUT.json`` writes the proof of every proven end and every witness,
-which ``exo-verify check`` replays.
+own, which becomes the proven end when it holds (:func:`exo_verify.lyapunov.bracket.proven_at_asked`).
+No paper conditions and no verdict at one Delta: the fast path for CI and for synthesis.
+``--certificate OUT.json`` writes the proof of every proven end and every witness, which
+``exo-verify check`` replays.
 
 Exit status: 0 when every joint's Delta asked lies in its proven range (or no Delta is given), 1
 when some does not, 2 for unusable input.

@@ -8,7 +8,7 @@ from typing import Callable, List, Optional
 
 import numpy as np
 
-from .point_verdict import map_job, unstaged_baseline
+from .point_verdict import map_job, point_strategy
 
 
 def level_ok(verdict: str, require: str) -> bool:
@@ -17,20 +17,22 @@ def level_ok(verdict: str, require: str) -> bool:
 
 
 def certify_job(controller: str, k1: float, k2: float, k3: float, delta: float, family: str,
-                require: str, with_margin: bool) -> dict:
+                require: str, with_margin: bool, strategy: Optional[str] = None) -> dict:
     """One certification (a picklable job).
 
     For a proof without the largest Delta: the certified-region map's per-point procedure
     (:func:`.point_verdict.map_job`: the fast search straight to the interval proof, family by
     family, ``verify_joint`` on one family for what that leaves open), which proves every candidate
     that ``verify_joint`` proves, at about half its cost.  Otherwise (``require`` numeric, or
-    ``with_margin``: the largest Delta too), and for the benchmarks' baseline
-    (``EXO_VERIFY_UNSTAGED_MAP=1``): ``verify_joint`` at (gains, delta) without paper conditions."""
+    ``with_margin``: the largest Delta too), and for a ``strategy`` whose certifier is
+    "verify_joint" (the benchmarks' baseline, "unstaged"): ``verify_joint`` at (gains, delta) without
+    paper conditions."""
     from ..lyapunov import verify_joint
 
     t0 = time.perf_counter()
-    if require == "proof" and not with_margin and not unstaged_baseline():
-        return _point_certification(controller, k1, k2, k3, delta, family, t0)
+    st = point_strategy(strategy)
+    if require == "proof" and not with_margin and st.certifier == "map":
+        return _point_certification(controller, k1, k2, k3, delta, family, t0, st.name)
     rep = verify_joint(controller, {"k1": k1, "k2": k2, "k3": k3}, delta, 1, family,
                        use_proof=(require == "proof"), bisect=with_margin, paper=False, refute_sim=False)
     return {"gains": {"k1": k1, "k2": k2, "k3": k3}, "delta": delta, "verdict": rep.verdict,
@@ -40,11 +42,11 @@ def certify_job(controller: str, k1: float, k2: float, k3: float, delta: float, 
             "coefficients": [float(c) for c in rep.coefficients] if rep.certified else None}
 
 
-def _point_certification(controller, k1, k2, k3, delta, family, t0) -> dict:
+def _point_certification(controller, k1, k2, k3, delta, family, t0, strategy) -> dict:
     from ..lyapunov import families_for
 
     families = tuple(families_for(family))
-    r = map_job(controller, k1, k2, k3, delta, families, True, False)
+    r = map_job(controller, k1, k2, k3, delta, families, True, False, strategy=strategy)
     ok = r["verdict"] == "proven"
     tried = ", ".join(families)
     rests_on = (f"interval proof over {r['boxes']} boxes, exact rational coefficients ({r['family']})" if ok
@@ -55,9 +57,11 @@ def _point_certification(controller, k1, k2, k3, delta, family, t0) -> dict:
             "coefficients": [float(c) for c in r["coefficients"]] if ok else None}
 
 
-def certify_all(controller, cands, family, require, with_margin, queue, progress):
-    """:func:`certify_job` of every candidate at Delta = 1 on ``queue`` (a :class:`~exo_verify.parallel.JobQueue`)."""
-    jobs = [(controller, c["k1"], c["k2"], c["k3"], 1.0, family, require, with_margin) for c in cands]
+def certify_all(controller, cands, family, require, with_margin, queue, progress, strategy: Optional[str] = None):
+    """:func:`certify_job` of every candidate at Delta = 1 on ``queue`` (a :class:`~exo_verify.parallel.JobQueue`),
+    with the point strategy named ``strategy`` (None: the default, resolved here, not in the workers)."""
+    name = point_strategy(strategy).name
+    jobs = [(controller, c["k1"], c["k2"], c["k3"], 1.0, family, require, with_margin, name) for c in cands]
     return queue.map(certify_job, jobs, progress)
 
 
@@ -70,8 +74,9 @@ class LazyCertifier:
     neither does :meth:`needed`, the record of the search.
     """
 
-    def __init__(self, controller, family, require, queue):
+    def __init__(self, controller, family, require, queue, strategy: Optional[str] = None):
         self.controller, self.family, self.require, self.queue = controller, family, require, queue
+        self.strategy = point_strategy(strategy).name   # resolved here: the jobs carry the name
         self.done: dict = {}          # candidate key -> certification result
         self.finals: dict = {}        # key of a final job -> its result
         self.running: set = set()     # keys of the jobs submitted and not yet back
@@ -83,7 +88,7 @@ class LazyCertifier:
 
     def _job(self, c):
         return (self.key(c), certify_job, (self.controller, c["k1"], c["k2"], c["k3"], 1.0, self.family,
-                                           self.require, False))
+                                           self.require, False, self.strategy))
 
     def _scan(self, pool, order, joints):
         """(choice, open): each joint's choice where its candidates are known far enough, and per

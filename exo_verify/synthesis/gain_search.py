@@ -139,7 +139,7 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
                family: str = "auto", objective: str = "torque", require: str = "proof", model=None,
                duration: float = 10.0, executor=None, say: Optional[Callable[[str], None]] = None,
                progress_factory: Optional[Callable[[str, int], Callable]] = None,
-               grid: Optional[dict] = None, bracket: bool = False) -> SynthesisResult:
+               grid: Optional[dict] = None, bracket: bool = False, strategy: Optional[str] = None) -> SynthesisResult:
     """Find gains certified at ``deltas`` (one per robot joint) that optimise ``objective``.
 
     Parameters
@@ -154,7 +154,12 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
     grid : {"k1": [...], "k2": [...], "k3": [...]} normalised values (default :data:`GRID`)
     bracket : also the Delta bracket of every chosen joint's gains (:mod:`.chosen_bracket`; each
         report's ``bracket``), on the same workers, when every joint reached ``require``
+    strategy : name of the point strategy of the candidates' certification
+        (:data:`.point_verdict.POINT_STRATEGIES`; None: the default, resolved here and passed to every job)
     """
+    from .point_verdict import strategy_name
+
+    strategy = strategy_name(strategy)
     if controller not in GRID:
         raise InputError(f"--controller {controller}: gain synthesis needs a Lyapunov analysis (dic or 3sta)")
     if objective not in OBJECTIVES:
@@ -167,17 +172,19 @@ def synthesise(controller: str, deltas: Sequence[float], joints: Optional[Sequen
     cands = grid_candidates(controller, grid)
     with JobQueue(executor) as queue:       # one set of workers for every stage
         if objective == "margin":
-            chosen, values, results, notes = _by_margin(controller, cands, joints, family, require, queue, say, bar)
+            chosen, values, results, notes = _by_margin(controller, cands, joints, family, require, queue, say, bar,
+                                                        strategy)
             lazy = None
         else:
             chosen, values, results, notes, lazy = _by_simulation(controller, cands, deltas, joints, family, require,
-                                                                  objective, model, duration, queue, say, bar)
+                                                                  objective, model, duration, queue, say, bar,
+                                                                  strategy)
         normalised = [c["gains"] for c in chosen]
         per_joint = [_scaled(controller, c, deltas[j - 1]) for c, j in zip(normalised, joints)]
         gains = {k: np.array([g[k] for g in per_joint]) for k in ("k1", "k2", "k3")}
         say("verifying the chosen gains at each joint's Delta")
         reports = final_reports(controller, gains, deltas[np.array(joints) - 1], joints, chosen, require, queue,
-                                lazy)
+                                lazy, strategy)
         bad = [f"{r.joint} ({r.verdict})" for r in reports if not level_ok(r.verdict, require)]
         if bracket and not bad:
             from .chosen_bracket import bracket_on_queue
@@ -197,10 +204,10 @@ def _none_certified(n, family, require):
                            f"with family {family}; try --family gf6 or --require numeric")
 
 
-def _by_margin(controller, cands, joints, family, require, queue, say, bar):
+def _by_margin(controller, cands, joints, family, require, queue, say, bar, strategy=None):
     """Every candidate certified (with its largest Delta); the one with the largest for every joint."""
     say(f"certifying {len(cands)} normalised candidates at Delta = 1 ({family}, require {require})")
-    results = certify_all(controller, cands, family, require, True, queue, bar("certify", len(cands)))
+    results = certify_all(controller, cands, family, require, True, queue, bar("certify", len(cands)), strategy)
     certified = [r for r in results if r["ok"]]
     if not certified:
         raise _none_certified(len(cands), family, require)
@@ -209,7 +216,8 @@ def _by_margin(controller, cands, joints, family, require, queue, say, bar):
             [f"{len(certified)} of {len(cands)} grid candidates certified ({require})"])
 
 
-def _by_simulation(controller, cands, deltas, joints, family, require, objective, model, duration, queue, say, bar):
+def _by_simulation(controller, cands, deltas, joints, family, require, objective, model, duration, queue, say, bar,
+                   strategy=None):
     """Every candidate simulated (cheap), then certified lazily in the order of each joint's objective;
     one refinement round around each joint's choice.  The same choice as certifying every candidate
     first and taking each joint's best certified one."""
@@ -227,7 +235,7 @@ def _by_simulation(controller, cands, deltas, joints, family, require, objective
             simulated.update(zip(map(LazyCertifier.key, todo), rows))
         return np.array([simulated[LazyCertifier.key(c)] for c in cs])
 
-    lazy = LazyCertifier(controller, family, require, queue)
+    lazy = LazyCertifier(controller, family, require, queue, strategy)
     say(f"certifying candidates at Delta = 1 in the order of each joint's {objective} ({family}, require {require})")
     choice = lazy.choose(cands, vals, joints, ahead=lambda c: list(zip(_neighbours(c), simulate(_neighbours(c)))))
     if any(i is None for i in choice.values()):
@@ -242,7 +250,7 @@ def _by_simulation(controller, cands, deltas, joints, family, require, objective
     vals = np.vstack([vals, simulate(extra)])
 
     def final(j, i):
-        job = _final_args(controller, lazy.done[lazy.key(pool[i])], deltas[j - 1], j, require)
+        job = _final_args(controller, lazy.done[lazy.key(pool[i])], deltas[j - 1], j, require, lazy.strategy)
         return _final_key(job), _final_job, job
 
     choice = lazy.choose(pool, vals, joints, final=final)
@@ -273,30 +281,30 @@ def scaled_certificate(controller, candidate: dict, gains: dict, delta: float) -
     return [(fam, terms, coeffs)] if exact else []
 
 
-def _final_job(controller, gains, delta, joint, candidate, require):
+def _final_job(controller, gains, delta, joint, candidate, require, strategy=None):
     from ..lyapunov import verify_joint
-    from .point_verdict import map_proof_split
+    from .point_verdict import point_strategy
 
     given = scaled_certificate(controller, candidate, gains, delta) if require == "proof" else []
     return verify_joint(controller, gains, delta, joint, candidate.get("family") or "auto",
                         use_proof=(require == "proof"), bisect=False, paper=False, refute_sim=False, given=given,
-                        split=map_proof_split())
+                        split=point_strategy(strategy).split)
 
 
 def _final_key(job) -> tuple:
     """Final jobs with the same gains, Delta and candidate give the same report (up to the joint)."""
-    controller, gains, delta, _, candidate, require = job
+    controller, gains, delta, _, candidate, require, strategy = job
     return ("final", controller, tuple(gains.values()), delta, repr(candidate.get("gains")), candidate.get("family"),
-            require)
+            require, strategy)
 
 
-def _final_args(controller, candidate, delta, joint, require) -> tuple:
+def _final_args(controller, candidate, delta, joint, require, strategy=None) -> tuple:
     """The arguments of :func:`_final_job` for ``joint`` (its Delta ``delta``) given ``candidate``."""
     gains = {k: float(v) for k, v in _scaled(controller, candidate["gains"], delta).items()}
-    return controller, gains, float(delta), joint, candidate, require
+    return controller, gains, float(delta), joint, candidate, require, strategy
 
 
-def final_reports(controller, gains, deltas, joints, candidates, require, queue, lazy=None):
+def final_reports(controller, gains, deltas, joints, candidates, require, queue, lazy=None, strategy=None):
     """verify_joint for every synthesised joint at its own Delta (the evidence), the chosen candidate's
     certificate scaled to the joint's gains proven first (:func:`scaled_certificate`).  Joints with the
     same gains, Delta and candidate share one verification (the report is copied, joint renumbered).
@@ -304,7 +312,7 @@ def final_reports(controller, gains, deltas, joints, candidates, require, queue,
     import copy
 
     jobs = [(controller, {k: float(v[i]) for k, v in gains.items()}, float(deltas[i]), joints[i], candidates[i],
-             require) for i in range(len(joints))]
+             require, strategy) for i in range(len(joints))]
     unique = {}
     for job in jobs:
         unique.setdefault(_final_key(job), job)

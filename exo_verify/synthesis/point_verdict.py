@@ -9,14 +9,18 @@ warm-started, its refinement batched: :data:`FAST_SEARCH`) sent straight to the 
 on that family alone.  So a point is proven whenever ``verify_joint`` with ``--family auto`` proves
 it, and possibly more often (docs/map.md).
 
-``EXO_VERIFY_UNSTAGED_MAP=1`` gives the default search and split rule instead (the benchmarks'
-baseline; read in each job, so it reaches worker processes however they are started).
+The strategy (:class:`PointStrategy`, by name from :data:`POINT_STRATEGIES`) is passed explicitly
+through every job: "staged" (the default) as above, "unstaged" the default search, split rule and
+``verify_joint`` per candidate (the benchmarks' baseline).  ``EXO_VERIFY_UNSTAGED_MAP=1`` only sets
+the default name (``defaults.strategy_default``), read where a map or a synthesis starts.
 """
 
 from __future__ import annotations
 
-import os
+from dataclasses import dataclass
 from typing import Optional, Sequence
+
+from ..defaults import PROOF_SPLIT, choose
 
 #: a neighbour's certificate tried at a grid point may examine at most this many times the boxes its
 #: own proof needed (a budget in work, so the verdicts do not depend on the machine)
@@ -25,37 +29,59 @@ CROSS_PROOF_FACTOR = 4
 #: options of the map's first search at a point (:func:`exo_verify.lyapunov.search.search`): in
 #: stages (the first stage on a grid of 18 steps, the fine grid of 36 from the switch to the
 #: refinement on), its LP re-solved from the last round's basis (HiGHS), its worst states refined
-#: by the batched stencil instead of IPOPT;
-#: ``EXO_VERIFY_UNSTAGED_MAP=1`` runs the default search instead (the benchmarks' baseline; read in
-#: each job, so it reaches worker processes however they are started)
+#: by the batched stencil instead of IPOPT (strategy "staged")
 FAST_SEARCH = {"staged": True, "lp": "highs", "refine": "stencil", "stage_grid_n": 18}
 
 #: the split rule of the map's interval proofs (:func:`exo_verify.lyapunov.proof.prove`): halve a box
 #: along the side where V and V-dot vary most (2-5x fewer boxes at the region's edge than the widest
-#: side, the default of ``exo-verify``); ``EXO_VERIFY_UNSTAGED_MAP=1`` gives the default rule as well
+#: side, the default of ``exo-verify``; strategy "staged")
 MAP_PROOF_SPLIT = "smear"
 
 
-def unstaged_baseline() -> bool:
-    """True when ``EXO_VERIFY_UNSTAGED_MAP=1``: the default search and split rule (the benchmarks' baseline)."""
-    return os.environ.get("EXO_VERIFY_UNSTAGED_MAP", "") == "1"
+@dataclass(frozen=True)
+class PointStrategy:
+    """How the verdict of a map point or a synthesis candidate is reached.
+
+    Attributes
+    ----------
+    name : str, its key in :data:`POINT_STRATEGIES`
+    search : tuple of (option, value), the options of the point's first search
+        (:func:`exo_verify.lyapunov.search.search`)
+    split : str, the split rule of its interval proofs
+    certifier : str, "map" (a synthesis candidate goes through :func:`map_job`) or "verify_joint"
+    """
+
+    name: str
+    search: tuple
+    split: str
+    certifier: str
+
+    def search_options(self) -> dict:
+        return dict(self.search)
 
 
-def fast_search_options() -> dict:
-    """:data:`FAST_SEARCH`, or no options when ``EXO_VERIFY_UNSTAGED_MAP=1``."""
-    return {} if unstaged_baseline() else dict(FAST_SEARCH)
+#: the strategies by name (the default: ``defaults.POINT_STRATEGY``)
+POINT_STRATEGIES = {
+    "staged": PointStrategy("staged", tuple(FAST_SEARCH.items()), MAP_PROOF_SPLIT, "map"),
+    "unstaged": PointStrategy("unstaged", (), PROOF_SPLIT, "verify_joint"),
+}
 
 
-def map_proof_split() -> str:
-    """:data:`MAP_PROOF_SPLIT`, or the default rule when ``EXO_VERIFY_UNSTAGED_MAP=1``."""
-    from ..defaults import PROOF_SPLIT
+def point_strategy(name: Optional[str] = None) -> PointStrategy:
+    """The :class:`PointStrategy` named ``name`` (None: the default, ``defaults.strategy_default``);
+    an unknown name raises InputError naming the choices."""
+    return choose("point_strategy", POINT_STRATEGIES, name, "point strategy")
 
-    return PROOF_SPLIT if unstaged_baseline() else MAP_PROOF_SPLIT
+
+def strategy_name(name: Optional[str] = None) -> str:
+    """The name of the strategy a map or a synthesis passes to its jobs: ``name``, else the default."""
+    return point_strategy(name).name
 
 
-def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_states: bool = False):
+def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_states: bool = False,
+                strategy: PointStrategy = POINT_STRATEGIES["staged"]):
     """The family's search (in stages, its LP warm-started, its refinement batched:
-    :func:`fast_search_options`), its coefficients rounded to exact ones, then straight to the
+    ``strategy.search``), its coefficients rounded to exact ones, then straight to the
     interval proof.
 
     When the proof succeeds the dense re-check that :func:`verify_joint` runs first is
@@ -78,7 +104,7 @@ def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_st
 
     if not necessary_condition(gains, delta)[0]:
         return "open", None
-    fam_n, res = search_coefficients(controller, family, gains, delta, **fast_search_options())
+    fam_n, res = search_coefficients(controller, family, gains, delta, **strategy.search_options())
     if res.lp_infeasible:
         return "infeasible", infeasible_states(controller, gains, delta, fam_n, res) if keep_states else None
     if not res.feasible:                # e.g. not converged within its rounds: verify_joint decides
@@ -86,7 +112,7 @@ def _fast_proof(controller: str, gains: dict, delta: float, family: str, keep_st
     coeffs, _, sign_ok = exact_coefficients(controller, family, fam_n.terms, gains, delta, fam_n, res.w)
     if not sign_ok:
         return "open", None
-    proof, _ = prove_certificate(controller, gains, delta, fam_n.terms, coeffs, split=map_proof_split(),
+    proof, _ = prove_certificate(controller, gains, delta, fam_n.terms, coeffs, split=strategy.split,
                                  record=False)
     if proof is not None and proof.proven:
         return "proven", (list(fam_n.terms), list(coeffs), proof.n_boxes)
@@ -98,7 +124,7 @@ def _proven(family, terms, coeffs, boxes) -> dict:
 
 
 def prove_neighbour(controller: str, family: str, gains: dict, delta: float, terms, coeffs,
-                    boxes: int) -> Optional[int]:
+                    boxes: int, strategy: Optional[str] = None) -> Optional[int]:
     """Boxes of the interval proof of a neighbour's certificate (of ``family``) at ``gains``, or None
     when it is not proven within CROSS_PROOF_FACTOR times the boxes of the certificate's own proof.
 
@@ -112,14 +138,16 @@ def prove_neighbour(controller: str, family: str, gains: dict, delta: float, ter
     if violated_at_samples(controller, family, gains, delta, terms, coeffs):
         return None
     budget = ProofBudget(max_boxes=min(PROOF_MAX_BOXES, CROSS_PROOF_FACTOR * max(int(boxes), 1000)))
-    proof, _ = prove_certificate(controller, gains, delta, terms, coeffs, budget, split=map_proof_split(), record=False)
+    proof, _ = prove_certificate(controller, gains, delta, terms, coeffs, budget, split=point_strategy(strategy).split,
+                                 record=False)
     return proof.n_boxes if proof is not None and proof.proven else None
 
 
-def _hinted_proof(controller: str, family: str, gains: dict, delta: float, hints: Sequence) -> Optional[tuple]:
+def _hinted_proof(controller: str, family: str, gains: dict, delta: float, hints: Sequence,
+                  strategy: Optional[str] = None) -> Optional[tuple]:
     """The first of the neighbours' certificates (terms, coefficients, boxes) proven at ``gains``."""
     for terms, coeffs, boxes in hints:
-        n = prove_neighbour(controller, family, gains, delta, terms, coeffs, boxes)
+        n = prove_neighbour(controller, family, gains, delta, terms, coeffs, boxes, strategy)
         if n is not None:
             return list(terms), list(coeffs), n
     return None
@@ -138,7 +166,7 @@ def _refuted(controller, gains, delta, family, states) -> Optional[list]:
 
 def map_job(controller: str, k1: float, k2: float, k3: float, delta: float, families: tuple,
             use_proof: bool, refute: bool, hints: Optional[dict] = None,
-            refuters: Optional[dict] = None, keep_states: bool = False) -> dict:
+            refuters: Optional[dict] = None, keep_states: bool = False, strategy: Optional[str] = None) -> dict:
     """Verdict of one grid point (a picklable job): ``verdict``, ``family`` and, when proven, the
     certificate (``terms``, ``coefficients``, ``boxes`` of its proof); ``infeasible_on``: family ->
     the few states (normalised coordinates) on which that family was found to have no certificate.
@@ -149,10 +177,12 @@ def map_job(controller: str, k1: float, k2: float, k3: float, delta: float, fami
     ``infeasible_on``; when the family's LP at this point has no positive margin on them either, the
     family cannot certify this point (the same test as its search's first LP) and is skipped.
     ``keep_states``: also find ``infeasible_on`` where this point's own search fails (a few ms of
-    LP each; the map by blocks passes them on to the next points).
+    LP each; the map by blocks passes them on to the next points).  ``strategy``: the name of the
+    :class:`PointStrategy` (None: the default).
     """
     from ..lyapunov import verify_joint
 
+    st = point_strategy(strategy)
     gains = {"k1": k1, "k2": k2, "k3": k3}
     best = {"verdict": "not certified", "family": None}
     skip_ok = k3 / 4 <= 2 * delta     # verify_joint's fallback (k3/4 at most) cannot run either
@@ -164,17 +194,18 @@ def map_job(controller: str, k1: float, k2: float, k3: float, delta: float, fami
             dead[fam] = _refuted(controller, gains, delta, fam, (refuters or {}).get(fam))
             if dead[fam] is not None:
                 continue
-        hinted = _hinted_proof(controller, fam, gains, delta, (hints or {}).get(fam, ())) if use_proof else None
+        hinted = (_hinted_proof(controller, fam, gains, delta, (hints or {}).get(fam, ()), st.name) if use_proof
+                  else None)
         if hinted is not None:
             return dict(_proven(fam, *hinted), hinted=True, infeasible_on=_known(dead))
-        fast, detail = _fast_proof(controller, gains, delta, fam, keep_states) if use_proof else ("open", None)
+        fast, detail = _fast_proof(controller, gains, delta, fam, keep_states, st) if use_proof else ("open", None)
         if fast == "proven":
             return dict(_proven(fam, *detail), infeasible_on=_known(dead))
         if fast == "infeasible" and skip_ok:
             dead[fam] = None if detail is None else detail.tolist()
             continue
         rep = verify_joint(controller, gains, delta, 1, fam, use_proof=use_proof,
-                           bisect=False, paper=False, refute_sim=False, split=map_proof_split())
+                           bisect=False, paper=False, refute_sim=False, split=st.split)
         if rep.verdict == "refuted":  # necessary condition
             return {"verdict": "refuted", "family": None}
         if rep.verdict == "proven":

@@ -20,7 +20,7 @@ the map can only prove more points than point by point, never fewer.
 
 from __future__ import annotations
 
-from typing import Dict, List, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -34,7 +34,7 @@ Block = Tuple[int, int, int, int]          # (i0, i1, j0, j1): rows k2[i0..i1], 
 
 
 def cross_prove_job(controller: str, corners: list, k3: float, delta: float, certificates: list,
-                    family: str, common: bool = False):
+                    family: str, common: bool = False, strategy: Optional[str] = None):
     """The certificate proven at every corner (k1, k2), or None (a picklable job): the index of the
     first corner certificate that holds at all corners, else (with ``common``) a certificate
     (terms, coefficients) searched for all corners at once and proven at each, else None.
@@ -47,15 +47,15 @@ def cross_prove_job(controller: str, corners: list, k3: float, delta: float, cer
 
     gains = [{"k1": k1, "k2": k2, "k3": k3} for k1, k2 in corners]
     for idx, (own, terms, coeffs, boxes) in enumerate(certificates):
-        if all(c == own or prove_neighbour(controller, family, g, delta, terms, coeffs, boxes) is not None
+        if all(c == own or prove_neighbour(controller, family, g, delta, terms, coeffs, boxes, strategy) is not None
                for c, g in enumerate(gains)):
             return idx
     if not common:
         return None
     cert = search_common_certificate(controller, family, gains, delta)
     boxes = max(int(c[3]) for c in certificates)
-    if cert is not None and all(prove_neighbour(controller, family, g, delta, cert[0], cert[1], boxes) is not None
-                                for g in gains):
+    if cert is not None and all(prove_neighbour(controller, family, g, delta, cert[0], cert[1], boxes, strategy)
+                                is not None for g in gains):
         return cert
     return None
 
@@ -83,8 +83,10 @@ def initial_blocks(n1: int, n2: int, rows_affine: bool) -> List[Block]:
 class BlockMap:
     """Verdicts of a grid computed by blocks (see the module docstring)."""
 
-    def __init__(self, controller, k1, k2, k3, delta, families, use_proof, refute, executor, progress):
+    def __init__(self, controller, k1, k2, k3, delta, families, use_proof, refute, executor, progress,
+                 strategy: Optional[str] = None):
         self.controller, self.k1, self.k2, self.k3, self.delta = controller, k1, k2, float(k3), float(delta)
+        self.strategy = strategy      # the name of the point strategy every job gets
         self.families, self.use_proof, self.refute = tuple(families), use_proof, refute
         self.executor, self.progress = executor, progress
         self.results: Dict[Tuple[int, int], dict] = {}
@@ -102,7 +104,7 @@ class BlockMap:
 
     def point_job(self, i, j):
         return (self.controller, float(self.k1[j]), float(self.k2[i]), self.k3, self.delta, self.families,
-                self.use_proof, self.refute, self.hints.get((i, j)), self.refuters.get((i, j)), True)
+                self.use_proof, self.refute, self.hints.get((i, j)), self.refuters.get((i, j)), True, self.strategy)
 
     def hint(self, parent: Block, points) -> None:
         """Give the points the certificates of ``parent``'s proven corners (by family) to try first, and
@@ -166,7 +168,8 @@ class BlockMap:
             tries = [(b, self.candidate(b)) for b in open_blocks]
             tries = [(b, c) for b, c in tries if c is not None]
             jobs = [(self.controller, [(float(self.k1[j]), float(self.k2[i])) for i, j in corners(b)], self.k3,
-                     self.delta, c[1], c[0], rows_affine and max(b[1] - b[0], b[3] - b[2]) >= COMMON_MIN_STEPS)
+                     self.delta, c[1], c[0], rows_affine and max(b[1] - b[0], b[3] - b[2]) >= COMMON_MIN_STEPS,
+                     self.strategy)
                     for b, c in tries]
             self.n_cross += len(jobs)
             won = dict(zip([b for b, _ in tries], run_jobs(cross_prove_job, jobs, self.executor))) if jobs else {}
@@ -193,7 +196,8 @@ class BlockMap:
             blocks = sorted(set(nxt))
 
 
-def block_map(controller, k1, k2, k3, delta, families, use_proof, refute, executor=None, progress=None) -> BlockMap:
+def block_map(controller, k1, k2, k3, delta, families, use_proof, refute, executor=None, progress=None,
+              strategy: Optional[str] = None) -> BlockMap:
     """Verdicts on the grid k1 (n1) x k2 (n2) by blocks; ``results[(i, j)]`` at (k1[j], k2[i])."""
     from ..lyapunov.search.constraints import AFFINE_IN_GAINS
     from ..parallel import default_workers, local_pool, stop_pool
@@ -202,7 +206,7 @@ def block_map(controller, k1, k2, k3, delta, families, use_proof, refute, execut
     pool = local_pool(default_workers()) if own else executor
     failed = True
     try:
-        bm = BlockMap(controller, k1, k2, k3, delta, families, use_proof, refute, pool, progress)
+        bm = BlockMap(controller, k1, k2, k3, delta, families, use_proof, refute, pool, progress, strategy)
         bm.run(rows_affine=controller in AFFINE_IN_GAINS)
         failed = False
     finally:

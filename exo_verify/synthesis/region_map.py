@@ -29,10 +29,11 @@ from .point_verdict import (  # noqa: F401 (public here too)
     CROSS_PROOF_FACTOR,
     FAST_SEARCH,
     MAP_PROOF_SPLIT,
-    fast_search_options,
+    POINT_STRATEGIES,
     map_job,
-    map_proof_split,
+    point_strategy,
     prove_neighbour,
+    strategy_name,
 )
 
 
@@ -88,25 +89,29 @@ def paper_points(controller: str, delta: float, k3_map: float) -> List[dict]:
 def region_map(controller: str, delta: float, k3: float, k1_range: Sequence[float], k2_range: Sequence[float],
                n1: int = 40, n2: int = 40, families: Sequence[str] = ("paper", "gf4", "gf6"),
                use_proof: bool = True, refute: bool = False, executor=None, progress=None,
-               blocks: Optional[bool] = None) -> RegionMap:
+               blocks: Optional[bool] = None, strategy: Optional[str] = None) -> RegionMap:
     """Verdicts on a log-spaced n1 x n2 grid of (k1, k2) at fixed k3 and Delta.
 
     ``blocks`` (default: on when ``use_proof``): certificates proven at a block's corners prove the
-    block (:mod:`.region_blocks`); off, every point runs the per-point procedure.
+    block (:mod:`.region_blocks`); off, every point runs the per-point procedure.  ``strategy``: the
+    name of the point strategy (:data:`.point_verdict.POINT_STRATEGIES`; None: the default, resolved
+    here and passed to every job).
     """
     t0 = time.perf_counter()
+    strategy = strategy_name(strategy)
     k1 = np.geomspace(k1_range[0], k1_range[1], n1)
     k2 = np.geomspace(k2_range[0], k2_range[1], n2)
     pts = paper_points(controller, delta, k3)
     blocks = use_proof if blocks is None else (blocks and use_proof)
     # the paper's points are verified themselves (exactly where they sit), not read off the grid
-    extra = [(controller, p["k1"], p["k2"], float(k3), float(delta), tuple(families), use_proof, refute) for p in pts]
+    extra = [(controller, p["k1"], p["k2"], float(k3), float(delta), tuple(families), use_proof, refute, None, None,
+              False, strategy) for p in pts]
     stats = None
     if blocks:
         from .region_blocks import block_map
 
         bm = block_map(controller, k1, k2, k3, delta, families, use_proof, refute, executor,
-                       progress and (lambda done, total: progress(done, n1 * n2 + len(pts))))
+                       progress and (lambda done, total: progress(done, n1 * n2 + len(pts))), strategy)
         grid = [bm.results[(i, j)] for i in range(n2) for j in range(n1)]
         res = grid + run_jobs(map_job, extra, executor)
         stats = {"points_proven_by_blocks": bm.n_block_points, "block_proof_jobs": bm.n_cross,
@@ -114,8 +119,8 @@ def region_map(controller: str, delta: float, k3: float, k1_range: Sequence[floa
                  "points_run_one_by_one": n1 * n2 - bm.n_block_points,
                  "of_which_proven_by_a_neighbours_certificate": bm.n_hinted}
     else:
-        jobs = [(controller, float(a), float(b), float(k3), float(delta), tuple(families), use_proof, refute)
-                for b in k2 for a in k1]
+        jobs = [(controller, float(a), float(b), float(k3), float(delta), tuple(families), use_proof, refute, None,
+                 None, False, strategy) for b in k2 for a in k1]
         res = run_jobs(map_job, jobs + extra, executor, progress)
     verdicts = [[res[i * n1 + j]["verdict"] for j in range(n1)] for i in range(n2)]
     fams = [[res[i * n1 + j]["family"] for j in range(n1)] for i in range(n2)]

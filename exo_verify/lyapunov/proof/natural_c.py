@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...defaults import strategy_default
+from ...defaults import choose
 from ...errors import InputError
 
 SOURCE = Path(__file__).with_name("natural_kernel.c")
@@ -82,11 +82,7 @@ def check_kernel(name: str | None) -> None:
 def kernel(name: str | None = None):
     """The compiled ``exo_natural`` (a ctypes function) for the interval kernel ``name`` (None: the
     default, ``defaults.strategy_default``), or None when the numpy path must run."""
-    if name is None:
-        name = strategy_default("interval_kernel")
-    else:
-        check_kernel(name)
-    return INTERVAL_KERNELS[name]()
+    return choose("interval_kernel", INTERVAL_KERNELS, name, "interval kernel")()
 
 
 class PackedPoly:

@@ -17,8 +17,7 @@ import warnings
 
 import numpy as np
 
-from ...defaults import strategy_default
-from ...errors import InputError
+from ...defaults import choose
 from .family import Family
 
 #: families whose LP scales every free coefficient so that its term column has max |V| = 1 on the
@@ -141,11 +140,7 @@ def solve_lp(fam: Family, rows, delta: float, normalise: bool | None = None, bac
 def lp_backend(name: str | None = None):
     """The solver function of the LP backend ``name`` (None: the default, ``defaults.strategy_default``);
     an unknown name raises InputError naming the choices."""
-    name = strategy_default("lp_backend") if name is None else name
-    try:
-        return LP_BACKENDS[name]
-    except (KeyError, TypeError):
-        raise InputError(f"unknown LP backend {name!r}; choose from {', '.join(LP_BACKENDS)}") from None
+    return choose("lp_backend", LP_BACKENDS, name, "LP backend")
 
 
 def solve_lp_direct(fam: Family, rows, delta: float, normalise: bool | None = None):
