@@ -144,7 +144,7 @@ def test_proofs_step_down_no_further_than_the_delta_proven_before(monkeypatch):
     from exo_verify.lyapunov import bracket
 
     tried = []
-    monkeypatch.setattr(bracket, "_search_end", lambda *a: ("gf6", 10.0, "no coefficients at 10.2", 1, None))
+    monkeypatch.setattr(bracket, "_search_end", lambda *a: ("gf6", 10.0, "no coefficients at 10.2", 1, None, False))
     monkeypatch.setattr(bracket, "_proof_at",
                         lambda c, f, g, d, *a: (tried.append(d),
                                                 (SimpleNamespace(found=False), SimpleNamespace(proven=False)))[1])

@@ -142,20 +142,21 @@ def _ladder(controller, families, gains, top, say, search):
 
 def _search_end(controller, families, gains, ceiling, known_ok, known_family, rel_tol, max_searches, say, search):
     """(family, Delta where the search succeeds, text on why no larger Delta, searches, the working set
-    of the search that succeeded there or None)."""
+    of the search that succeeded there or None, whether that Delta is the end of a bisection)."""
     top = ceiling / (1 + rel_tol)
     if known_ok is not None and known_ok >= top:
-        return known_family, known_ok, f"the refuted end {ceiling:.6g} is within {rel_tol:.0%}", 0, None
+        return known_family, known_ok, f"the refuted end {ceiling:.6g} is within {rel_tol:.0%}", 0, None, False
     fam, n, working = _ladder(controller, families, gains, top, say, search)
     if fam is not None:
-        return fam, top, f"the refuted end {ceiling:.6g} is within {rel_tol:.0%}", n, working
+        return fam, top, f"the refuted end {ceiling:.6g} is within {rel_tol:.0%}", n, working, False
     fam = families[-1]
     say(f"bracket: largest Delta of the search ({fam})")
     lp = largest_delta(controller, fam, gains, known_ok=known_ok if known_family == fam else None, known_bad=top,
                        rel_tol=rel_tol, max_evals=max_searches, search_options=search)
     if lp.value is None:
-        return fam, None, lp.basis, n + lp.searches, None
-    return fam, lp.value, f"the search finds no coefficients at {lp.fails_at:.6g}", n + lp.searches, lp.working
+        return fam, None, lp.basis, n + lp.searches, None, True
+    return (fam, lp.value, f"the search finds no coefficients at {lp.fails_at:.6g}", n + lp.searches, lp.working,
+            True)
 
 
 def largest_proven_delta(controller: str, families, gains: dict, ceiling: float, known_ok: Optional[float] = None,
@@ -183,12 +184,14 @@ def largest_proven_delta(controller: str, families, gains: dict, ceiling: float,
     search = dict(BRACKET_SEARCH if search is None else search)
     cert = dict(BRACKET_CERTIFICATE_SEARCH if certificate_search is None else certificate_search)
     families = list(families)
-    fam, d, upper, searches, working = _search_end(controller, families, gains, ceiling, known_ok, known_family,
-                                                   rel_tol, max_searches, say, search)
+    fam, d, upper, searches, working, bisected = _search_end(controller, families, gains, ceiling, known_ok,
+                                                             known_family, rel_tol, max_searches, say, search)
     if d is None:
         return ProvenEnd(None, fam, f"no proof: {upper}", searches=searches)
-    hi, lo, best, proofs = None, None, None, 0
+    hi, lo, best, proofs, hi_tried = None, None, None, 0, True
     start = d
+    if bisected:   # where the bisection ends the search only just succeeds, and a proof rarely holds there:
+        hi, hi_tried, d = d, False, d / (1 + 2 * rel_tol)      # start one step below, bisect up to it
     while proofs < max_proofs:          # step down from the search's end until a proof holds
         if floor is not None and d <= floor:
             break
@@ -199,7 +202,7 @@ def largest_proven_delta(controller: str, families, gains: dict, ceiling: float,
         if pr is not None and pr.proven:
             lo, best = d, (cs, pr)
             break
-        hi, d = d, d / (1 + 2 * rel_tol)
+        hi, hi_tried, d = d, True, d / (1 + 2 * rel_tol)
     if best is None:
         down = f"down to {d:.6g}" if floor is None or d > floor else f"down to the Delta proven before, {floor:.6g}"
         return ProvenEnd(None, fam, f"no proof in {proofs} attempts from Delta {start:.6g} {down} "
@@ -213,8 +216,10 @@ def largest_proven_delta(controller: str, families, gains: dict, ceiling: float,
         if pr is not None and pr.proven:
             lo, best = mid, (cs, pr)
         else:
-            hi = mid
-    not_above = (f"no proof at {hi:.6g} (budget {budget.describe()})" if hi is not None else upper)
+            hi, hi_tried = mid, True
+    not_above = (f"no proof at {hi:.6g} (budget {budget.describe()})" if hi is not None and hi_tried else
+                 f"{upper} (no proof tried above {lo:.6g}: within {rel_tol:.0%} of the search's end)"
+                 if hi is not None else upper)
     basis = (f"interval proof at Delta {lo:.6g} on {best[1].n_boxes} boxes (family {fam}); {not_above}; "
              f"{searches} searches, {proofs} proofs")
     return _proven(best[0], best[1], lo, fam, basis, searches, proofs)

@@ -295,6 +295,31 @@ def _narrow(controller, gains, state, rel_tol, budget, evals, max_evals):
     return (a, ea, w, why, b, eb, cands), evals
 
 
+#: where a first witness is looked for, as shares of hi, when there is none at hi itself: near the
+#: necessary bound (hi = k3) the coarse candidates are often numerical (the step check drops them)
+#: while a policy diverges further down (measured on the UR5 gains: none at 0.95 and 1.0 k3, witnesses
+#: at 0.75 and 0.85 k3)
+SEED_SHARES = (0.9, 0.8, 0.65, 0.5)
+
+
+def _seed(controller, gains, lo, hi, budget):
+    """(Delta, the first witness found at hi or at SEED_SHARES of it, at or above lo, text): the
+    upper end the bracket starts from; a witness at Delta refutes every larger Delta.  Without one,
+    (hi, None, what was tried)."""
+    tried = []
+    for share in (1.0,) + SEED_SHARES:
+        d = float(hi) * share
+        if d < lo:
+            break
+        w, notes = _find(controller, gains, d, budget)
+        if w is not None:
+            return d, w, notes
+        tried.append(f"{d:.6g}" if not tried else f"{d:.4g}")
+        last = notes
+    return float(hi), None, (f"no witness at Delta = {', '.join(tried)} (a search at each, which excludes "
+                             f"no witness below): {'; '.join(last)}")
+
+
 def smallest_refuted_delta(controller: str, gains: dict, lo: float, hi: float, rel_tol: float = 0.01,
                            budget: Budget = Budget(), max_evals: int = 14):
     """(smallest Delta in [lo, hi] with a confirmed witness (bracketed to ``rel_tol``) or None, its Witness, basis).
@@ -309,9 +334,9 @@ def smallest_refuted_delta(controller: str, gains: dict, lo: float, hi: float, r
     then searched globally (when a cycle is confirmed there the bracket moves down).  The result
     rests on the witness at its upper end only, a cycle certificate that ``check`` replays.
     """
-    w_hi, notes = _find(controller, gains, hi, budget)
+    hi, w_hi, notes = _seed(controller, gains, lo, hi, budget)
     if w_hi is None:
-        return None, None, f"no witness at Delta = {hi:g} (hence none in [{lo:g}, {hi:g}]): {'; '.join(notes)}"
+        return None, None, notes
     p_hi = policy_params(controller, w_hi.policy)
     L = float(gains["k3"])
     # back to z-coordinates: the direction in z with the same sign of g, the state e / k3
