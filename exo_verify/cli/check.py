@@ -153,12 +153,9 @@ def _check_robot(args, obj, budget) -> int:
     joints, robot = read_robot_certificate(obj, args.certificate)
     prem = robot["premises"]
     try:
-        check_robot_files(prem)
+        named = check_robot_files(prem)
     except InputError as exc:
         raise InputError(f"certificate {args.certificate}: {exc}") from None
-    from ..symbolic_model import load_robot
-
-    named = load_robot(prem["robot_file"], freeze=prem.get("robot_frozen"), origin="robot.robot_frozen")
     print(named.joints_line())
     for line in premise_lines(prem, joints[0]["controller"], int(robot["degree"])) + proof_premise_lines(joints, robot):
         print(line)

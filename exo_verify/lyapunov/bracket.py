@@ -24,7 +24,7 @@ All budgets are work (searches, boxes, trajectories), so the bracket is the same
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from typing import Callable, Optional
 
@@ -283,9 +283,8 @@ def proven_at_asked(end: ProvenEnd, controller: str, gains: dict, families, delt
     cs, pr = _proof_at(controller, fam, gains, float(delta), budget, cert)
     if pr is None or not pr.proven:
         why = "no coefficients found" if pr is None else f"no proof within the budget ({budget.describe()})"
-        end.basis = f"{end.basis}; at the Delta asked, {delta:.6g}: {why}"
-        end.searches, end.proofs = end.searches + 1, end.proofs + (pr is not None)
-        return end
+        return replace(end, basis=f"{end.basis}; at the Delta asked, {delta:.6g}: {why}",
+                       searches=end.searches + 1, proofs=end.proofs + (pr is not None))
     basis = (f"interval proof at the Delta asked, {delta:.6g}, on {pr.n_boxes} boxes (family {fam}); "
              f"the bisection: {end.basis}")
     return _proven(cs, pr, delta, fam, basis, end.searches + 1, end.proofs + 1)

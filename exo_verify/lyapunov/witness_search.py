@@ -306,7 +306,7 @@ def _seed(controller, gains, lo, hi, budget):
     """(Delta, the first witness found at hi or at SEED_SHARES of it, at or above lo, text): the
     upper end the bracket starts from; a witness at Delta refutes every larger Delta.  Without one,
     (hi, None, what was tried)."""
-    tried = []
+    tried, notes = [], []
     for share in (1.0,) + SEED_SHARES:
         d = float(hi) * share
         if d < lo:
@@ -315,9 +315,8 @@ def _seed(controller, gains, lo, hi, budget):
         if w is not None:
             return d, w, notes
         tried.append(f"{d:.6g}" if not tried else f"{d:.4g}")
-        last = notes
     return float(hi), None, (f"no witness at Delta = {', '.join(tried)} (a search at each, which excludes "
-                             f"no witness below): {'; '.join(last)}")
+                             f"no witness below): {'; '.join(notes)}")
 
 
 def smallest_refuted_delta(controller: str, gains: dict, lo: float, hi: float, rel_tol: float = 0.01,

@@ -166,9 +166,10 @@ def _families(fam, joints) -> dict:
     return {"option": fam["option"], "candidates": tried, "used": fam["used"]}
 
 
-def check_robot_files(prem: dict) -> None:
-    """InputError unless the robot file (and a URDF's uncertainty file) has the recorded sha256 and
-    the robot the recorded name."""
+def check_robot_files(prem: dict):
+    """The robot description of the recorded robot file (its frozen joints applied); InputError
+    unless the file (and a URDF's uncertainty file) has the recorded sha256 and the robot the
+    recorded name."""
     from ...symbolic_model import load_robot
 
     rf = prem["robot_file"]
@@ -185,10 +186,11 @@ def check_robot_files(prem: dict) -> None:
 
         raise InputError(f"robot.robot_uncertainty_sha256: the certificate records {prem['robot_uncertainty_sha256']} "
                          f"for {uncertainty_file(rf)}, but it is {got['robot_uncertainty_sha256'] or 'absent'}")
-    name = load_robot(rf, freeze=prem.get("robot_frozen"), origin="robot.robot_frozen").name
-    if name != prem["robot_name"]:
+    robot = load_robot(rf, freeze=prem.get("robot_frozen"), origin="robot.robot_frozen")
+    if robot.name != prem["robot_name"]:
         raise InputError(f"robot.robot_name: the certificate records {prem['robot_name']!r}, but {what} is "
-                         f"named {name!r}")
+                         f"named {robot.name!r}")
+    return robot
 
 
 def proof_premise_lines(joints: list, robot: dict) -> list:
