@@ -23,10 +23,22 @@ COMMANDS = {
 PROGRESS = ("exo-verify [", "exo-verify report [", "exo-verify check [")
 
 
+def _as_from_a_terminal():
+    """In the child before exec: SIGINT at its default action, as a terminal's foreground command has
+    it.  A test run started in the background by a non-interactive shell inherits SIGINT ignored
+    (POSIX), and Python then leaves it ignored, so the command could not be interrupted at all."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _start(argv):
+    return subprocess.Popen([sys.executable, "-m", "exo_verify.cli.main", *argv], cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=_as_from_a_terminal)
+
+
 def _interrupt(argv, group: bool, delay: float = 3.0):
     """(exit status, seconds from the signal to the exit, stderr) of ``exo-verify argv`` interrupted."""
-    proc = subprocess.Popen([sys.executable, "-m", "exo_verify.cli.main", *argv], cwd=ROOT,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    proc = _start(argv)
     time.sleep(delay)
     assert proc.poll() is None, "the command finished before the signal"
     (os.killpg if group else os.kill)(proc.pid, signal.SIGINT)
@@ -56,8 +68,7 @@ def test_ctrl_c_stops_with_130_and_one_line(tmp_path, command, group):
 def test_check_stops_within_2_s_of_ctrl_c_during_the_replay():
     """`check` interrupted while it replays the recorded boxes (its first progress line seen): exit 130
     within 2 s, the one line, no traceback (the progress lines before the signal aside)."""
-    proc = subprocess.Popen([sys.executable, "-m", "exo_verify.cli.main", *COMMANDS["check"]], cwd=ROOT,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    proc = _start(COMMANDS["check"])
     try:
         seen = []
         while not any("boxes replayed" in line for line in seen):
